@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Installs every Debian package unscene needs. Idempotent and non-interactive: when all
+# packages are already present it only checks and returns. Run as root (or with sudo).
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config git clang-format
+  libeigen3-dev
+  libembree-dev
+  libopencv-dev
+  libosmesa6-dev
+  libavcodec-dev libavformat-dev libavutil-dev libswscale-dev libx264-dev
+  librecast-dev
+  libtorch-dev
+  nlohmann-json3-dev
+  libcli11-dev
+  libspdlog-dev
+  zlib1g-dev
+  libcpp-httplib-dev
+  libtinygltf-dev libstb-dev
+  libgtest-dev libgmock-dev
+  libbenchmark-dev
+  libcairo2-dev
+  fonts-dejavu-core
+
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+
+sudo_cmd=()
+if [ "$(id -u)" -ne 0 ]; then
+  sudo_cmd=(sudo)
+fi
+
+echo "install-deps: installing ${missing[*]}" >&2
+export DEBIAN_FRONTEND=noninteractive
+"${sudo_cmd[@]}" apt-get update -qq
+"${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,9 @@
+unscene_module(sim
+  SOURCES
+    error.h io.h io.cpp log.h log.cpp random.h
+    geometry.h geometry.cpp map_grid.h room_types.h room_types.cpp
+    house_plan.h house_plan.cpp house_generator.h house_generator.cpp
+    furnishing.h furnishing.cpp house_stats.h house_stats.cpp
+    scene.h scene.cpp scene_glb.h scene_glb.cpp navmesh.h navmesh.cpp motion.h motion.cpp
+  PUBLIC_LIBS Eigen3::Eigen spdlog::spdlog
+  PRIVATE_LIBS nlohmann_json::nlohmann_json TinyGLTF::TinyGLTF recastnavigation)

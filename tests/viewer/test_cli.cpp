@@ -1,0 +1,85 @@
+// Runs the real `unscene` binary: exit codes, one-line errors, byte-identical reruns.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+
+#include "sim/io.h"
+
+namespace unscene {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Outcome {
+  int status;
+  std::string output;  // stdout and stderr together
+};
+
+Outcome run(const std::string& args) {
+  const std::string command = std::string(UNSCENE_BINARY) + " " + args + " 2>&1";
+  FILE* pipe = ::popen(command.c_str(), "r");
+  std::string output;
+  std::array<char, 4096> buffer;
+  size_t n;
+  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
+    output.append(buffer.data(), n);
+  const int status = ::pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+}
+
+fs::path scratch(const std::string& name) {
+  const fs::path dir = fs::path(UNSCENE_TEST_TMP) / "cli" / name;
+  fs::remove_all(dir);
+  make_directories(dir);
+  return dir;
+}
+
+TEST(Cli, HousesAreByteIdenticalWhenRunTwice) {
+  const fs::path a = scratch("houses_a"), b = scratch("houses_b");
+  ASSERT_EQ(run("houses --split val --count 3 --seed 7 --out " + a.string() + " --glb").status, 0);
+  ASSERT_EQ(run("houses --split val --count 3 --seed 7 --out " + b.string() + " --glb").status, 0);
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(a)) {
+    ++files;
+    EXPECT_EQ(read_file(entry.path()), read_file(b / entry.path().filename())) << entry.path();
+  }
+  EXPECT_EQ(files, 6);
+  const Outcome stats = run("houses --stats " + a.string());
+  EXPECT_EQ(stats.status, 0);
+  EXPECT_NE(stats.output.find("living_room"), std::string::npos);
+  EXPECT_NE(stats.output.find("target"), std::string::npos);
+}
+
+TEST(Cli, BadPlansExitOneWithOneLine) {
+  const fs::path dir = scratch("bad_plan");
+  write_file_atomic(dir / "broken.house.json", "{\"format\": \"unscene.house\", \"version\": 1");
+  const Outcome outcome = run("houses --stats " + dir.string());
+  EXPECT_EQ(outcome.status, 1);
+  EXPECT_EQ(outcome.output.rfind("unscene: error: ", 0), 0u) << outcome.output;
+  EXPECT_NE(outcome.output.find("broken.house.json"), std::string::npos);
+  EXPECT_EQ(std::count(outcome.output.begin(), outcome.output.end(), '\n'), 1) << outcome.output;
+
+  const Outcome missing = run("houses --stats " + (dir / "nope").string());
+  EXPECT_EQ(missing.status, 1);
+  EXPECT_NE(missing.output.find("not a directory"), std::string::npos);
+}
+
+TEST(Cli, BadArgumentsExitTwo) {
+  EXPECT_EQ(run("houses --split nonsense --count 1 --out /tmp/x").status, 2);
+  EXPECT_EQ(run("houses --count abc").status, 2);
+  EXPECT_EQ(run("no-such-command").status, 2);
+  EXPECT_EQ(run("").status, 2);
+  EXPECT_EQ(run("--help").status, 0);
+}
+
+TEST(Cli, UnwritableOutputIsAnError) {
+  const Outcome outcome = run("houses --split val --count 1 --out /proc/unscene-cannot-write");
+  EXPECT_EQ(outcome.status, 1);
+  EXPECT_NE(outcome.output.find("/proc/unscene-cannot-write"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace unscene

@@ -1,0 +1,100 @@
+#include "viewer/bench_command.h"
+
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+
+#include "sim/house_generator.h"
+#include "sim/house_stats.h"
+#include "sim/navmesh.h"
+#include "sim/scene.h"
+
+namespace unscene {
+namespace {
+
+constexpr int kBenchHouses = 50;
+
+double elapsed_ms(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since)
+      .count();
+}
+
+// Generation, scene and navmesh build of each of 50 validation houses; the per-house
+// medians are reported as counters (the time per iteration covers all 50).
+void BM_HousePipeline(benchmark::State& state) {
+  std::vector<double> generate, scene_ms, navmesh_ms, total;
+  for (auto _ : state) {
+    for (int i = 0; i < kBenchHouses; ++i) {
+      auto t0 = std::chrono::steady_clock::now();
+      const HousePlan plan = generate_house(Split::val, 7, i);
+      generate.push_back(elapsed_ms(t0));
+      auto t1 = std::chrono::steady_clock::now();
+      const Scene scene = build_scene(plan);
+      scene_ms.push_back(elapsed_ms(t1));
+      auto t2 = std::chrono::steady_clock::now();
+      const NavMesh navmesh = NavMesh::build(scene);
+      benchmark::DoNotOptimize(navmesh.polygon_count());
+      navmesh_ms.push_back(elapsed_ms(t2));
+      total.push_back(elapsed_ms(t0));
+    }
+  }
+  state.counters["generate_ms_median"] = median(generate);
+  state.counters["scene_ms_median"] = median(scene_ms);
+  state.counters["navmesh_ms_median"] = median(navmesh_ms);
+  state.counters["total_ms_median"] = median(total);
+  state.counters["total_ms_p90"] = percentile(total, 0.9);
+}
+BENCHMARK(BM_HousePipeline)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+void BM_GeodesicDistance(benchmark::State& state) {
+  const Scene scene = build_scene(generate_house(Split::val, 7, 0));
+  const NavMesh navmesh = NavMesh::build(scene);
+  Rng rng(1);
+  std::vector<std::pair<Vec3, Vec3>> pairs;
+  for (int i = 0; i < 256; ++i)
+    pairs.push_back({navmesh.random_point(rng), navmesh.random_point(rng)});
+  size_t k = 0;
+  for (auto _ : state) {
+    const auto& [a, b] = pairs[k++ % pairs.size()];
+    benchmark::DoNotOptimize(navmesh.geodesic_distance(a, b));
+  }
+}
+BENCHMARK(BM_GeodesicDistance)->Unit(benchmark::kMicrosecond);
+
+void BM_TryStep(benchmark::State& state) {
+  const Scene scene = build_scene(generate_house(Split::val, 7, 0));
+  const NavMesh navmesh = NavMesh::build(scene);
+  Rng rng(2);
+  std::vector<Vec3> starts;
+  for (int i = 0; i < 256; ++i) starts.push_back(navmesh.random_point(rng));
+  size_t k = 0;
+  for (auto _ : state) {
+    const Vec3& a = starts[k++ % starts.size()];
+    benchmark::DoNotOptimize(navmesh.try_step(a, a + Vec3(0, 0, -0.25)));
+  }
+}
+BENCHMARK(BM_TryStep)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+void add_bench_command(CLI::App& app) {
+  auto args = std::make_shared<std::vector<std::string>>();
+  CLI::App* cmd = app.add_subcommand("bench", "Timed benchmarks of each stage (Google Benchmark)");
+  cmd->add_option("benchmark_args", *args,
+                  "arguments passed to Google Benchmark, e.g. --benchmark_filter=HousePipeline");
+  cmd->allow_extras();
+  cmd->callback([args, cmd] {
+    std::vector<std::string> all = {"unscene bench"};
+    all.insert(all.end(), args->begin(), args->end());
+    for (const std::string& extra : cmd->remaining()) all.push_back(extra);
+    std::vector<char*> argv;
+    for (std::string& a : all) argv.push_back(a.data());
+    int argc = static_cast<int>(argv.size());
+    benchmark::Initialize(&argc, argv.data());
+    benchmark::RunSpecifiedBenchmarks();
+    benchmark::Shutdown();
+  });
+}
+
+}  // namespace unscene

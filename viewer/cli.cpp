@@ -1,0 +1,48 @@
+#include "viewer/cli.h"
+
+#include <CLI/CLI.hpp>
+
+#include <iostream>
+
+#include "sim/error.h"
+#include "viewer/bench_command.h"
+#include "viewer/demo_command.h"
+#include "viewer/houses_command.h"
+
+namespace unscene {
+
+int run_cli(int argc, char** argv) {
+  CLI::App app{
+      "unscene: Room Navigation with amodal semantic maps, and a headless visual debugger"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "unscene 0.1.0");
+  add_houses_command(app);
+  add_demo_command(app);
+  add_bench_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "unscene: usage: " << e.what() << "\n";
+    std::cerr << "Run 'unscene --help' or 'unscene <command> --help' for usage.\n";
+    return 2;
+  } catch (const UsageError& e) {
+    std::cerr << "unscene: usage: " << e.what() << "\n";
+    std::cerr << "Run 'unscene <command> --help' for usage.\n";
+    return 2;
+  } catch (const Error& e) {
+    std::cerr << "unscene: error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "unscene: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace unscene

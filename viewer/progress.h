@@ -1,0 +1,30 @@
+// A progress bar on stderr for long work: items done, rate and time left. It redraws at
+// most a few times a second, and only when stderr is a terminal prints more than the end.
+#pragma once
+
+#include <chrono>
+#include <mutex>
+#include <string>
+
+namespace unscene {
+
+class Progress {
+ public:
+  Progress(std::string label, long total);
+  void advance(long items = 1);
+  void finish();
+
+ private:
+  void draw(bool final_line);
+
+  std::string label_;
+  long total_;
+  long done_ = 0;
+  bool interactive_;
+  bool finished_ = false;
+  std::chrono::steady_clock::time_point start_;
+  std::chrono::steady_clock::time_point last_draw_;
+  std::mutex mutex_;
+};
+
+}  // namespace unscene
