@@ -50,17 +50,19 @@ bool is_open_plan_type(RoomType t) {
 
 Program sample_program(Rng& rng) {
   Program p;
-  const double scale = rng.uniform(0.9, 1.3);
+  // Skewed towards small homes, with a tail of large ones.
+  const double u = rng.uniform();
+  const double scale = 0.9 + 0.8 * u * u;
   auto add = [&](RoomType t, Zone z, double lo, double hi) {
     p.rooms.push_back({t, z, scale * rng.uniform(lo, hi)});
   };
-  const int bedrooms = 1 + static_cast<int>(rng.weighted({0.40, 0.32, 0.18, 0.10}));
+  const int bedrooms = 1 + static_cast<int>(rng.weighted({0.46, 0.31, 0.14, 0.09}));
   int bathrooms = 1;
   if (bedrooms >= 2 && rng.bernoulli(0.55)) ++bathrooms;
   if (bedrooms >= 3 && rng.bernoulli(0.35)) ++bathrooms;
 
-  add(RoomType::living_room, Zone::public_zone, 15, 28);
-  add(RoomType::kitchen, Zone::public_zone, 7, 13);
+  add(RoomType::living_room, Zone::public_zone, 18, 32);
+  add(RoomType::kitchen, Zone::public_zone, 9, 16);
   const double dining = rng.uniform();
   if (dining < 0.45) {
     add(RoomType::dining_room, Zone::public_zone, 8, 13);
@@ -75,8 +77,8 @@ Program sample_program(Rng& rng) {
   if (rng.bernoulli(0.3)) add(RoomType::laundry, Zone::public_zone, 3, 5);
 
   for (int i = 0; i < bedrooms; ++i)
-    add(RoomType::bedroom, Zone::private_zone, i == 0 ? 11 : 8, i == 0 ? 17 : 12.5);
-  for (int i = 0; i < bathrooms; ++i) add(RoomType::bathroom, Zone::private_zone, 3.5, 6.5);
+    add(RoomType::bedroom, Zone::private_zone, i == 0 ? 10 : 7.5, i == 0 ? 15 : 11);
+  for (int i = 0; i < bathrooms; ++i) add(RoomType::bathroom, Zone::private_zone, 3, 5.5);
   int closets = 0;
   for (int i = 0; i < bedrooms && closets < 2; ++i)
     if (rng.bernoulli(0.3)) ++closets;
@@ -594,7 +596,7 @@ bool connect_rooms(Layout& layout, bool open_plan, Rng& rng, double& penalty) {
     penalty += (10 - options[0].first) / 10;
     // A few bathrooms open both to a bedroom and to the hallway.
     if (layout.types[leaf] == RoomType::bathroom && options.size() > 1 && options[1].first >= 7 &&
-        rng.bernoulli(0.12))
+        rng.bernoulli(0.35))
       layout.door_pairs.push_back({options[1].second, leaf});
   }
   // Extra loops through the public rooms.
@@ -725,7 +727,11 @@ std::optional<Layout> try_layout(const Program& program, Rng& rng) {
   layout.segments = boundary_segments(g, origin);
   double connection_penalty = 0;
   if (!connect_rooms(layout, program.open_plan, rng, connection_penalty)) return std::nullopt;
-  layout.score = layout_penalty(layout) + connection_penalty;
+  layout.score = layout_penalty(layout) + 2 * connection_penalty;
+  // An entryway belongs at the front door.
+  for (size_t i = 0; i < layout.types.size(); ++i)
+    if (layout.types[i] == RoomType::entryway && static_cast<int>(i) != layout.entrance_room)
+      layout.score += 3;
   return layout;
 }
 

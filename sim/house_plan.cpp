@@ -202,7 +202,23 @@ std::string to_json_text(const HousePlan& plan) {
                               {"size", vec3_json(f.size)},
                               {"facing_deg", f.facing_deg},
                               {"material", material_json(f.material)}});
-  return j.dump(1) + "\n";
+  // One line per key, and one line per element of the long lists: diffable and readable.
+  std::string text = "{\n";
+  bool first = true;
+  for (const auto& [key, value] : j.items()) {
+    text += first ? "" : ",\n";
+    first = false;
+    text += "  " + json(key).dump() + ": ";
+    if (value.is_array() && !value.empty() && value[0].is_object()) {
+      text += "[\n";
+      for (size_t i = 0; i < value.size(); ++i)
+        text += "    " + value[i].dump() + (i + 1 < value.size() ? ",\n" : "\n");
+      text += "  ]";
+    } else {
+      text += value.dump();
+    }
+  }
+  return text + "\n}\n";
 }
 
 HousePlan parse_house_plan(const std::string& text, const std::string& source) {
@@ -239,6 +255,8 @@ HousePlan parse_house_plan(const std::string& text, const std::string& source) {
   const json& rooms = read.array(j, "rooms", "");
   for (size_t i = 0; i < rooms.size(); ++i) {
     const std::string where = "rooms[" + std::to_string(i) + "]";
+    if (read.integer(rooms[i], "id", where) != static_cast<int>(i))
+      read.fail(where, "field 'id' must equal the room's position in the list");
     Room room;
     const std::string type = read.text(rooms[i], "type", where);
     const auto parsed = parse_room_type(type);
