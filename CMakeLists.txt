@@ -25,6 +25,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(benchmark REQUIRED)
 find_package(GTest REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)
 
 # Recast/Detour ship neither a CMake config nor a pkg-config file on Debian.
 find_path(RECAST_INCLUDE_DIR Recast.h PATH_SUFFIXES recastnavigation REQUIRED)
@@ -38,6 +39,7 @@ include(cmake/modules.cmake)
 
 add_subdirectory(sim)
 add_subdirectory(render)
+add_subdirectory(agent)
 
 add_subdirectory(viewer)
 

@@ -12,4 +12,5 @@ endfunction()
 
 add_subdirectory(sim)
 add_subdirectory(render)
+add_subdirectory(agent)
 add_subdirectory(viewer)

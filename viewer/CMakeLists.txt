@@ -3,9 +3,10 @@ unscene_module(viewer
     cli.h cli.cpp progress.h progress.cpp
     houses_command.h houses_command.cpp demo_command.h demo_command.cpp
     bench_command.h bench_command.cpp
-  MODULES sim render
+    run_driver.h run_driver.cpp task_commands.h task_commands.cpp
+  MODULES sim render agent
   PUBLIC_LIBS CLI11::CLI11
-  PRIVATE_LIBS benchmark::benchmark)
+  PRIVATE_LIBS benchmark::benchmark nlohmann_json::nlohmann_json Threads::Threads)
 
 add_executable(unscene main.cpp)
 target_compile_options(unscene PRIVATE -Wall -Wextra)

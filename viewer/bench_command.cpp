@@ -5,7 +5,11 @@
 #include <algorithm>
 #include <chrono>
 
+#include "agent/presets.h"
+#include "sim/env.h"
+#include "sim/episode_generator.h"
 #include "sim/house_generator.h"
+#include "sim/io.h"
 #include "sim/house_stats.h"
 #include "sim/navmesh.h"
 #include "sim/scene.h"
@@ -75,6 +79,44 @@ void BM_TryStep(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_TryStep)->Unit(benchmark::kMicrosecond);
+
+// Episode generation on one typical house: items per second = episodes per second.
+void BM_EpisodeGeneration(benchmark::State& state) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "unscene-bench-episodes";
+  make_directories(dir);
+  const HousePlan plan = generate_house(Split::val, 7, 1);
+  save_house_plan(plan, dir / (plan.id + ".house.json"));
+  const HouseSet houses(dir);
+  houses.get(plan.id);  // build outside the timing
+  uint64_t seed = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(generate_episodes(houses, {plan.id}, 50, seed++).size());
+  state.SetItemsProcessed(state.iterations() * 50);
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_EpisodeGeneration)->Unit(benchmark::kMillisecond);
+
+// One oracle episode (shortest-path agent), items per second = episodes per second.
+void BM_OracleEpisode(benchmark::State& state) {
+  auto house = House::build(generate_house(Split::val, 7, 1));
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "unscene-bench-oracle";
+  make_directories(dir);
+  save_house_plan(house->plan(), dir / (house->plan().id + ".house.json"));
+  const HouseSet houses(dir);
+  const auto episodes = generate_episodes(houses, {house->plan().id}, 20, 1);
+  size_t k = 0;
+  for (auto _ : state) {
+    const Episode& e = episodes[k++ % episodes.size()];
+    Env env(houses.get(e.scene_id));
+    Observation o = env.reset(e);
+    auto agent = make_agent({"shortest-path", "oracle"}, env.ground_truth(), 0);
+    agent->reset(o);
+    while (!env.done()) o = env.step(agent->act(o));
+    benchmark::DoNotOptimize(env.metrics().spl);
+  }
+  state.SetItemsProcessed(state.iterations());
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_OracleEpisode)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -8,6 +8,7 @@
 #include "viewer/bench_command.h"
 #include "viewer/demo_command.h"
 #include "viewer/houses_command.h"
+#include "viewer/task_commands.h"
 
 namespace unscene {
 
@@ -16,7 +17,11 @@ int run_cli(int argc, char** argv) {
       "unscene: Room Navigation with amodal semantic maps, and a headless visual debugger"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "unscene 0.1.0");
+  std::string command_line = "unscene";
+  for (int i = 1; i < argc; ++i) command_line += std::string(" ") + argv[i];
   add_houses_command(app);
+  add_episodes_command(app);
+  add_run_command(app, command_line);
   add_demo_command(app);
   add_bench_command(app);
   try {

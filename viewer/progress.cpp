@@ -6,9 +6,10 @@
 
 namespace unscene {
 
-Progress::Progress(std::string label, long total)
+Progress::Progress(std::string label, long total, bool enabled)
     : label_(std::move(label)),
       total_(total),
+      enabled_(enabled),
       interactive_(::isatty(STDERR_FILENO) != 0),
       start_(std::chrono::steady_clock::now()),
       last_draw_(start_) {}
@@ -31,6 +32,7 @@ void Progress::finish() {
 }
 
 void Progress::draw(bool final_line) {
+  if (!enabled_) return;
   const double elapsed =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   const double rate = elapsed > 0 ? done_ / elapsed : 0;

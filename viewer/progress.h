@@ -10,7 +10,8 @@ namespace unscene {
 
 class Progress {
  public:
-  Progress(std::string label, long total);
+  // A disabled bar prints nothing at all.
+  Progress(std::string label, long total, bool enabled = true);
   void advance(long items = 1);
   void finish();
 
@@ -20,6 +21,7 @@ class Progress {
   std::string label_;
   long total_;
   long done_ = 0;
+  bool enabled_;
   bool interactive_;
   bool finished_ = false;
   std::chrono::steady_clock::time_point start_;

@@ -2,5 +2,5 @@ unscene_test(test_sim
   SOURCES
     fixtures.h fixtures.cpp
     test_geometry.cpp test_house_plan.cpp test_house_generator.cpp
-    test_scene.cpp test_navmesh.cpp test_motion.cpp
-  LIBS sim TinyGLTF::TinyGLTF)
+    test_scene.cpp test_navmesh.cpp test_motion.cpp test_episodes.cpp test_env.cpp
+  LIBS sim TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)

@@ -1,0 +1,28 @@
+// The agent interface. An agent sees only Observations (which carry the previous action);
+// oracle agents are additionally handed a GroundTruth when they are made (agent/presets.h).
+// debug() exposes what the agent believes, for records and pictures.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "sim/observation.h"
+
+namespace unscene {
+
+struct AgentDebug {
+  std::optional<Vec3> predicted_point;  // the point-goal the agent is heading for, world frame
+  std::optional<Vec3> waypoint;         // the next point of its plan
+  std::vector<Vec3> plan;               // the path it intends to follow
+};
+
+class Agent {
+ public:
+  virtual ~Agent() = default;
+  // Called with the first observation of an episode.
+  virtual void reset(const Observation& first) = 0;
+  virtual Action act(const Observation& observation) = 0;
+  virtual AgentDebug debug() const { return {}; }
+};
+
+}  // namespace unscene

@@ -1,0 +1,144 @@
+#include "sim/episode_generator.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "sim/error.h"
+#include "sim/log.h"
+#include "sim/random.h"
+
+namespace unscene {
+
+std::vector<RoomCells> room_cells(const House& house) {
+  const MapGrid& grid = house.grid.grid();
+  std::vector<RoomCells> out(house.plan().rooms.size());
+  for (size_t r = 0; r < house.plan().rooms.size(); ++r) {
+    const Polygon& polygon = house.plan().rooms[r].polygon;
+    const Rect box = bounding_rect(polygon);
+    const Cell lo = grid.world_to_cell(box.min), hi = grid.world_to_cell(box.max);
+    for (int row = std::max(0, lo.row); row <= std::min(grid.rows - 1, hi.row); ++row)
+      for (int col = std::max(0, lo.col); col <= std::min(grid.cols - 1, hi.col); ++col) {
+        const Cell cell{row, col};
+        if (!house.grid.navigable(cell)) continue;
+        const Vec2 p = grid.cell_to_world(cell);
+        if (!contains(polygon, p)) continue;
+        out[r].cells.push_back(grid.index(cell));
+        out[r].margin.push_back(static_cast<float>(distance_to_boundary(polygon, p)));
+      }
+  }
+  return out;
+}
+
+namespace {
+
+struct Nearest {
+  int cell = -1;
+  double distance = kUnreachable;
+};
+
+// The cell of `room` at least `margin` inside with the smallest field distance.
+Nearest nearest_cell(const RoomCells& room, const DistanceField& field, double margin) {
+  Nearest best;
+  for (size_t i = 0; i < room.cells.size(); ++i) {
+    if (room.margin[i] < margin) continue;
+    const double d = field.at_index(room.cells[i]);
+    if (d < best.distance) best = {room.cells[i], d};
+  }
+  return best;
+}
+
+Vec3 cell_point(const House& house, int cell) {
+  const MapGrid& grid = house.grid.grid();
+  const Vec2 xz = grid.cell_to_world({cell / grid.cols, cell % grid.cols});
+  const Vec3 p(xz.x(), house.grid.height(), xz.y());
+  return house.navmesh.snap(p).value_or(p);
+}
+
+}  // namespace
+
+std::vector<Episode> generate_episodes(const HouseSet& houses, const std::vector<std::string>& house_ids,
+                                       int count, uint64_t seed, const EpisodeSettings& s) {
+  if (house_ids.empty()) throw Error(houses.dir().string() + ": no houses to make episodes in");
+  Rng rng(mix64(seed ^ 0xE915D0DEull));
+  std::array<int, kNumTargetTypes> used{};
+  std::map<std::string, std::vector<RoomCells>> cells_of;
+  std::vector<Episode> episodes;
+  int failures_in_a_row = 0;
+  for (size_t k = 0; static_cast<int>(episodes.size()) < count; ++k) {
+    const std::string& id = house_ids[k % house_ids.size()];
+    const House& house = houses.get(id);
+    if (!cells_of.count(id)) cells_of[id] = room_cells(house);
+    const std::vector<RoomCells>& cells = cells_of[id];
+    const auto& rooms = house.plan().rooms;
+
+    // The least-used target type this house has; ties broken at random.
+    std::vector<RoomType> present;
+    for (const Room& room : rooms)
+      if (is_target(room.type) && std::find(present.begin(), present.end(), room.type) == present.end())
+        present.push_back(room.type);
+    std::sort(present.begin(), present.end());
+    rng.shuffle(present);
+    std::stable_sort(present.begin(), present.end(),
+                     [&](RoomType a, RoomType b) { return used[index_of(a)] < used[index_of(b)]; });
+
+    bool made = false;
+    for (RoomType target : present) {
+      for (int attempt = 0; attempt < s.attempts_per_episode && !made; ++attempt) {
+        const Vec3 start = house.navmesh.random_point(rng);
+        if (house.scene.in_room_of_type(start, target, 0)) continue;
+        const DistanceField field = DistanceField::from_point(house.grid, start);
+        std::vector<std::pair<double, RoomGoal>> goals;
+        int nearest_room = -1;
+        Nearest best;
+        for (size_t r = 0; r < rooms.size(); ++r) {
+          if (rooms[r].type != target) continue;
+          const Nearest n = nearest_cell(cells[r], field, s.success_margin);
+          if (n.cell < 0 || n.distance == kUnreachable) continue;
+          goals.push_back({n.distance, {cell_point(house, n.cell), s.success_margin, static_cast<int>(r), target}});
+          if (n.distance < best.distance) best = n, nearest_room = static_cast<int>(r);
+        }
+        if (nearest_room < 0) continue;
+        std::sort(goals.begin(), goals.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+        const Vec3 goal = goals.front().second.position;
+        const double l = house.navmesh.geodesic_distance(start, goal);
+        if (!(l >= s.min_geodesic && l <= s.max_geodesic)) continue;
+        const double euclidean = (goal - start).norm();
+        const double ratio = l / std::max(euclidean, 1e-6);
+        if (ratio < s.straight_ratio && rng.uniform() > 20 * (ratio - 0.98) * (ratio - 0.98)) continue;
+
+        float deepest = 0;
+        for (float m : cells[nearest_room].margin) deepest = std::max(deepest, m);
+        const double aim_margin = std::min<double>(s.aim_margin, deepest);
+        const Nearest aim = nearest_cell(cells[nearest_room], field, aim_margin);
+
+        Episode e;
+        e.episode_id = std::to_string(episodes.size());
+        e.scene_id = id;
+        e.start_position = start;
+        e.start_yaw = rng.uniform(-M_PI, M_PI);
+        e.target = target;
+        for (const auto& g : goals) e.goals.push_back(g.second);
+        e.geodesic_distance = l;
+        e.aim_position = cell_point(house, aim.cell);
+        episodes.push_back(std::move(e));
+        ++used[index_of(target)];
+        made = true;
+      }
+      if (made) break;
+    }
+    if (made) {
+      failures_in_a_row = 0;
+    } else if (++failures_in_a_row > static_cast<int>(2 * house_ids.size())) {
+      throw Error(houses.dir().string() + ": cannot make RoomNav episodes in these houses (no start "
+                  "4 to 45 m from a target room)");
+    } else {
+      log(Module::sim).warn("house {}: no episode found after {} attempts per type", id, s.attempts_per_episode);
+    }
+  }
+  return episodes;
+}
+
+}  // namespace unscene

@@ -1,0 +1,44 @@
+// RoomNav episode generation (docs/metrics.md gives the definitions). For each episode:
+// a house (round robin), the target type least used so far among those the house has, a
+// seeded random navigable start outside every room of that type, then one distance field
+// from the start gives P_GT (the nearest navigable cell at least 0.2 m inside any room of
+// the type), every room's own nearest point, and the aim point; l is Detour's geodesic
+// distance to P_GT. Episodes with l outside [4, 45] m are redrawn; near-straight ones
+// (l / Euclidean < 1.1) are kept at Habitat's reduced rate, 20 (ratio - 0.98)^2.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "sim/episode.h"
+#include "sim/house.h"
+
+namespace unscene {
+
+struct EpisodeSettings {
+  double min_geodesic = 4;
+  double max_geodesic = 45;
+  double success_margin = kSuccessMargin;
+  // Point-goal navigators aim at the nearest point this far inside P_GT's room (or as far
+  // inside as the room allows), so that stopping within their goal radius is inside the
+  // success region (docs/metrics.md).
+  double aim_margin = 0.5;
+  // Episodes with l / Euclidean below this are kept at Habitat's rate 20 (ratio - 0.98)^2;
+  // 0 keeps them all.
+  double straight_ratio = 1.1;
+  int attempts_per_episode = 400;
+};
+
+// The navigable cells of each room and their distance inside the room's boundary.
+struct RoomCells {
+  std::vector<int> cells;
+  std::vector<float> margin;
+};
+std::vector<RoomCells> room_cells(const House& house);
+
+// Throws Error when a house cannot yield episodes after many attempts.
+std::vector<Episode> generate_episodes(const HouseSet& houses, const std::vector<std::string>& house_ids,
+                                       int count, uint64_t seed, const EpisodeSettings& settings = {});
+
+}  // namespace unscene

@@ -1,0 +1,275 @@
+#include "viewer/run_driver.h"
+
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "sim/env.h"
+#include "sim/error.h"
+#include "sim/house.h"
+#include "sim/io.h"
+#include "sim/random.h"
+#include "viewer/progress.h"
+
+namespace unscene {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::ordered_json;
+
+double round4(double v) {
+  if (!std::isfinite(v)) return v;
+  const double r = std::round(v * 1e4) / 1e4;
+  return r == 0 ? 0.0 : r;
+}
+
+json number_or_null(double v) { return std::isfinite(v) ? json(round4(v)) : json(nullptr); }
+
+json vec3_json(const Vec3& v) { return json::array({round4(v.x()), round4(v.y()), round4(v.z())}); }
+
+std::string steps_jsonl(const Env& env) {
+  const GroundTruth& truth = env.ground_truth();
+  std::string out;
+  for (const TrajectoryStep& s : env.trajectory()) {
+    const auto room = env.house().scene.room_at(s.pose.position);
+    json line = {{"t", s.t},
+                 {"position", vec3_json(s.pose.position)},
+                 {"yaw", round4(s.pose.yaw)},
+                 {"action", s.action ? json(std::string(name_of(*s.action))) : json(nullptr)},
+                 {"collided", s.collided},
+                 {"geodesic_distance", number_or_null(truth.distance_to_target(s.pose.position))},
+                 {"room_type", room ? json(std::string(name_of(env.house().plan().rooms[*room].type))) : json(nullptr)}};
+    out += line.dump() + "\n";
+  }
+  return out;
+}
+
+// A stable per-episode seed: the same for an episode whatever thread runs it.
+uint64_t episode_seed(uint64_t run_seed, const std::string& episode_id) {
+  uint64_t h = mix64(run_seed);
+  for (char c : episode_id) h = mix64(h ^ static_cast<unsigned char>(c));
+  return h;
+}
+
+RunSummary summarise(const std::vector<Episode>& episodes, const std::vector<EpisodeMetrics>& metrics) {
+  RunSummary s;
+  s.per_type.assign(kNumTargetTypes, {});
+  s.outcomes.assign(kNumOutcomes, 0);
+  s.episodes = static_cast<int>(episodes.size());
+  for (size_t i = 0; i < episodes.size(); ++i) {
+    const EpisodeMetrics& m = metrics[i];
+    s.success += m.success;
+    s.spl += m.spl;
+    s.path_length += m.path_length;
+    s.geodesic_distance += m.geodesic_distance;
+    TypeSummary& t = s.per_type[index_of(episodes[i].target)];
+    ++t.episodes;
+    t.success += m.success;
+    t.spl += m.spl;
+    ++s.outcomes[static_cast<int>(m.outcome)];
+  }
+  const double n = std::max(1, s.episodes);
+  s.success /= n, s.spl /= n, s.path_length /= n, s.geodesic_distance /= n;
+  for (TypeSummary& t : s.per_type)
+    if (t.episodes > 0) t.success /= t.episodes, t.spl /= t.episodes;
+  return s;
+}
+
+json summary_json(const RunSummary& s, const RunConfig& c) {
+  json per_type = json::object();
+  for (int t = 0; t < kNumTargetTypes; ++t) {
+    const TypeSummary& ts = s.per_type[t];
+    per_type[std::string(name_of(static_cast<RoomType>(t)))] = {
+        {"episodes", ts.episodes}, {"success", round4(ts.success)}, {"spl", round4(ts.spl)}};
+  }
+  json outcomes = json::object();
+  for (int o = 0; o < kNumOutcomes; ++o) outcomes[std::string(name_of(static_cast<Outcome>(o)))] = s.outcomes[o];
+  return {{"agent", c.agent.preset},
+          {"nav", c.agent.nav},
+          {"episodes", s.episodes},
+          {"success", round4(s.success)},
+          {"spl", round4(s.spl)},
+          {"mean_path_length", round4(s.path_length)},
+          {"mean_geodesic_distance", round4(s.geodesic_distance)},
+          {"per_target", per_type},
+          {"outcomes", outcomes}};
+}
+
+std::string summary_markdown(const RunSummary& s, const RunConfig& c) {
+  std::ostringstream md;
+  char buf[256];
+  md << "# Run summary: `" << c.agent.preset << "`";
+  if (c.agent.preset != "random" && c.agent.preset != "shortest-path") md << " (`--nav " << c.agent.nav << "`)";
+  md << "\n\n";
+  std::snprintf(buf, sizeof buf, "%d episodes from `%s`, houses `%s`.\n\n", s.episodes, c.episodes.string().c_str(),
+                c.houses.string().c_str());
+  md << buf;
+  md << "| target | episodes | success | SPL |\n|---|---:|---:|---:|\n";
+  for (int t = 0; t < kNumTargetTypes; ++t) {
+    const TypeSummary& ts = s.per_type[t];
+    std::snprintf(buf, sizeof buf, "| %s | %d | %.3f | %.3f |\n", std::string(name_of(static_cast<RoomType>(t))).c_str(),
+                  ts.episodes, ts.success, ts.spl);
+    md << buf;
+  }
+  std::snprintf(buf, sizeof buf, "| **all** | %d | **%.3f** | **%.3f** |\n\n", s.episodes, s.success, s.spl);
+  md << buf;
+  md << "| outcome | episodes | share |\n|---|---:|---:|\n";
+  for (int o = 0; o < kNumOutcomes; ++o) {
+    std::snprintf(buf, sizeof buf, "| %s | %d | %.3f |\n", std::string(name_of(static_cast<Outcome>(o))).c_str(),
+                  s.outcomes[o], s.outcomes[o] / static_cast<double>(std::max(1, s.episodes)));
+    md << buf;
+  }
+  return md.str();
+}
+
+EpisodeMetrics metrics_from_json(const json& j) {
+  EpisodeMetrics m;
+  m.success = j.at("success").get<bool>();
+  m.spl = j.at("spl").get<double>();
+  m.path_length = j.at("path_length").get<double>();
+  m.geodesic_distance = j.at("geodesic_distance").get<double>();
+  m.final_distance = j.at("final_distance").is_null() ? kUnreachable : j.at("final_distance").get<double>();
+  m.steps = j.at("steps").get<int>();
+  m.collisions = j.at("collisions").get<int>();
+  m.called_stop = j.at("called_stop").get<bool>();
+  if (!j.at("stopped_in").is_null()) m.stopped_in = parse_room_type(j.at("stopped_in").get<std::string>());
+  const std::string outcome = j.at("outcome").get<std::string>();
+  for (int o = 0; o < kNumOutcomes; ++o)
+    if (name_of(static_cast<Outcome>(o)) == outcome) m.outcome = static_cast<Outcome>(o);
+  return m;
+}
+
+// A finished episode's metrics from a previous run, if its completion mark is intact.
+std::optional<std::string> finished_line(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::exists(dir / "metrics.json", ec)) return std::nullopt;
+  try {
+    const std::string text = read_file(dir / "metrics.json");
+    metrics_from_json(json::parse(text));
+    return text.substr(0, text.find('\n'));
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+}
+
+}  // namespace
+
+std::string metrics_line(const std::string& episode_id, const std::string& scene_id, RoomType target,
+                         const EpisodeMetrics& m) {
+  json j = {{"episode_id", episode_id},
+            {"scene_id", scene_id},
+            {"target_room_type", std::string(name_of(target))},
+            {"success", m.success},
+            {"spl", round4(m.spl)},
+            {"path_length", round4(m.path_length)},
+            {"geodesic_distance", round4(m.geodesic_distance)},
+            {"final_distance", number_or_null(m.final_distance)},
+            {"steps", m.steps},
+            {"collisions", m.collisions},
+            {"called_stop", m.called_stop},
+            {"stopped_in", m.stopped_in ? json(std::string(name_of(*m.stopped_in))) : json(nullptr)},
+            {"outcome", std::string(name_of(m.outcome))}};
+  return j.dump();
+}
+
+RunSummary run_episodes(const RunConfig& c) {
+  check_agent_options(c.agent);
+  if (c.threads < 1) throw UsageError("--threads must be at least 1");
+  const HouseSet houses(c.houses);
+  std::vector<Episode> episodes = load_episodes(c.episodes);
+  if (c.max_episodes >= 0 && static_cast<int>(episodes.size()) > c.max_episodes) episodes.resize(c.max_episodes);
+  if (episodes.empty()) throw Error(c.episodes.string() + ": no episodes to run");
+  check_episodes_against_houses(episodes, houses, c.episodes.string());
+
+  make_directories(c.out / "episodes");
+  const auto started = std::chrono::steady_clock::now();
+  json run = {{"command", c.command},
+              {"config",
+               {{"houses", c.houses.string()},
+                {"episodes", c.episodes.string()},
+                {"agent", c.agent.preset},
+                {"nav", c.agent.nav},
+                {"max_episodes", c.max_episodes},
+                {"threads", c.threads},
+                {"resume", c.resume}}},
+              {"versions", {{"unscene", "0.1.0"}, {"house_plan", kHousePlanVersion}}},
+              {"seeds", {{"run", c.seed}}},
+              {"status", "running"}};
+  write_file_atomic(c.out / "run.json", run.dump(2) + "\n");
+
+  std::vector<std::string> lines(episodes.size());
+  std::vector<bool> done(episodes.size(), false);
+  int resumed = 0;
+  if (c.resume)
+    for (size_t i = 0; i < episodes.size(); ++i)
+      if (auto line = finished_line(c.out / "episodes" / episodes[i].episode_id)) {
+        lines[i] = *line;
+        done[i] = true;
+        ++resumed;
+      }
+
+  Progress progress("run " + c.agent.preset, static_cast<long>(episodes.size()), c.progress);
+  if (resumed) progress.advance(resumed);
+  std::atomic<size_t> next{0};
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
+  auto worker = [&] {
+    try {
+      while (true) {
+        const size_t i = next++;
+        if (i >= episodes.size()) return;
+        if (done[i]) continue;
+        const Episode& e = episodes[i];
+        const House& house = houses.get(e.scene_id);
+        Env env(house);
+        Observation obs = env.reset(e);
+        auto agent = make_agent(c.agent, env.ground_truth(), episode_seed(c.seed, e.episode_id));
+        agent->reset(obs);
+        while (!env.done()) obs = env.step(agent->act(obs));
+        const fs::path dir = c.out / "episodes" / e.episode_id;
+        make_directories(dir);
+        write_file_atomic(dir / "steps.jsonl", steps_jsonl(env));
+        lines[i] = metrics_line(e.episode_id, e.scene_id, e.target, env.metrics());
+        write_file_atomic(dir / "metrics.json", lines[i] + "\n");
+        progress.advance();
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(failure_mutex);
+      if (!failure) failure = std::current_exception();
+      next = episodes.size();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 0; t < c.threads; ++t) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+  progress.finish();
+
+  std::string jsonl;
+  std::vector<EpisodeMetrics> metrics;
+  for (const std::string& line : lines) {
+    jsonl += line + "\n";
+    metrics.push_back(metrics_from_json(json::parse(line)));
+  }
+  write_file_atomic(c.out / "metrics.jsonl", jsonl);
+  const RunSummary summary = summarise(episodes, metrics);
+  write_file_atomic(c.out / "summary.json", summary_json(summary, c).dump(2) + "\n");
+  write_file_atomic(c.out / "summary.md", summary_markdown(summary, c));
+
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  run["status"] = "complete";
+  run["timing"] = {{"wall_seconds", wall},
+                   {"episodes_run", static_cast<int>(episodes.size()) - resumed},
+                   {"episodes_resumed", resumed},
+                   {"episodes_per_second", (episodes.size() - resumed) / std::max(wall, 1e-9)}};
+  write_file_atomic(c.out / "run.json", run.dump(2) + "\n");
+  return summary;
+}
+
+}  // namespace unscene

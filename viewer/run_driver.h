@@ -1,0 +1,56 @@
+// The run driver behind `unscene run`: runs an agent preset over episodes, in parallel,
+// and writes the run directory (docs/formats.md):
+//   run.json        command, configuration, versions, seeds, timings
+//   metrics.jsonl   one line per episode, in file order; no wall-clock figures
+//   summary.json    SPL and success overall and per target type, failure categories
+//   summary.md      the same as a Markdown table
+//   episodes/<id>/steps.jsonl, episodes/<id>/metrics.json
+// Every file is written to a temporary name and renamed. An episode's metrics.json is its
+// completion mark, which --resume trusts; the outputs do not depend on the thread count.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "agent/presets.h"
+#include "sim/metrics.h"
+
+namespace unscene {
+
+struct RunConfig {
+  std::filesystem::path houses;
+  std::filesystem::path episodes;
+  std::filesystem::path out;
+  AgentOptions agent;
+  int max_episodes = -1;  // all
+  int threads = 1;
+  uint64_t seed = 0;
+  bool resume = false;
+  bool progress = true;
+  std::string command;  // as typed, for run.json
+};
+
+struct TypeSummary {
+  int episodes = 0;
+  double success = 0;
+  double spl = 0;
+};
+
+struct RunSummary {
+  int episodes = 0;
+  double success = 0;
+  double spl = 0;
+  double path_length = 0;
+  double geodesic_distance = 0;
+  std::vector<TypeSummary> per_type;  // indexed by target type
+  std::vector<int> outcomes;          // indexed by Outcome
+};
+
+RunSummary run_episodes(const RunConfig& config);
+
+// One episode's metrics line, exactly as metrics.jsonl holds it.
+std::string metrics_line(const std::string& episode_id, const std::string& scene_id, RoomType target,
+                         const EpisodeMetrics& m);
+
+}  // namespace unscene

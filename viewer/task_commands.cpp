@@ -1,0 +1,93 @@
+#include "viewer/task_commands.h"
+
+#include <cstdio>
+#include <iostream>
+
+#include "sim/episode_generator.h"
+#include "sim/error.h"
+#include "sim/house.h"
+#include "viewer/run_driver.h"
+
+namespace unscene {
+namespace {
+
+struct EpisodesOptions {
+  std::string houses;
+  std::string split;
+  int count = 100;
+  uint64_t seed = 0;
+  std::string out;
+};
+
+void make_episodes(const EpisodesOptions& o) {
+  const auto split = parse_split(o.split);
+  if (!split) throw UsageError("--split must be train, val or test, not '" + o.split + "'");
+  if (o.count < 1) throw UsageError("--count must be at least 1");
+  const HouseSet houses(o.houses);
+  if (houses.ids().empty()) throw Error(o.houses + ": no *.house.json plans");
+  for (const std::string& id : houses.ids()) {
+    const std::filesystem::path path = houses.dir() / (id + ".house.json");
+    const HousePlan plan = load_house_plan(path);
+    if (plan.split != *split)
+      throw Error(path.string() + ": the plan records split '" + std::string(name_of(plan.split)) +
+                  "', not '" + o.split + "'");
+  }
+  const auto episodes = generate_episodes(houses, houses.ids(), o.count, o.seed);
+  save_episodes(episodes, o.out);
+  int per_type[kNumTargetTypes] = {};
+  double mean_l = 0;
+  for (const Episode& e : episodes) ++per_type[index_of(e.target)], mean_l += e.geodesic_distance;
+  std::printf("wrote %zu %s episodes over %zu houses to %s (mean l %.1f m;", episodes.size(), o.split.c_str(),
+              houses.ids().size(), o.out.c_str(), mean_l / episodes.size());
+  for (int t = 0; t < kNumTargetTypes; ++t)
+    std::printf(" %s %d", std::string(name_of(static_cast<RoomType>(t))).c_str(), per_type[t]);
+  std::printf(")\n");
+}
+
+}  // namespace
+
+void add_episodes_command(CLI::App& app) {
+  auto o = std::make_shared<EpisodesOptions>();
+  CLI::App* cmd = app.add_subcommand("episodes", "Generate RoomNav episodes for a directory of houses");
+  cmd->add_option("--houses", o->houses, "directory of *.house.json plans")->required();
+  cmd->add_option("--split", o->split, "train, val or test; must match the plans")->required();
+  cmd->add_option("--count", o->count, "number of episodes")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "seed")->capture_default_str();
+  cmd->add_option("--out", o->out, "output file, FILE.json.gz")->required();
+  cmd->callback([o] { make_episodes(*o); });
+}
+
+void add_run_command(CLI::App& app, const std::string& command_line) {
+  auto c = std::make_shared<RunConfig>();
+  auto houses = std::make_shared<std::string>(), episodes = std::make_shared<std::string>(),
+       out = std::make_shared<std::string>();
+  CLI::App* cmd = app.add_subcommand("run", "Run an agent preset on episodes: records, metrics, summary");
+  cmd->add_option("--houses", *houses, "directory of *.house.json plans")->required();
+  cmd->add_option("--episodes", *episodes, "episode file, FILE.json.gz")->required();
+  cmd->add_option("--agent", c->agent.preset, "agent preset: random, shortest-path, gtpoint+pointnav")->required();
+  cmd->add_option("--nav", c->agent.nav, "point navigator: oracle (planner and policy to come)")->capture_default_str();
+  cmd->add_option("--out", *out, "run directory")->required();
+  cmd->add_option("--max-episodes", c->max_episodes, "run only the first N episodes of the file");
+  cmd->add_option("--threads", c->threads, "episodes run in parallel")->capture_default_str();
+  cmd->add_option("--seed", c->seed, "seed for stochastic agents")->capture_default_str();
+  cmd->add_flag("--resume", c->resume, "skip episodes a previous run of this directory completed");
+  cmd->callback([c, houses, episodes, out, command_line] {
+    c->houses = *houses;
+    c->episodes = *episodes;
+    c->out = *out;
+    c->command = command_line;
+    const RunSummary s = run_episodes(*c);
+    std::printf("%s: %d episodes  success %.3f  SPL %.3f\n", c->agent.preset.c_str(), s.episodes, s.success, s.spl);
+    for (int t = 0; t < kNumTargetTypes; ++t)
+      if (s.per_type[t].episodes > 0)
+        std::printf("  %-12s %4d episodes  success %.3f  SPL %.3f\n",
+                    std::string(name_of(static_cast<RoomType>(t))).c_str(), s.per_type[t].episodes,
+                    s.per_type[t].success, s.per_type[t].spl);
+    std::printf("  outcomes:");
+    for (int o = 0; o < kNumOutcomes; ++o)
+      if (s.outcomes[o] > 0) std::printf(" %s %d", std::string(name_of(static_cast<Outcome>(o))).c_str(), s.outcomes[o]);
+    std::printf("\nwrote %s (summary.md, metrics.jsonl, episodes/)\n", c->out.string().c_str());
+  });
+}
+
+}  // namespace unscene
