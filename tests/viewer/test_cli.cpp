@@ -83,3 +83,37 @@ TEST(Cli, UnwritableOutputIsAnError) {
 
 }  // namespace
 }  // namespace unscene
+
+namespace unscene {
+namespace {
+
+TEST(Cli, EpisodesRefuseASplitMismatchAndRunRefusesBadInput) {
+  const fs::path houses = scratch("task_houses");
+  ASSERT_EQ(run("houses --split train --count 2 --seed 3 --out " + houses.string()).status, 0);
+  const fs::path episodes = houses / "val.json.gz";
+  const Outcome mismatch = run("episodes --houses " + houses.string() + " --split val --count 5 --out " + episodes.string());
+  EXPECT_EQ(mismatch.status, 1);
+  EXPECT_NE(mismatch.output.find("records split 'train', not 'val'"), std::string::npos) << mismatch.output;
+  EXPECT_FALSE(fs::exists(episodes));
+
+  const fs::path train = houses / "train.json.gz";
+  ASSERT_EQ(run("episodes --houses " + houses.string() + " --split train --count 6 --seed 1 --out " + train.string()).status, 0);
+  const Outcome ok = run("run --houses " + houses.string() + " --episodes " + train.string() +
+                         " --agent shortest-path --out " + (houses / "run").string());
+  EXPECT_EQ(ok.status, 0) << ok.output;
+  EXPECT_NE(ok.output.find("success 1.000"), std::string::npos) << ok.output;
+  EXPECT_EQ(run("run --houses " + houses.string() + " --episodes " + train.string() + " --agent teleport --out " +
+                (houses / "bad").string()).status, 2);
+  const Outcome missing = run("run --houses " + houses.string() + " --episodes " + (houses / "none.json.gz").string() +
+                              " --agent random --out " + (houses / "bad").string());
+  EXPECT_EQ(missing.status, 1);
+  EXPECT_NE(missing.output.find("none.json.gz: cannot read"), std::string::npos) << missing.output;
+  write_file_atomic(houses / "cut.json.gz", read_file(train).substr(0, 40));
+  const Outcome cut = run("run --houses " + houses.string() + " --episodes " + (houses / "cut.json.gz").string() +
+                          " --agent random --out " + (houses / "bad").string());
+  EXPECT_EQ(cut.status, 1);
+  EXPECT_NE(cut.output.find("cut.json.gz: truncated gzip data"), std::string::npos) << cut.output;
+}
+
+}  // namespace
+}  // namespace unscene
