@@ -172,14 +172,14 @@ NavMesh::~NavMesh() = default;
 
 NavMesh NavMesh::build(const Scene& scene, const NavMeshSettings& s) {
   const std::string where = "navmesh of " + scene.plan.id + ": ";
-  // Input: every triangle but the ceilings; only floors are walkable.
+  // Input: every triangle but the ceilings and the ground outside; only floors are walkable.
   std::vector<float> verts;
   std::vector<int> tris;
   std::vector<unsigned char> areas;
   const Mesh& mesh = scene.mesh;
   for (size_t t = 0; t < mesh.triangle_count(); ++t) {
     const Surface surface = scene.surface_of_triangle(t);
-    if (surface == Surface::ceiling) continue;
+    if (surface == Surface::ceiling || surface == Surface::ground) continue;
     for (int k = 0; k < 3; ++k) {
       const Eigen::Vector3f& p = mesh.positions[mesh.indices[3 * t + k]];
       tris.push_back(static_cast<int>(verts.size() / 3));

@@ -94,6 +94,7 @@ class MeshBuilder {
 };
 
 const Material kCeilingMaterial{"paint", Vec3(0.96, 0.96, 0.95)};
+const Material kGroundMaterial{"carpet", Vec3(0.42, 0.55, 0.30)};
 const Material kExteriorMaterial{"stone", Vec3(0.70, 0.66, 0.60)};
 const Material kMattress{"fabric", Vec3(0.93, 0.93, 0.92)};
 const Material kDarkMetal{"metal", Vec3(0.12, 0.12, 0.13)};
@@ -117,6 +118,16 @@ void build_floors_and_ceilings(const HousePlan& plan, MeshBuilder& b) {
       b.face({v(p, top), v(q, top), v(s, top)}, {0, -1, 0}, ceiling, static_cast<int>(r));
     }
   }
+}
+
+// A lawn around the house, 2 cm below its floor so that they never fight for depth.
+void build_ground(const HousePlan& plan, MeshBuilder& b) {
+  const Rect r = bounding_rect(plan.footprint).inflated(30);
+  const float y = -0.02f;
+  const float x0 = static_cast<float>(r.min.x()), x1 = static_cast<float>(r.max.x());
+  const float z0 = static_cast<float>(r.min.y()), z1 = static_cast<float>(r.max.y());
+  b.face({{x0, y, z0}, {x0, y, z1}, {x1, y, z1}, {x1, y, z0}}, {0, 1, 0}, b.material(kGroundMaterial, Surface::ground),
+         kOutside);
 }
 
 void build_walls(const HousePlan& plan, MeshBuilder& b) {
@@ -271,6 +282,7 @@ Scene build_scene(const HousePlan& plan) {
   build_floors_and_ceilings(plan, builder);
   build_walls(plan, builder);
   build_furniture(plan, builder);
+  build_ground(plan, builder);
   return scene;
 }
 

@@ -11,7 +11,8 @@
 
 namespace unscene {
 
-enum class Surface { floor, ceiling, wall, furniture };
+// ground: the terrain outside the house, seen through windows and the front door.
+enum class Surface { floor, ceiling, wall, furniture, ground };
 
 struct SceneMaterial {
   Material material;

@@ -6,7 +6,8 @@ function(unscene_test name)
   target_compile_options(${name} PRIVATE -Wall -Wextra)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
-    UNSCENE_BINARY="$<TARGET_FILE:unscene>" UNSCENE_TEST_TMP="${CMAKE_BINARY_DIR}/test-tmp")
+    UNSCENE_BINARY="$<TARGET_FILE:unscene>" UNSCENE_TEST_TMP="${CMAKE_BINARY_DIR}/test-tmp"
+    UNSCENE_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 

@@ -6,6 +6,8 @@
 #include <chrono>
 
 #include "agent/presets.h"
+#include "render/embree_renderer.h"
+#include "render/gl_renderer.h"
 #include "sim/env.h"
 #include "sim/episode_generator.h"
 #include "sim/house_generator.h"
@@ -117,6 +119,66 @@ void BM_OracleEpisode(benchmark::State& state) {
   std::filesystem::remove_all(dir);
 }
 BENCHMARK(BM_OracleEpisode)->Unit(benchmark::kMillisecond);
+
+// RGB-D frames per second of one back-end on one core, with the raw ceiling measured in the
+// same run (Embree: the bare intersection of the same rays; GL: a clear with no geometry
+// and the same readback) and the ratio of the two. Arguments: back-end (0 gl, 1 embree),
+// resolution.
+void BM_RenderRGBD(benchmark::State& state) {
+  const bool embree = state.range(0) == 1;
+  const int size = static_cast<int>(state.range(1));
+  const auto house = House::build(generate_house(Split::val, 7, 1));
+  CameraSettings camera;
+  camera.width = camera.height = size;
+  Rng rng(9);
+  std::vector<Pose> poses;
+  for (int i = 0; i < 32; ++i) poses.push_back({house->navmesh.random_point(rng), rng.uniform(-M_PI, M_PI)});
+  std::unique_ptr<GlRenderer> gl;
+  std::unique_ptr<EmbreeRenderer> ray;
+  if (embree) {
+    ray = std::make_unique<EmbreeRenderer>(house->scene, camera);
+  } else {
+    gl = std::make_unique<GlRenderer>(house->scene, camera);
+  }
+  Frame frame;
+  size_t k = 0;
+  const auto start = std::chrono::steady_clock::now();
+  for (auto _ : state) {
+    const Pose& pose = poses[k++ % poses.size()];
+    if (embree) {
+      ray->render(pose, frame);
+    } else {
+      gl->render(pose, frame);
+    }
+    benchmark::DoNotOptimize(frame.depth.data());
+  }
+  const double frame_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / state.iterations();
+  state.SetItemsProcessed(state.iterations());
+  // The ceiling, timed over as many frames.
+  const auto t0 = std::chrono::steady_clock::now();
+  const int64_t n = std::max<int64_t>(state.iterations(), 20);
+  int hits = 0;
+  for (int64_t i = 0; i < n; ++i) {
+    if (embree) {
+      hits += ray->intersect_only(poses[i % poses.size()]);
+    } else {
+      gl->empty_frame(frame);
+    }
+  }
+  benchmark::DoNotOptimize(hits);
+  const double ceiling_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / n;
+  state.counters["fps"] = 1.0 / frame_s;
+  state.counters["ceiling_fps"] = 1.0 / ceiling_s;
+  state.counters["ratio"] = ceiling_s / frame_s;
+}
+BENCHMARK(BM_RenderRGBD)
+    ->ArgNames({"embree", "px"})
+    ->Args({0, 128})
+    ->Args({0, 256})
+    ->Args({1, 128})
+    ->Args({1, 256})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

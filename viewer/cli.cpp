@@ -8,6 +8,7 @@
 #include "viewer/bench_command.h"
 #include "viewer/demo_command.h"
 #include "viewer/houses_command.h"
+#include "viewer/snapshot_command.h"
 #include "viewer/task_commands.h"
 
 namespace unscene {
@@ -22,6 +23,7 @@ int run_cli(int argc, char** argv) {
   add_houses_command(app);
   add_episodes_command(app);
   add_run_command(app, command_line);
+  add_snapshot_command(app);
   add_demo_command(app);
   add_bench_command(app);
   try {

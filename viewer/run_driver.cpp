@@ -10,6 +10,7 @@
 #include <sstream>
 #include <thread>
 
+#include "render/renderer.h"
 #include "sim/env.h"
 #include "sim/error.h"
 #include "sim/house.h"
@@ -181,6 +182,13 @@ std::string metrics_line(const std::string& episode_id, const std::string& scene
 RunSummary run_episodes(const RunConfig& c) {
   check_agent_options(c.agent);
   if (c.threads < 1) throw UsageError("--threads must be at least 1");
+  if (c.renderer != "none" && c.renderer != "gl" && c.renderer != "embree")
+    throw UsageError("--renderer must be none, gl or embree, not '" + c.renderer + "'");
+  if (c.renderer != "none") {
+    CameraSettings camera;
+    camera.width = camera.height = c.resolution;
+    check_camera(camera);
+  }
   const HouseSet houses(c.houses);
   std::vector<Episode> episodes = load_episodes(c.episodes);
   if (c.max_episodes >= 0 && static_cast<int>(episodes.size()) > c.max_episodes) episodes.resize(c.max_episodes);
@@ -195,6 +203,8 @@ RunSummary run_episodes(const RunConfig& c) {
                 {"episodes", c.episodes.string()},
                 {"agent", c.agent.preset},
                 {"nav", c.agent.nav},
+                {"renderer", c.renderer},
+                {"resolution", c.resolution},
                 {"max_episodes", c.max_episodes},
                 {"threads", c.threads},
                 {"resume", c.resume}}},
@@ -227,7 +237,13 @@ RunSummary run_episodes(const RunConfig& c) {
         if (done[i]) continue;
         const Episode& e = episodes[i];
         const House& house = houses.get(e.scene_id);
-        Env env(house);
+        std::unique_ptr<RendererSensors> sensors;
+        if (c.renderer != "none") {
+          CameraSettings camera;
+          camera.width = camera.height = c.resolution;
+          sensors = std::make_unique<RendererSensors>(make_renderer(c.renderer, house.scene, camera));
+        }
+        Env env(house, sensors.get());
         Observation obs = env.reset(e);
         auto agent = make_agent(c.agent, env.ground_truth(), episode_seed(c.seed, e.episode_id));
         agent->reset(obs);

@@ -23,6 +23,8 @@ struct RunConfig {
   std::filesystem::path episodes;
   std::filesystem::path out;
   AgentOptions agent;
+  std::string renderer = "none";  // none, gl or embree: what fills the observations' images
+  int resolution = 256;
   int max_episodes = -1;  // all
   int threads = 1;
   uint64_t seed = 0;

@@ -71,6 +71,8 @@ void add_run_command(CLI::App& app, const std::string& command_line) {
   cmd->add_option("--threads", c->threads, "episodes run in parallel")->capture_default_str();
   cmd->add_option("--seed", c->seed, "seed for stochastic agents")->capture_default_str();
   cmd->add_flag("--resume", c->resume, "skip episodes a previous run of this directory completed");
+  cmd->add_option("--renderer", c->renderer, "sensors: none, gl (OSMesa) or embree")->capture_default_str();
+  cmd->add_option("--resolution", c->resolution, "sensor width and height in pixels")->capture_default_str();
   cmd->callback([c, houses, episodes, out, command_line] {
     c->houses = *houses;
     c->episodes = *episodes;

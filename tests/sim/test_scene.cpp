@@ -43,7 +43,7 @@ TEST(Scene, MeshCarriesMaterialAndRoomPerTriangle) {
   EXPECT_NEAR(floor_triangle_area(scene), plan.floor_area(), 1e-3);
   std::set<Surface> surfaces;
   for (const SceneMaterial& sm : scene.materials) surfaces.insert(sm.surface);
-  EXPECT_EQ(surfaces.size(), 4u);
+  EXPECT_EQ(surfaces.size(), 5u);
 }
 
 TEST(Scene, RoomQueriesHonourTheMargin) {

@@ -117,3 +117,30 @@ TEST(Cli, EpisodesRefuseASplitMismatchAndRunRefusesBadInput) {
 
 }  // namespace
 }  // namespace unscene
+
+namespace unscene {
+namespace {
+
+TEST(Cli, SnapshotWritesFourPicturesAndRefusesBadPoses) {
+  const fs::path dir = scratch("snapshot");
+  const std::string house = std::string(UNSCENE_TEST_DATA) + "/golden_house.house.json";
+  for (const char* renderer : {"gl", "embree"}) {
+    const fs::path out = dir / renderer;
+    const Outcome ok = run("snapshot --house " + house + " --out " + out.string() + " --resolution 64 --renderer " + renderer);
+    EXPECT_EQ(ok.status, 0) << ok.output;
+    for (const char* png : {"rgb.png", "depth.png", "topdown.png", "crops.png"})
+      EXPECT_GT(fs::file_size(out / png), 100u) << renderer << " " << png;
+  }
+  const Outcome off = run("snapshot --house " + house + " --out " + (dir / "off").string() + " --position 40,0,40");
+  EXPECT_EQ(off.status, 1);
+  EXPECT_NE(off.output.find("is off the navmesh"), std::string::npos) << off.output;
+  EXPECT_EQ(std::count(off.output.begin(), off.output.end(), '\n'), 1);
+  EXPECT_EQ(run("snapshot --house " + house + " --out " + (dir / "x").string() + " --resolution 0").status, 1);
+  EXPECT_EQ(run("snapshot --house " + house + " --out " + (dir / "x").string() + " --resolution 5000").status, 1);
+  const Outcome unknown = run("snapshot --house " + house + " --out " + (dir / "x").string() + " --renderer vulkan");
+  EXPECT_EQ(unknown.status, 1);
+  EXPECT_NE(unknown.output.find("unknown renderer 'vulkan'"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace unscene

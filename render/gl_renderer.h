@@ -1,0 +1,35 @@
+// The OpenGL back-end, rasterised on the CPU by Mesa's llvmpipe through OSMesa: no display
+// and no GPU needed. One OpenGL 3.3 core context per renderer (RAII), the scene in one
+// vertex buffer (flat-shaded vertices carry their material), the shading of
+// render/shading.h in the fragment shader. Colour and depth are read straight from the
+// OSMesa buffers; depth is linearised from the 24-bit z-buffer.
+#pragma once
+
+#include <memory>
+
+#include "render/renderer.h"
+
+namespace unscene {
+
+class GlRenderer : public Renderer {
+ public:
+  // Throws Error when OSMesa cannot create the context or a shader fails to compile.
+  GlRenderer(const Scene& scene, const CameraSettings& camera);
+  ~GlRenderer() override;
+  GlRenderer(const GlRenderer&) = delete;
+  GlRenderer& operator=(const GlRenderer&) = delete;
+
+  void render(const Pose& pose, Frame& frame) override;
+  const CameraSettings& camera() const override { return camera_; }
+  // Clear, no geometry, then the same readback: the benchmark's raw ceiling.
+  void empty_frame(Frame& frame);
+
+ private:
+  struct Context;
+  void read_back(Frame& frame);
+
+  CameraSettings camera_;
+  std::unique_ptr<Context> gl_;
+};
+
+}  // namespace unscene
