@@ -6,6 +6,7 @@
 #include <optional>
 #include <vector>
 
+#include "agent/belief_maps.h"
 #include "sim/observation.h"
 
 namespace unscene {
@@ -14,6 +15,7 @@ struct AgentDebug {
   std::optional<Vec3> predicted_point;  // the point-goal the agent is heading for, world frame
   std::optional<Vec3> waypoint;         // the next point of its plan
   std::vector<Vec3> plan;               // the path it intends to follow
+  std::optional<BeliefMaps> beliefs;    // a mapper's belief maps, when it has one
 };
 
 class Agent {

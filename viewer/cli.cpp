@@ -24,6 +24,7 @@ int run_cli(int argc, char** argv) {
   add_episodes_command(app);
   add_run_command(app, command_line);
   add_snapshot_command(app);
+  add_render_command(app);
   add_demo_command(app);
   add_bench_command(app);
   try {

@@ -1,56 +1,67 @@
 #include "viewer/demo_command.h"
 
-#include <chrono>
 #include <cstdio>
 #include <iostream>
 
-#include "render/plan_image.h"
+#include "sim/episode_generator.h"
 #include "sim/house_generator.h"
-#include "sim/house_stats.h"
 #include "sim/io.h"
-#include "sim/navmesh.h"
-#include "sim/scene.h"
-#include "sim/scene_glb.h"
+#include "viewer/run_driver.h"
 
 namespace unscene {
 namespace {
 
-// Until the agent stack and the video writer exist, the demo makes a few validation houses,
-// builds their scenes and navmeshes, and reports what it made.
-void run_demo(const std::string& out, int count) {
-  make_directories(out);
-  std::vector<HousePlan> plans;
-  std::printf("%-16s %5s %7s %6s %6s %9s %8s %8s\n", "house", "shape", "area_m2", "rooms", "doors",
-              "triangles", "polygons", "islands");
-  for (int i = 0; i < count; ++i) {
+// The embedded default job: a few validation houses, RoomNav episodes in them, the best
+// agent preset whose parts exist (the oracle shortest-path follower until the paper's model
+// is trained), with records, metrics, a summary and a video per episode.
+void run_demo(const std::string& out, int houses, int episodes, int threads) {
+  const std::filesystem::path root(out);
+  const std::filesystem::path house_dir = root / "houses";
+  make_directories(house_dir);
+  std::printf("generating %d validation houses in %s\n", houses, house_dir.c_str());
+  for (int i = 0; i < houses; ++i) {
     const HousePlan plan = generate_house(Split::val, 7, i);
-    const Scene scene = build_scene(plan);
-    const NavMesh navmesh = NavMesh::build(scene);
-    const std::filesystem::path base = std::filesystem::path(out) / plan.id;
-    save_house_plan(plan, base.string() + ".house.json");
-    write_glb(scene, base.string() + ".glb");
-    write_plan_image(plan, base.string() + ".png");
-    std::printf("%-16s %5s %7.1f %6zu %6zu %9zu %8d %8d\n", plan.id.c_str(), plan.shape.c_str(),
-                plan.floor_area(), plan.rooms.size(), plan.doors.size(),
-                scene.mesh.triangle_count(), navmesh.polygon_count(), navmesh.island_count());
-    plans.push_back(plan);
+    save_house_plan(plan, house_dir / (plan.id + ".house.json"));
   }
-  std::cout << "\n" << format_house_stats(compute_house_stats(plans));
-  std::cout << "\nWrote plans (.house.json), meshes (.glb) and top-down pictures (.png) to " << out
-            << "\n";
+  const HouseSet set(house_dir);
+  const std::filesystem::path episode_file = root / "val.json.gz";
+  save_episodes(generate_episodes(set, set.ids(), episodes, 1), episode_file);
+  std::printf("wrote %d episodes to %s\n", episodes, episode_file.c_str());
+
+  RunConfig config;
+  config.houses = house_dir;
+  config.episodes = episode_file;
+  config.out = root / "run-shortest-path";
+  config.agent.preset = "shortest-path";
+  config.threads = threads;
+  config.video = true;
+  config.renderer = "gl";
+  config.command = "unscene demo --out " + out;
+  std::fflush(stdout);  // before the progress bar on stderr
+  const RunSummary s = run_episodes(config);
+  std::printf("\nshortest-path (oracle): %d episodes  success %.3f  SPL %.3f\n", s.episodes, s.success, s.spl);
+  std::printf("\nsummary: %s\n", (config.out / "summary.md").c_str());
+  std::printf("videos:\n");
+  for (const auto& e : load_episodes(episode_file))
+    std::printf("  %s\n", (config.out / "episodes" / e.episode_id / "video.mp4").c_str());
+  std::printf("\nPlay a video with any player (ffplay, mpv, VLC) or copy it off this machine; "
+              "re-draw one at 2x with\n  build/bin/unscene render %s --episode 0 --scale 2 --frames --out /tmp/frames\n",
+              config.out.c_str());
 }
 
 }  // namespace
 
 void add_demo_command(CLI::App& app) {
   auto out = std::make_shared<std::string>("demo-out");
-  auto count = std::make_shared<int>(6);
-  CLI::App* cmd = app.add_subcommand("demo", "Run the embedded default job");
+  auto houses = std::make_shared<int>(4);
+  auto episodes = std::make_shared<int>(8);
+  auto threads = std::make_shared<int>(2);
+  CLI::App* cmd = app.add_subcommand("demo", "Run the embedded default job: houses, episodes, the agent, videos");
   cmd->add_option("--out", *out, "output directory")->capture_default_str();
-  cmd->add_option("--houses", *count, "number of houses")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 1000));
-  cmd->callback([out, count] { run_demo(*out, *count); });
+  cmd->add_option("--houses", *houses, "number of houses")->capture_default_str()->check(CLI::Range(1, 1000));
+  cmd->add_option("--episodes", *episodes, "number of episodes")->capture_default_str()->check(CLI::Range(1, 100000));
+  cmd->add_option("--threads", *threads, "episodes in parallel")->capture_default_str()->check(CLI::Range(1, 256));
+  cmd->callback([=] { run_demo(*out, *houses, *episodes, *threads); });
 }
 
 }  // namespace unscene

@@ -17,6 +17,8 @@
 #include "sim/io.h"
 #include "sim/random.h"
 #include "viewer/progress.h"
+#include "viewer/record.h"
+#include "viewer/render_episode.h"
 
 namespace unscene {
 namespace {
@@ -30,28 +32,7 @@ double round4(double v) {
   return r == 0 ? 0.0 : r;
 }
 
-json number_or_null(double v) { return std::isfinite(v) ? json(round4(v)) : json(nullptr); }
 
-json vec3_json(const Vec3& v) { return json::array({round4(v.x()), round4(v.y()), round4(v.z())}); }
-
-std::string steps_jsonl(const Env& env) {
-  const GroundTruth& truth = env.ground_truth();
-  std::string out;
-  for (const TrajectoryStep& s : env.trajectory()) {
-    const auto room = env.house().scene.room_at(s.pose.position);
-    json line = {{"t", s.t},
-                 {"position", vec3_json(s.pose.position)},
-                 {"yaw", round4(s.pose.yaw)},
-                 {"action", s.action ? json(std::string(name_of(*s.action))) : json(nullptr)},
-                 {"collided", s.collided},
-                 {"geodesic_distance", number_or_null(truth.distance_to_target(s.pose.position))},
-                 {"room_type", room ? json(std::string(name_of(env.house().plan().rooms[*room].type))) : json(nullptr)}};
-    out += line.dump() + "\n";
-  }
-  return out;
-}
-
-// A stable per-episode seed: the same for an episode whatever thread runs it.
 uint64_t episode_seed(uint64_t run_seed, const std::string& episode_id) {
   uint64_t h = mix64(run_seed);
   for (char c : episode_id) h = mix64(h ^ static_cast<unsigned char>(c));
@@ -129,30 +110,13 @@ std::string summary_markdown(const RunSummary& s, const RunConfig& c) {
   return md.str();
 }
 
-EpisodeMetrics metrics_from_json(const json& j) {
-  EpisodeMetrics m;
-  m.success = j.at("success").get<bool>();
-  m.spl = j.at("spl").get<double>();
-  m.path_length = j.at("path_length").get<double>();
-  m.geodesic_distance = j.at("geodesic_distance").get<double>();
-  m.final_distance = j.at("final_distance").is_null() ? kUnreachable : j.at("final_distance").get<double>();
-  m.steps = j.at("steps").get<int>();
-  m.collisions = j.at("collisions").get<int>();
-  m.called_stop = j.at("called_stop").get<bool>();
-  if (!j.at("stopped_in").is_null()) m.stopped_in = parse_room_type(j.at("stopped_in").get<std::string>());
-  const std::string outcome = j.at("outcome").get<std::string>();
-  for (int o = 0; o < kNumOutcomes; ++o)
-    if (name_of(static_cast<Outcome>(o)) == outcome) m.outcome = static_cast<Outcome>(o);
-  return m;
-}
-
 // A finished episode's metrics from a previous run, if its completion mark is intact.
 std::optional<std::string> finished_line(const fs::path& dir) {
   std::error_code ec;
   if (!fs::exists(dir / "metrics.json", ec)) return std::nullopt;
   try {
     const std::string text = read_file(dir / "metrics.json");
-    metrics_from_json(json::parse(text));
+    metrics_from_json_line(text);
     return text.substr(0, text.find('\n'));
   } catch (const std::exception&) {
     return std::nullopt;
@@ -160,24 +124,6 @@ std::optional<std::string> finished_line(const fs::path& dir) {
 }
 
 }  // namespace
-
-std::string metrics_line(const std::string& episode_id, const std::string& scene_id, RoomType target,
-                         const EpisodeMetrics& m) {
-  json j = {{"episode_id", episode_id},
-            {"scene_id", scene_id},
-            {"target_room_type", std::string(name_of(target))},
-            {"success", m.success},
-            {"spl", round4(m.spl)},
-            {"path_length", round4(m.path_length)},
-            {"geodesic_distance", round4(m.geodesic_distance)},
-            {"final_distance", number_or_null(m.final_distance)},
-            {"steps", m.steps},
-            {"collisions", m.collisions},
-            {"called_stop", m.called_stop},
-            {"stopped_in", m.stopped_in ? json(std::string(name_of(*m.stopped_in))) : json(nullptr)},
-            {"outcome", std::string(name_of(m.outcome))}};
-  return j.dump();
-}
 
 RunSummary run_episodes(const RunConfig& c) {
   check_agent_options(c.agent);
@@ -247,11 +193,33 @@ RunSummary run_episodes(const RunConfig& c) {
         Observation obs = env.reset(e);
         auto agent = make_agent(c.agent, env.ground_truth(), episode_seed(c.seed, e.episode_id));
         agent->reset(obs);
-        while (!env.done()) obs = env.step(agent->act(obs));
+        EpisodeRecord record;
+        record.episode = e;
+        record.renderer = c.renderer == "none" ? "gl" : c.renderer;
+        bool has_beliefs = false;
+        auto note = [&](const AgentDebug& debug) {
+          const TrajectoryStep& last = env.trajectory().back();
+          StepRecord step{last.t, last.pose, last.action, last.collided,
+                          env.ground_truth().distance_to_target(last.pose.position), std::nullopt,
+                          debug.predicted_point, debug.waypoint};
+          if (const auto room = house.scene.room_at(last.pose.position)) step.room_type = house.plan().rooms[*room].type;
+          record.steps.push_back(step);
+          record.beliefs.push_back(debug.beliefs);
+          has_beliefs |= debug.beliefs.has_value();
+        };
+        while (!env.done()) {
+          const Action action = agent->act(obs);
+          const AgentDebug debug = agent->debug();  // what the agent believed when it acted
+          if (record.steps.empty()) note(debug);
+          obs = env.step(action);
+          note(debug);
+        }
+        if (!has_beliefs) record.beliefs.clear();
+        record.metrics = env.metrics();
         const fs::path dir = c.out / "episodes" / e.episode_id;
-        make_directories(dir);
-        write_file_atomic(dir / "steps.jsonl", steps_jsonl(env));
-        lines[i] = metrics_line(e.episode_id, e.scene_id, e.target, env.metrics());
+        lines[i] = metrics_to_json_line(e.episode_id, e.scene_id, e.target, record.metrics);
+        save_record(record, dir, lines[i]);
+        if (c.video) render_episode(c.out, e.episode_id, c.video_options, house);
         write_file_atomic(dir / "metrics.json", lines[i] + "\n");
         progress.advance();
       }
@@ -271,7 +239,7 @@ RunSummary run_episodes(const RunConfig& c) {
   std::vector<EpisodeMetrics> metrics;
   for (const std::string& line : lines) {
     jsonl += line + "\n";
-    metrics.push_back(metrics_from_json(json::parse(line)));
+    metrics.push_back(metrics_from_json_line(line));
   }
   write_file_atomic(c.out / "metrics.jsonl", jsonl);
   const RunSummary summary = summarise(episodes, metrics);
@@ -286,6 +254,19 @@ RunSummary run_episodes(const RunConfig& c) {
                    {"episodes_per_second", (episodes.size() - resumed) / std::max(wall, 1e-9)}};
   write_file_atomic(c.out / "run.json", run.dump(2) + "\n");
   return summary;
+}
+
+}  // namespace unscene
+
+namespace unscene {
+
+std::string run_houses_dir(const std::filesystem::path& run_dir) {
+  const std::filesystem::path path = run_dir / "run.json";
+  try {
+    return nlohmann::json::parse(read_file(path)).at("config").at("houses").get<std::string>();
+  } catch (const nlohmann::json::exception&) {
+    throw Error(path.string() + ": no config.houses");
+  }
 }
 
 }  // namespace unscene

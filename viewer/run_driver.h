@@ -15,6 +15,7 @@
 
 #include "agent/presets.h"
 #include "sim/metrics.h"
+#include "viewer/render_episode.h"
 
 namespace unscene {
 
@@ -30,6 +31,8 @@ struct RunConfig {
   uint64_t seed = 0;
   bool resume = false;
   bool progress = true;
+  bool video = false;  // episodes/<id>/video.mp4, drawn from the record
+  VideoOptions video_options;
   std::string command;  // as typed, for run.json
 };
 
@@ -51,8 +54,8 @@ struct RunSummary {
 
 RunSummary run_episodes(const RunConfig& config);
 
-// One episode's metrics line, exactly as metrics.jsonl holds it.
-std::string metrics_line(const std::string& episode_id, const std::string& scene_id, RoomType target,
-                         const EpisodeMetrics& m);
+// The houses directory a run used, from its run.json; throws Error naming the file.
+std::string run_houses_dir(const std::filesystem::path& run_dir);
+
 
 }  // namespace unscene

@@ -6,6 +6,8 @@
 #include "sim/episode_generator.h"
 #include "sim/error.h"
 #include "sim/house.h"
+#include "viewer/record.h"
+#include "viewer/render_episode.h"
 #include "viewer/run_driver.h"
 
 namespace unscene {
@@ -73,11 +75,17 @@ void add_run_command(CLI::App& app, const std::string& command_line) {
   cmd->add_flag("--resume", c->resume, "skip episodes a previous run of this directory completed");
   cmd->add_option("--renderer", c->renderer, "sensors: none, gl (OSMesa) or embree")->capture_default_str();
   cmd->add_option("--resolution", c->resolution, "sensor width and height in pixels")->capture_default_str();
+  cmd->add_flag("--video", c->video, "write episodes/<id>/video.mp4, drawn from the record");
+  cmd->add_flag("--frames", c->video_options.frames, "with --video, also the frames as PNGs");
+  cmd->add_option("--fps", c->video_options.fps, "video frames per second")->capture_default_str();
+  cmd->add_option("--crf", c->video_options.crf, "x264 constant rate factor (quality; lower is better)")->capture_default_str();
+  cmd->add_option("--preset", c->video_options.preset, "x264 preset")->capture_default_str();
   cmd->callback([c, houses, episodes, out, command_line] {
     c->houses = *houses;
     c->episodes = *episodes;
     c->out = *out;
     c->command = command_line;
+    if (c->video_options.frames && !c->video) throw UsageError("--frames needs --video");
     const RunSummary s = run_episodes(*c);
     std::printf("%s: %d episodes  success %.3f  SPL %.3f\n", c->agent.preset.c_str(), s.episodes, s.success, s.spl);
     for (int t = 0; t < kNumTargetTypes; ++t)
@@ -88,7 +96,46 @@ void add_run_command(CLI::App& app, const std::string& command_line) {
     std::printf("  outcomes:");
     for (int o = 0; o < kNumOutcomes; ++o)
       if (s.outcomes[o] > 0) std::printf(" %s %d", std::string(name_of(static_cast<Outcome>(o))).c_str(), s.outcomes[o]);
-    std::printf("\nwrote %s (summary.md, metrics.jsonl, episodes/)\n", c->out.string().c_str());
+    std::printf("\nwrote %s (summary.md, metrics.jsonl, episodes/%s)\n", c->out.string().c_str(),
+                c->video ? "<id>/video.mp4" : "");
+  });
+}
+
+}  // namespace unscene
+
+namespace unscene {
+namespace {
+
+struct RenderOptions {
+  std::string run_dir;
+  std::string episode;
+  std::string houses;
+  std::string out;
+  VideoOptions video;
+};
+
+}  // namespace
+
+void add_render_command(CLI::App& app) {
+  auto o = std::make_shared<RenderOptions>();
+  CLI::App* cmd = app.add_subcommand("render", "Re-render an episode's video or frames from its record");
+  cmd->add_option("run_dir", o->run_dir, "run directory")->required();
+  cmd->add_option("--episode", o->episode, "episode id")->required();
+  cmd->add_option("--out", o->out, "output directory (video.mp4, frame_NNNN.png)")->required();
+  cmd->add_option("--houses", o->houses, "house plans (default: the run's, from run.json)");
+  cmd->add_option("--scale", o->video.scale, "draw every panel at this multiple of its size")->capture_default_str();
+  cmd->add_option("--fps", o->video.fps, "video frames per second")->capture_default_str();
+  cmd->add_option("--crf", o->video.crf, "x264 constant rate factor")->capture_default_str();
+  cmd->add_option("--preset", o->video.preset, "x264 preset")->capture_default_str();
+  cmd->add_flag("--frames", o->video.frames, "also write the frames as PNGs");
+  cmd->callback([o] {
+    const std::filesystem::path run(o->run_dir);
+    std::string houses = o->houses;
+    if (houses.empty()) houses = run_houses_dir(run);
+    const EpisodeRecord record = load_record(run / "episodes" / o->episode);
+    const HouseSet set(houses);
+    const int frames = render_episode(run, o->episode, o->video, set.get(record.episode.scene_id), o->out);
+    std::printf("wrote %d frames to %s/video.mp4%s\n", frames, o->out.c_str(), o->video.frames ? " and frame_NNNN.png" : "");
   });
 }
 

@@ -1,0 +1,196 @@
+// Records, the composer and the video writer.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "sim/episode_generator.h"
+#include "sim/error.h"
+#include "sim/io.h"
+#include "tests/sim/fixtures.h"
+#include "viewer/composer.h"
+#include "viewer/rasterizer.h"
+#include "viewer/record.h"
+#include "viewer/render_episode.h"
+#include "viewer/run_driver.h"
+#include "viewer/video_writer.h"
+
+namespace unscene {
+namespace {
+
+namespace fs = std::filesystem;
+
+// One oracle episode in the golden house, run once per test process with --video --frames.
+class VideoTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = new fs::path(testing::scratch_dir("video"));
+    const fs::path houses = *root_ / "houses";
+    make_directories(houses);
+    fs::copy_file(std::string(UNSCENE_TEST_DATA) + "/golden_house.house.json", houses / "golden_house.house.json");
+    houses_ = new HouseSet(houses);
+    save_episodes(generate_episodes(*houses_, houses_->ids(), 2, 3), *root_ / "episodes.json.gz");
+    RunConfig c;
+    c.houses = houses;
+    c.episodes = *root_ / "episodes.json.gz";
+    c.out = *root_ / "run";
+    c.agent.preset = "shortest-path";
+    c.video = true;
+    c.video_options.frames = true;
+    c.progress = false;
+    run_episodes(c);
+  }
+  static void TearDownTestSuite() {
+    delete houses_;
+    delete root_;
+  }
+  static fs::path episode_dir() { return *root_ / "run" / "episodes" / "0"; }
+  static fs::path* root_;
+  static HouseSet* houses_;
+};
+fs::path* VideoTest::root_ = nullptr;
+HouseSet* VideoTest::houses_ = nullptr;
+
+TEST_F(VideoTest, Mp4IsH264Yuv420pWithOneFramePerStepPlusTheFinalFrame) {
+  const EpisodeRecord record = load_record(episode_dir());
+  const VideoInfo info = probe_video(episode_dir() / "video.mp4");
+  EXPECT_EQ(info.codec, "h264");
+  EXPECT_EQ(info.pixel_format, "yuv420p");
+  Composer composer(houses_->get(record.episode.scene_id), record);
+  EXPECT_EQ(info.width, composer.width());
+  EXPECT_EQ(info.height, composer.height());
+  EXPECT_EQ(info.width % 2, 0);
+  EXPECT_EQ(info.height % 2, 0);
+  EXPECT_EQ(info.frames, static_cast<int>(record.steps.size()) + 1);
+}
+
+TEST_F(VideoTest, ATruncatedCopyStillDecodesUpToItsLastFragment) {
+  const std::string bytes = read_file(episode_dir() / "video.mp4");
+  const fs::path cut = *root_ / "cut.mp4";
+  write_file_atomic(cut, bytes.substr(0, bytes.size() * 6 / 10));
+  const VideoInfo whole = probe_video(episode_dir() / "video.mp4");
+  const VideoInfo part = probe_video(cut);
+  EXPECT_EQ(part.codec, "h264");
+  EXPECT_GE(part.frames, 10);  // at least one whole one-second fragment
+  EXPECT_LT(part.frames, whole.frames);
+}
+
+TEST_F(VideoTest, AFrameRenderedAgainFromTheRecordEqualsTheFrameOfTheRun) {
+  const EpisodeRecord record = load_record(episode_dir());
+  VideoOptions options;
+  options.frames = true;
+  const fs::path again = *root_ / "again";
+  const int frames = render_episode(*root_ / "run", "0", options, houses_->get(record.episode.scene_id), again);
+  EXPECT_EQ(frames, static_cast<int>(record.steps.size()) + 1);
+  for (const char* name : {"frame_0000.png", "frame_0005.png"})
+    EXPECT_EQ(read_file(again / name), read_file(episode_dir() / name)) << name;
+}
+
+TEST_F(VideoTest, GoldenComposedFrame) {
+  const EpisodeRecord record = load_record(episode_dir());
+  Composer composer(houses_->get(record.episode.scene_id), record);
+  Rasterizer rasterizer;
+  const Image frame = rasterizer.draw(composer.describe(5));
+  const std::string golden = std::string(UNSCENE_TEST_DATA) + "/golden/frame.png";
+  if (std::getenv("UNSCENE_UPDATE_GOLDEN")) {
+    write_png(frame, golden);
+    return;
+  }
+  const cv::Mat expected = cv::imread(golden, cv::IMREAD_COLOR);
+  ASSERT_EQ(expected.cols, frame.width);
+  ASSERT_EQ(expected.rows, frame.height);
+  double total = 0;
+  for (int y = 0; y < frame.height; ++y)
+    for (int x = 0; x < frame.width; ++x)
+      for (int c = 0; c < 3; ++c)
+        total += std::abs(int(frame.rgb[3 * (y * frame.width + x) + c]) - int(expected.at<cv::Vec3b>(y, x)[2 - c]));
+  EXPECT_LT(total / (3.0 * frame.width * frame.height), 1.5);
+}
+
+TEST_F(VideoTest, DescriptionPlacesMarkersAndMarksCollisions) {
+  EpisodeRecord record = load_record(episode_dir());
+  record.steps[3].collided = true;
+  Composer composer(houses_->get(record.episode.scene_id), record);
+  const FrameDescription f = composer.describe(3);
+  const Marker* goal = f.marker("goal");
+  const Marker* agent = f.marker("agent");
+  const Marker* start = f.marker("start");
+  ASSERT_TRUE(goal && agent && start);
+  // The map panel spans x in [316, 716): all three markers lie on it.
+  for (const Marker* m : {goal, agent, start}) {
+    EXPECT_GT(m->at.x(), 316);
+    EXPECT_LT(m->at.x(), 716);
+  }
+  EXPECT_EQ(goal->color.r, 200);
+  ASSERT_TRUE(f.marker("predicted"));
+  EXPECT_EQ(f.marker("predicted")->color.g, 200);
+  auto has_red_border = [](const FrameDescription& d) {
+    return std::any_of(d.rectangles.begin(), d.rectangles.end(),
+                       [&](const RectangleShape& r) { return r.color.r == 220 && r.alpha < 1 && r.box.width == d.width; });
+  };
+  EXPECT_TRUE(has_red_border(f));
+  EXPECT_FALSE(has_red_border(composer.describe(2)));
+  // The final frame carries the metrics.
+  const FrameDescription last = composer.describe(composer.frame_count() - 1);
+  EXPECT_TRUE(std::any_of(last.labels.begin(), last.labels.end(), [](const Label& l) { return l.text == "SUCCESS"; }));
+  // Scale 2 doubles the canvas and keeps it even.
+  Composer big(houses_->get(record.episode.scene_id), record, ComposerSettings{2, 1});
+  EXPECT_EQ(big.width(), 2 * composer.width());
+  EXPECT_EQ(big.height() % 2, 0);
+}
+
+TEST(VideoWriter, FailuresLeaveNothingUnderTheFinalName) {
+  Image frame;
+  frame.width = 64, frame.height = 48;
+  frame.rgb.assign(64 * 48 * 3, 128);
+  EXPECT_THROW(VideoWriter("/proc/no-such-dir/video.mp4", 64, 48), Error);
+  EXPECT_THROW(VideoWriter(fs::path(testing::scratch_dir("odd")) / "v.mp4", 63, 48), Error);
+  const fs::path dir = testing::scratch_dir("abandoned");
+  {
+    VideoWriter writer(dir / "video.mp4", 64, 48);
+    writer.write(frame);
+    Image wrong = frame;
+    wrong.width = 32;
+    EXPECT_THROW(writer.write(wrong), Error);
+  }  // abandoned without close()
+  EXPECT_TRUE(fs::is_empty(dir));
+  {
+    VideoWriter writer(dir / "video.mp4", 64, 48);
+    for (int i = 0; i < 25; ++i) writer.write(frame);
+    writer.close();
+  }
+  EXPECT_EQ(probe_video(dir / "video.mp4").frames, 25);
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) files += entry.is_regular_file();
+  EXPECT_EQ(files, 1);
+}
+
+TEST(Beliefs, QuantisedCompressedAndSmallEnough) {
+  std::vector<std::optional<BeliefMaps>> steps;
+  Rng rng(1);
+  for (int t = 0; t < 500; ++t) {
+    BeliefMaps b(64);
+    for (int type = 0; type < kNumTargetTypes; ++type)
+      for (int row = 0; row < 64; ++row)
+        for (int col = 0; col < 64; ++col) {
+          // Smooth blobs, as a decoder of transposed convolutions makes, plus noise.
+          const double d = std::hypot(row - 20 - type * 5 - t % 7, col - 30);
+          const float inside = static_cast<float>(std::exp(-d * d / 200.0));
+          const float target = static_cast<float>(std::clamp(0.5 * std::exp(-d * d / 60.0) + 0.02 * rng.uniform(), 0.0, 1.0));
+          b.at(type, 2, row, col) = target;
+          b.at(type, 1, row, col) = std::max(0.0f, inside - target);
+          b.at(type, 0, row, col) = 1 - b.at(type, 1, row, col) - b.at(type, 2, row, col);
+        }
+    steps.push_back(std::move(b));
+  }
+  steps[3].reset();  // a step without maps
+  const std::string bytes = encode_beliefs(steps);
+  EXPECT_LT(bytes.size(), 5u * 1024 * 1024) << bytes.size();
+  const auto back = decode_beliefs(bytes, "beliefs.bin");
+  ASSERT_EQ(back.size(), steps.size());
+  EXPECT_FALSE(back[3].has_value());
+  for (int klass = 0; klass < 3; ++klass) EXPECT_NEAR(back[10]->at(2, klass, 25, 30), steps[10]->at(2, klass, 25, 30), 2.01 / 63);
+  EXPECT_THROW(decode_beliefs(bytes.substr(0, bytes.size() / 2), "beliefs.bin"), Error);
+}
+
+}  // namespace
+}  // namespace unscene

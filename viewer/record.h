@@ -1,0 +1,56 @@
+// Episode records: everything a picture of an episode needs, written by `unscene run` and
+// read back by the composer, so every frame can be drawn again without the agent
+// (docs/formats.md). In episodes/<id>/:
+//   episode.json   the episode, the renderer the run used, the final metrics
+//   steps.jsonl    one line per step: pose, action, collision, distance, the agent's debug
+//   beliefs.bin    (when the agent has a mapper) quantised, compressed belief maps per step
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "agent/agent.h"
+#include "sim/episode.h"
+#include "sim/metrics.h"
+
+namespace unscene {
+
+struct StepRecord {
+  int t = 0;
+  Pose pose;
+  std::optional<Action> action;  // none at t = 0
+  bool collided = false;
+  double geodesic_distance = 0;  // to the target region
+  std::optional<RoomType> room_type;
+  std::optional<Vec3> predicted_point;
+  std::optional<Vec3> waypoint;
+};
+
+struct EpisodeRecord {
+  Episode episode;
+  std::string renderer = "gl";  // the back-end pictures are drawn with
+  std::vector<StepRecord> steps;
+  std::vector<std::optional<BeliefMaps>> beliefs;  // per step, or empty
+  EpisodeMetrics metrics;
+};
+
+std::string steps_to_jsonl(const std::vector<StepRecord>& steps);
+
+// One episode's metrics as one JSON line (metrics.jsonl), and back.
+std::string metrics_to_json_line(const std::string& episode_id, const std::string& scene_id, RoomType target,
+                                 const EpisodeMetrics& m);
+EpisodeMetrics metrics_from_json_line(const std::string& line);
+
+// Belief maps of a whole episode: a small header, then per step, per type, the planes
+// P(inside the house) and P(type r) quantised to 1/63 and deflated (docs/formats.md).
+std::string encode_beliefs(const std::vector<std::optional<BeliefMaps>>& beliefs);
+std::vector<std::optional<BeliefMaps>> decode_beliefs(const std::string& bytes, const std::string& source);
+
+// Writes the three files atomically; episode.json last.
+void save_record(const EpisodeRecord& record, const std::filesystem::path& dir, const std::string& metrics_line);
+// Throws Error naming the file and the problem.
+EpisodeRecord load_record(const std::filesystem::path& dir);
+
+}  // namespace unscene

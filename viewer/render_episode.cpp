@@ -1,0 +1,39 @@
+#include "viewer/render_episode.h"
+
+#include <cstdio>
+
+#include "render/map_image.h"
+#include "sim/error.h"
+#include "sim/io.h"
+#include "viewer/composer.h"
+#include "viewer/rasterizer.h"
+#include "viewer/record.h"
+#include "viewer/video_writer.h"
+
+namespace unscene {
+
+int render_episode(const std::filesystem::path& run_dir, const std::string& episode_id, const VideoOptions& o,
+                   const House& house, const std::filesystem::path& out_dir) {
+  const std::filesystem::path dir = run_dir / "episodes" / episode_id;
+  const std::filesystem::path out = out_dir.empty() ? dir : out_dir;
+  if (o.scale < 1 || o.scale > 8) throw UsageError("--scale must lie in [1, 8]");
+  if (o.fps < 1 || o.fps > 120) throw UsageError("--fps must lie in [1, 120]");
+  const EpisodeRecord record = load_record(dir);
+  make_directories(out);
+  Composer composer(house, record, ComposerSettings{o.scale, 1});
+  Rasterizer rasterizer;
+  VideoWriter video(out / "video.mp4", composer.width(), composer.height(), VideoSettings{o.fps, o.crf, o.preset, o.threads});
+  for (int i = 0; i < composer.frame_count(); ++i) {
+    const Image frame = rasterizer.draw(composer.describe(i));
+    video.write(frame);
+    if (o.frames) {
+      char name[32];
+      std::snprintf(name, sizeof name, "frame_%04d.png", i);
+      write_png(frame, out / name);
+    }
+  }
+  video.close();
+  return composer.frame_count();
+}
+
+}  // namespace unscene

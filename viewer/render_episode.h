@@ -1,0 +1,27 @@
+// Drawing an episode from its record: the video (and optionally the PNG frames) of
+// `unscene run --video` and `unscene render`. Both go through here, so a re-rendered frame is
+// the frame of the run.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "sim/house.h"
+
+namespace unscene {
+
+struct VideoOptions {
+  int scale = 1;
+  int fps = 10;
+  int crf = 23;
+  std::string preset = "veryfast";
+  bool frames = false;  // also frame_NNNN.png
+  int threads = 1;      // encoder threads
+};
+
+// Draws run_dir/episodes/<id>/ into out_dir: video.mp4 and, with frames, frame_NNNN.png.
+// Returns the number of frames.
+int render_episode(const std::filesystem::path& run_dir, const std::string& episode_id, const VideoOptions& options,
+                   const House& house, const std::filesystem::path& out_dir = {});
+
+}  // namespace unscene

@@ -1,0 +1,57 @@
+// H.264 video through libav and libx264: yuv420p, fragmented MP4 (a fragment per keyframe,
+// a keyframe every second), so a file cut short still plays up to its last fragment. The
+// file is written under a temporary name and renamed on close(); on error nothing is left
+// under the final name. Every libav object is owned by an RAII wrapper; libav errors are
+// reported with their text.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "render/map_image.h"
+
+namespace unscene {
+
+struct VideoSettings {
+  int fps = 10;
+  int crf = 23;
+  std::string preset = "veryfast";
+  int threads = 1;
+};
+
+class VideoWriter {
+ public:
+  // Width and height must be even. Throws Error naming the path on failure.
+  VideoWriter(const std::filesystem::path& path, int width, int height, const VideoSettings& settings = {});
+  ~VideoWriter();
+  VideoWriter(const VideoWriter&) = delete;
+  VideoWriter& operator=(const VideoWriter&) = delete;
+
+  void write(const Image& frame);
+  // Drains the encoder, writes the trailer and moves the file into place.
+  void close();
+  int frames() const { return frames_; }
+
+ private:
+  struct State;
+  // Hands every packet the encoder has ready to the muxer.
+  void drain();
+  std::unique_ptr<State> state_;
+  std::filesystem::path path_;
+  std::filesystem::path temporary_;
+  int frames_ = 0;
+  bool closed_ = false;
+};
+
+// What a decoder sees in a video file (for tests and checks).
+struct VideoInfo {
+  std::string codec;
+  std::string pixel_format;
+  int width = 0;
+  int height = 0;
+  int frames = 0;  // decoded frames
+};
+VideoInfo probe_video(const std::filesystem::path& path);
+
+}  // namespace unscene
