@@ -12,6 +12,10 @@
 #include "sim/episode_generator.h"
 #include "sim/house_generator.h"
 #include "sim/io.h"
+#include "viewer/composer.h"
+#include "viewer/rasterizer.h"
+#include "viewer/run_driver.h"
+#include "viewer/video_writer.h"
 #include "sim/house_stats.h"
 #include "sim/navmesh.h"
 #include "sim/scene.h"
@@ -179,6 +183,70 @@ BENCHMARK(BM_RenderRGBD)
     ->Args({1, 128})
     ->Args({1, 256})
     ->Unit(benchmark::kMillisecond);
+
+// The whole loop behind `unscene run --video` at the default canvas, one oracle episode per
+// iteration: sim and agent, then each frame composed (describe, re-render the RGB view,
+// rasterise) while libx264 encodes the previous ones on the second core. Counters: wall-clock
+// frames per second end to end; each stage's cost per frame and share of the work; and, in
+// the same run, libx264 alone re-encoding the same frames.
+void BM_VideoLoop(benchmark::State& state) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "unscene-bench-video";
+  make_directories(dir);
+  const HousePlan plan = generate_house(Split::val, 7, 1);
+  save_house_plan(plan, dir / (plan.id + ".house.json"));
+  const HouseSet houses(dir);
+  const House& house = houses.get(plan.id);
+  const auto episodes = generate_episodes(houses, {plan.id}, 8, 2);
+  double sim = 0, compose = 0, wall = 0, x264 = 0;
+  long frames = 0;
+  size_t k = 0;
+  Rasterizer rasterizer;
+  auto seconds = [](std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+  };
+  for (auto _ : state) {
+    const Episode& e = episodes[k++ % episodes.size()];
+    const auto start = std::chrono::steady_clock::now();
+    const EpisodeRecord record = run_episode(house, e, {"shortest-path", "oracle"}, 0);
+    sim += seconds(start);
+    std::vector<Image> images;
+    {
+      Composer composer(house, record);
+      VideoWriter video(dir / "loop.mp4", composer.width(), composer.height());
+      for (int i = 0; i < composer.frame_count(); ++i) {
+        const auto t = std::chrono::steady_clock::now();
+        images.push_back(rasterizer.draw(composer.describe(i)));
+        compose += seconds(t);
+        video.write(images.back());
+      }
+      video.close();
+    }
+    wall += seconds(start);
+    frames += static_cast<long>(images.size());
+    state.PauseTiming();
+    const auto t = std::chrono::steady_clock::now();
+    {
+      VideoSettings alone;
+      alone.background = false;
+      VideoWriter video(dir / "alone.mp4", images[0].width, images[0].height, alone);
+      for (const Image& image : images) video.write(image);
+      video.close();
+    }
+    x264 += seconds(t);
+    state.ResumeTiming();
+  }
+  const double work = sim + compose + x264;
+  state.counters["fps"] = frames / wall;
+  state.counters["sim_ms"] = 1000 * sim / frames;
+  state.counters["compose_ms"] = 1000 * compose / frames;
+  state.counters["encode_ms"] = 1000 * x264 / frames;
+  state.counters["sim_share"] = sim / work;
+  state.counters["compose_share"] = compose / work;
+  state.counters["encode_share"] = x264 / work;
+  state.counters["x264_alone_fps"] = frames / x264;
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_VideoLoop)->Unit(benchmark::kMillisecond)->Iterations(8);
 
 }  // namespace
 

@@ -90,7 +90,8 @@ Composer::Composer(const House& house, const EpisodeRecord& record, const Compos
                                  L.map.y + (L.map.height - g.rows * L.map_scale) / 2);
 
   CameraSettings camera;
-  camera.width = camera.height = L.rgb.width;
+  // The sensor's own resolution (Habitat's 256), scaled smoothly into the panel.
+  camera.width = camera.height = 256 * s;
   camera.threads = settings.render_threads;
   renderer_ = make_renderer(record.renderer, house.scene, camera);
 }
@@ -125,7 +126,7 @@ FrameDescription Composer::describe(int frame_index) {
 
   // Row 1: the RGB view, re-rendered from the recorded pose.
   renderer_->render(step.pose, frame_);
-  f.images.push_back({"rgb", rgb_image(frame_), L.rgb, false});
+  f.images.push_back({"rgb", rgb_image(frame_), L.rgb, true});
 
   // The allocentric map with fog of war: unseen cells at half brightness.
   Image fogged = base_map_;

@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
+#include <tuple>
 
 #include "sim/error.h"
 
@@ -19,9 +21,35 @@ cv::Point point(const Eigen::Vector2d& p) { return cv::Point(static_cast<int>(st
 
 }  // namespace
 
+// Freetype is the slowest part of a frame, and most labels repeat from frame to frame, so
+// each (text, size, weight) is drawn once into a coverage mask and blended from then on.
 struct Rasterizer::Fonts {
   cv::Ptr<cv::freetype::FreeType2> regular = cv::freetype::createFreeType2();
   cv::Ptr<cv::freetype::FreeType2> bold = cv::freetype::createFreeType2();
+  struct Glyphs {
+    cv::Mat coverage;  // 8-bit, 255 inside the text
+    cv::Point origin;  // where the label's anchor falls in the mask
+  };
+  std::map<std::tuple<std::string, int, bool>, Glyphs> cache;
+  static constexpr size_t kMaxCached = 4096;
+
+  const Glyphs& glyphs(const std::string& text, int height, bool is_bold) {
+    const auto key = std::make_tuple(text, height, is_bold);
+    auto it = cache.find(key);
+    if (it != cache.end()) return it->second;
+    if (cache.size() >= kMaxCached) cache.clear();
+    auto& font = is_bold ? bold : regular;
+    int baseline = 0;
+    const cv::Size size = font->getTextSize(text, height, -1, &baseline);
+    const int pad = height;
+    cv::Mat canvas = cv::Mat::zeros(3 * height + baseline + 2 * pad, size.width + 2 * pad, CV_8UC3);
+    const cv::Point origin(pad, pad + height);
+    font->putText(canvas, text, origin, height, cv::Scalar(255, 255, 255), -1, cv::LINE_AA, false);
+    Glyphs g;
+    cv::extractChannel(canvas, g.coverage, 0);
+    g.origin = origin;
+    return cache.emplace(key, std::move(g)).first->second;
+  }
 };
 
 Rasterizer::Rasterizer() : fonts_(new Fonts) {
@@ -102,9 +130,21 @@ Image Rasterizer::draw(const FrameDescription& f) {
     }
   }
   for (const Label& l : f.labels) {
-    auto& font = l.bold ? fonts_->bold : fonts_->regular;
     const int height = std::max(6, static_cast<int>(std::lround(l.height)));
-    font->putText(canvas, l.text, point(l.at), height, scalar(l.color), -1, cv::LINE_AA, false);
+    const Fonts::Glyphs& g = fonts_->glyphs(l.text, height, l.bold);
+    const cv::Point at = point(l.at) - g.origin;
+    for (int y = std::max(0, -at.y); y < g.coverage.rows && at.y + y < canvas.rows; ++y) {
+      const uint8_t* cover = g.coverage.ptr<uint8_t>(y);
+      uint8_t* row = canvas.ptr<uint8_t>(at.y + y);
+      for (int x = std::max(0, -at.x); x < g.coverage.cols && at.x + x < canvas.cols; ++x) {
+        const int a = cover[x];
+        if (a == 0) continue;
+        uint8_t* p = row + 3 * (at.x + x);
+        p[0] = static_cast<uint8_t>((p[0] * (255 - a) + l.color.r * a) / 255);
+        p[1] = static_cast<uint8_t>((p[1] * (255 - a) + l.color.g * a) / 255);
+        p[2] = static_cast<uint8_t>((p[2] * (255 - a) + l.color.b * a) / 255);
+      }
+    }
   }
   return out;
 }

@@ -14,7 +14,7 @@ struct VideoOptions {
   int scale = 1;
   int fps = 10;
   int crf = 23;
-  std::string preset = "veryfast";
+  std::string preset = "superfast";
   bool frames = false;  // also frame_NNNN.png
   int threads = 1;      // encoder threads
 };

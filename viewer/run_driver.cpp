@@ -125,6 +125,37 @@ std::optional<std::string> finished_line(const fs::path& dir) {
 
 }  // namespace
 
+EpisodeRecord run_episode(const House& house, const Episode& e, const AgentOptions& options, uint64_t seed,
+                          Sensors* sensors) {
+  Env env(house, sensors);
+  Observation obs = env.reset(e);
+  auto agent = make_agent(options, env.ground_truth(), seed);
+  agent->reset(obs);
+  EpisodeRecord record;
+  record.episode = e;
+  bool has_beliefs = false;
+  auto note = [&](const AgentDebug& debug) {
+    const TrajectoryStep& last = env.trajectory().back();
+    StepRecord step{last.t, last.pose, last.action, last.collided,
+                    env.ground_truth().distance_to_target(last.pose.position), std::nullopt,
+                    debug.predicted_point, debug.waypoint};
+    if (const auto room = house.scene.room_at(last.pose.position)) step.room_type = house.plan().rooms[*room].type;
+    record.steps.push_back(step);
+    record.beliefs.push_back(debug.beliefs);
+    has_beliefs |= debug.beliefs.has_value();
+  };
+  while (!env.done()) {
+    const Action action = agent->act(obs);
+    const AgentDebug debug = agent->debug();  // what the agent believed when it acted
+    if (record.steps.empty()) note(debug);
+    obs = env.step(action);
+    note(debug);
+  }
+  if (!has_beliefs) record.beliefs.clear();
+  record.metrics = env.metrics();
+  return record;
+}
+
 RunSummary run_episodes(const RunConfig& c) {
   check_agent_options(c.agent);
   if (c.threads < 1) throw UsageError("--threads must be at least 1");
@@ -189,33 +220,8 @@ RunSummary run_episodes(const RunConfig& c) {
           camera.width = camera.height = c.resolution;
           sensors = std::make_unique<RendererSensors>(make_renderer(c.renderer, house.scene, camera));
         }
-        Env env(house, sensors.get());
-        Observation obs = env.reset(e);
-        auto agent = make_agent(c.agent, env.ground_truth(), episode_seed(c.seed, e.episode_id));
-        agent->reset(obs);
-        EpisodeRecord record;
-        record.episode = e;
+        EpisodeRecord record = run_episode(house, e, c.agent, episode_seed(c.seed, e.episode_id), sensors.get());
         record.renderer = c.renderer == "none" ? "gl" : c.renderer;
-        bool has_beliefs = false;
-        auto note = [&](const AgentDebug& debug) {
-          const TrajectoryStep& last = env.trajectory().back();
-          StepRecord step{last.t, last.pose, last.action, last.collided,
-                          env.ground_truth().distance_to_target(last.pose.position), std::nullopt,
-                          debug.predicted_point, debug.waypoint};
-          if (const auto room = house.scene.room_at(last.pose.position)) step.room_type = house.plan().rooms[*room].type;
-          record.steps.push_back(step);
-          record.beliefs.push_back(debug.beliefs);
-          has_beliefs |= debug.beliefs.has_value();
-        };
-        while (!env.done()) {
-          const Action action = agent->act(obs);
-          const AgentDebug debug = agent->debug();  // what the agent believed when it acted
-          if (record.steps.empty()) note(debug);
-          obs = env.step(action);
-          note(debug);
-        }
-        if (!has_beliefs) record.beliefs.clear();
-        record.metrics = env.metrics();
         const fs::path dir = c.out / "episodes" / e.episode_id;
         lines[i] = metrics_to_json_line(e.episode_id, e.scene_id, e.target, record.metrics);
         save_record(record, dir, lines[i]);

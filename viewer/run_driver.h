@@ -15,6 +15,7 @@
 
 #include "agent/presets.h"
 #include "sim/metrics.h"
+#include "viewer/record.h"
 #include "viewer/render_episode.h"
 
 namespace unscene {
@@ -53,6 +54,11 @@ struct RunSummary {
 };
 
 RunSummary run_episodes(const RunConfig& config);
+
+// One episode of an agent preset, recorded step by step (the agent's debug state included).
+// The record's renderer is left at its default.
+EpisodeRecord run_episode(const House& house, const Episode& episode, const AgentOptions& agent, uint64_t seed,
+                          Sensors* sensors = nullptr);
 
 // The houses directory a run used, from its run.json; throws Error naming the file.
 std::string run_houses_dir(const std::filesystem::path& run_dir);

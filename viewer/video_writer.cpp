@@ -10,6 +10,11 @@ extern "C" {
 
 #include <unistd.h>
 
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <mutex>
+
 #include "sim/error.h"
 
 namespace unscene {
@@ -58,6 +63,16 @@ struct Scaler {
 
 }  // namespace
 
+struct VideoWriter::Queue {
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::deque<Image> frames;
+  bool closing = false;
+  std::exception_ptr failure;
+  std::thread worker;
+  static constexpr size_t kDepth = 4;
+};
+
 struct VideoWriter::State {
   FormatOutput format;
   CodecContext codec;
@@ -66,6 +81,7 @@ struct VideoWriter::State {
   Scaler scaler;
   AVStream* stream = nullptr;
   int width = 0, height = 0;
+  int64_t next_pts = 0;
 };
 
 VideoWriter::VideoWriter(const std::filesystem::path& path, int width, int height, const VideoSettings& s)
@@ -116,9 +132,45 @@ VideoWriter::VideoWriter(const std::filesystem::path& path, int width, int heigh
   st.scaler.context = sws_getContext(width, height, AV_PIX_FMT_RGB24, width, height, AV_PIX_FMT_YUV420P, SWS_BILINEAR,
                                      nullptr, nullptr, nullptr);
   if (!st.scaler.context) throw Error(where + "cannot create the colour converter");
+  if (s.background) {
+    queue_ = std::make_unique<Queue>();
+    queue_->worker = std::thread([this] {
+      Queue& q = *queue_;
+      while (true) {
+        Image frame;
+        {
+          std::unique_lock<std::mutex> lock(q.mutex);
+          q.changed.wait(lock, [&] { return !q.frames.empty() || q.closing; });
+          if (q.frames.empty()) return;
+          frame = std::move(q.frames.front());
+          q.frames.pop_front();
+        }
+        q.changed.notify_all();
+        try {
+          encode(frame);
+        } catch (...) {
+          std::lock_guard<std::mutex> lock(q.mutex);
+          q.failure = std::current_exception();
+          q.frames.clear();
+          q.closing = true;
+          q.changed.notify_all();
+          return;
+        }
+      }
+    });
+  }
 }
 
 VideoWriter::~VideoWriter() {
+  if (queue_ && queue_->worker.joinable()) {
+    {
+      std::lock_guard<std::mutex> lock(queue_->mutex);
+      queue_->closing = true;
+      if (!closed_) queue_->frames.clear();
+    }
+    queue_->changed.notify_all();
+    queue_->worker.join();
+  }
   if (!closed_) {
     // Abandoned (an exception on the way): no partial file under any name.
     state_.reset();
@@ -127,24 +179,49 @@ VideoWriter::~VideoWriter() {
   }
 }
 
-void VideoWriter::write(const Image& image) {
+void VideoWriter::write(const Image& image) { write(Image(image)); }
+
+void VideoWriter::write(Image&& image) {
+  if (image.width != state_->width || image.height != state_->height)
+    throw Error(path_.string() + ": frame size " + std::to_string(image.width) + "x" + std::to_string(image.height) +
+                " differs from the video's");
+  ++frames_;
+  if (!queue_) {
+    encode(image);
+    return;
+  }
+  Queue& q = *queue_;
+  std::unique_lock<std::mutex> lock(q.mutex);
+  q.changed.wait(lock, [&] { return q.frames.size() < Queue::kDepth || q.failure; });
+  if (q.failure) std::rethrow_exception(q.failure);
+  q.frames.push_back(std::move(image));
+  q.changed.notify_all();
+}
+
+void VideoWriter::encode(const Image& image) {
   State& st = *state_;
   const std::string where = path_.string() + ": ";
-  if (image.width != st.width || image.height != st.height)
-    throw Error(where + "frame size " + std::to_string(image.width) + "x" + std::to_string(image.height) +
-                " differs from the video's");
   int rc = av_frame_make_writable(st.frame.frame);
   if (rc < 0) throw Error(where + "frame not writable: " + av_message(rc));
   const uint8_t* source[1] = {image.rgb.data()};
   const int stride[1] = {3 * image.width};
   sws_scale(st.scaler.context, source, stride, 0, image.height, st.frame.frame->data, st.frame.frame->linesize);
-  st.frame.frame->pts = frames_++;
+  st.frame.frame->pts = st.next_pts++;
   if ((rc = avcodec_send_frame(st.codec.context, st.frame.frame)) < 0) throw Error(where + "encoder: " + av_message(rc));
   drain();
 }
 
 void VideoWriter::close() {
   if (closed_) return;
+  if (queue_) {
+    {
+      std::lock_guard<std::mutex> lock(queue_->mutex);
+      queue_->closing = true;
+    }
+    queue_->changed.notify_all();
+    queue_->worker.join();
+    if (queue_->failure) std::rethrow_exception(queue_->failure);
+  }
   State& st = *state_;
   const std::string where = path_.string() + ": ";
   int rc = avcodec_send_frame(st.codec.context, nullptr);

@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <thread>
 #include <string>
 
 #include "render/map_image.h"
@@ -16,8 +17,11 @@ namespace unscene {
 struct VideoSettings {
   int fps = 10;
   int crf = 23;
-  std::string preset = "veryfast";
+  std::string preset = "superfast";
   int threads = 1;
+  // Encode on a background thread, so that drawing the next frame overlaps encoding this
+  // one; write() then only queues (a few frames deep) and close() reports any error.
+  bool background = true;
 };
 
 class VideoWriter {
@@ -29,15 +33,19 @@ class VideoWriter {
   VideoWriter& operator=(const VideoWriter&) = delete;
 
   void write(const Image& frame);
+  void write(Image&& frame);
   // Drains the encoder, writes the trailer and moves the file into place.
   void close();
   int frames() const { return frames_; }
 
  private:
   struct State;
+  struct Queue;
+  void encode(const Image& frame);
   // Hands every packet the encoder has ready to the muxer.
   void drain();
   std::unique_ptr<State> state_;
+  std::unique_ptr<Queue> queue_;
   std::filesystem::path path_;
   std::filesystem::path temporary_;
   int frames_ = 0;
