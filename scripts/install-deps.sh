@@ -22,6 +22,7 @@ packages=(
   libbenchmark-dev
   libcairo2-dev
   fonts-dejavu-core
+  ffmpeg
 
 )
 
