@@ -14,7 +14,8 @@ struct BeliefMaps {
   std::vector<float> probability;  // [type][class][row][col], kNumTargetTypes x 3 x size x size
 
   BeliefMaps() = default;
-  explicit BeliefMaps(int cells) : size(cells), probability(static_cast<size_t>(kNumTargetTypes) * 3 * cells * cells, 0) {}
+  explicit BeliefMaps(int cells)
+      : size(cells), probability(static_cast<size_t>(kNumTargetTypes) * 3 * cells * cells, 0) {}
   float& at(int type, int klass, int row, int col) {
     return probability[((static_cast<size_t>(type) * 3 + klass) * size + row) * size + col];
   }

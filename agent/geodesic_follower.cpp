@@ -6,7 +6,7 @@
 namespace unscene {
 namespace {
 
-constexpr int kMaxTurns = 18;         // 180 degrees at 10 degrees a turn
+constexpr int kMaxTurns = 18;          // 180 degrees at 10 degrees a turn
 constexpr double kTurnPenalty = 0.02;  // per turn, in units of progress per metre
 constexpr double kCollisionPenalty = 0.2;
 constexpr double kWallPenalty = 0.05;
@@ -59,7 +59,8 @@ Action GeodesicFollower::next(const Pose& pose, const Vec3& goal) {
   const Action first = best.turns == 0 ? Action::move_forward : best.turn;
   // Dithering between left and right: commit to the whole primitive.
   bool alternating = history_.size() >= kOscillation;
-  for (size_t i = history_.size() - std::min<size_t>(history_.size(), kOscillation); alternating && i + 1 < history_.size(); ++i)
+  for (size_t i = history_.size() - std::min<size_t>(history_.size(), kOscillation);
+       alternating && i + 1 < history_.size(); ++i)
     alternating = (history_[i] == Action::turn_left && history_[i + 1] == Action::turn_right) ||
                   (history_[i] == Action::turn_right && history_[i + 1] == Action::turn_left);
   if (alternating && best.turns > 0) {

@@ -35,7 +35,8 @@ class ShortestPathAgent : public Agent {
 // A point-goal navigator given a point; the oracle navigator uses the navmesh.
 class PointNavAgent : public Agent {
  public:
-  PointNavAgent(const GroundTruth& truth, Vec3 point) : truth_(truth), follower_(truth), point_(point) {}
+  PointNavAgent(const GroundTruth& truth, Vec3 point)
+      : truth_(truth), follower_(truth), point_(point) {}
   void reset(const Observation&) override { follower_.reset(); }
   Action act(const Observation&) override { return follower_.next(truth_.pose(), point_); }
   AgentDebug debug() const override {
@@ -67,7 +68,8 @@ void check_agent_options(const AgentOptions& o) {
     throw Error("--nav " + o.nav + " is not available yet: only the oracle point navigator exists");
 }
 
-std::unique_ptr<Agent> make_agent(const AgentOptions& o, const GroundTruth& truth, uint64_t episode_seed) {
+std::unique_ptr<Agent> make_agent(const AgentOptions& o, const GroundTruth& truth,
+                                  uint64_t episode_seed) {
   check_agent_options(o);
   if (o.preset == "random") return std::make_unique<RandomAgent>(episode_seed);
   if (o.preset == "shortest-path") return std::make_unique<ShortestPathAgent>(truth);

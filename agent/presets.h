@@ -26,6 +26,7 @@ std::vector<std::string> preset_names();
 // Throws Error for an unknown preset or navigator, before any episode runs.
 void check_agent_options(const AgentOptions& options);
 // One agent for one episode. `truth` is passed to oracle presets only.
-std::unique_ptr<Agent> make_agent(const AgentOptions& options, const GroundTruth& truth, uint64_t episode_seed);
+std::unique_ptr<Agent> make_agent(const AgentOptions& options, const GroundTruth& truth,
+                                  uint64_t episode_seed);
 
 }  // namespace unscene

@@ -9,7 +9,8 @@ namespace unscene {
 
 class RandomAgent : public Agent {
  public:
-  RandomAgent(uint64_t seed, int actions_before_stop = 60) : rng_(seed), budget_(actions_before_stop) {}
+  RandomAgent(uint64_t seed, int actions_before_stop = 60)
+      : rng_(seed), budget_(actions_before_stop) {}
   void reset(const Observation&) override { taken_ = 0; }
   Action act(const Observation&) override {
     if (taken_++ >= budget_) return Action::stop;

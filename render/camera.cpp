@@ -10,7 +10,8 @@ void check_camera(const CameraSettings& c) {
   if (c.width < 1 || c.height < 1 || c.width > 4096 || c.height > 4096)
     throw Error("camera resolution " + std::to_string(c.width) + "x" + std::to_string(c.height) +
                 " is out of range (1 to 4096)");
-  if (!(c.hfov_deg > 0 && c.hfov_deg < 180)) throw Error("camera field of view must lie in (0, 180) degrees");
+  if (!(c.hfov_deg > 0 && c.hfov_deg < 180))
+    throw Error("camera field of view must lie in (0, 180) degrees");
   if (!(c.max_depth > 0)) throw Error("camera max depth must be positive");
   if (c.threads < 1) throw Error("renderer threads must be at least 1");
 }

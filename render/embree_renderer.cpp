@@ -20,7 +20,8 @@ EmbreeRenderer::EmbreeRenderer(const Scene& scene, const CameraSettings& camera)
     s.normal = m.normals[m.indices[3 * t]];
     s.color = material.material.color.cast<float>();
     s.kind = texture_kind(material.material.kind);
-    s.uv0 = m.uvs[m.indices[3 * t]], s.uv1 = m.uvs[m.indices[3 * t + 1]], s.uv2 = m.uvs[m.indices[3 * t + 2]];
+    s.uv0 = m.uvs[m.indices[3 * t]], s.uv1 = m.uvs[m.indices[3 * t + 1]],
+    s.uv2 = m.uvs[m.indices[3 * t + 2]];
   }
 }
 
@@ -29,7 +30,8 @@ namespace {
 constexpr int kTileW = 4, kTileH = 2;
 
 // Fills a packet with the rays of one 4 x 2 tile; pixels outside the image are invalid.
-void fill_packet(const CameraFrame& f, const CameraSettings& c, int x0, int y0, RTCRayHit8& rh, int valid[8]) {
+void fill_packet(const CameraFrame& f, const CameraSettings& c, int x0, int y0, RTCRayHit8& rh,
+                 int valid[8]) {
   for (int k = 0; k < 8; ++k) {
     const int x = x0 + k % kTileW, y = y0 + k / kTileW;
     valid[k] = (x < c.width && y < c.height) ? -1 : 0;
@@ -81,7 +83,8 @@ void EmbreeRenderer::render_rows(const CameraFrame& f, int row0, int row1, Frame
           depth = std::min(rh.ray.tfar[k], max_depth) / max_depth;
         }
         for (int c = 0; c < 3; ++c)
-          frame.rgb[3 * pixel + c] = static_cast<uint8_t>(std::lround(255.0f * std::clamp(color[c], 0.0f, 1.0f)));
+          frame.rgb[3 * pixel + c] =
+              static_cast<uint8_t>(std::lround(255.0f * std::clamp(color[c], 0.0f, 1.0f)));
         frame.depth[pixel] = depth;
       }
     }
@@ -99,7 +102,8 @@ void EmbreeRenderer::render(const Pose& pose, Frame& frame) {
   const int tile_rows = (camera_.height + kTileH - 1) / kTileH;
   std::vector<std::thread> pool;
   for (int t = 0; t < threads; ++t) {
-    const int r0 = kTileH * (tile_rows * t / threads), r1 = std::min(camera_.height, kTileH * (tile_rows * (t + 1) / threads));
+    const int r0 = kTileH * (tile_rows * t / threads),
+              r1 = std::min(camera_.height, kTileH * (tile_rows * (t + 1) / threads));
     pool.emplace_back([this, &f, r0, r1, &frame] { render_rows(f, r0, r1, frame); });
   }
   for (auto& t : pool) t.join();

@@ -16,7 +16,8 @@ bool FogOfWar::seen_at(const Vec2& xz) const {
 
 void FogOfWar::update(const Pose& pose) {
   const double half = settings_.hfov_deg * M_PI / 360.0;
-  const int rays = static_cast<int>(std::ceil(2 * half * settings_.range / grid_.metres_per_cell)) + 1;
+  const int rays =
+      static_cast<int>(std::ceil(2 * half * settings_.range / grid_.metres_per_cell)) + 1;
   const Vec3 origin(pose.position.x(), pose.position.y() + settings_.ray_height, pose.position.z());
   const double step = 0.5 * grid_.metres_per_cell;
   for (int i = 0; i < rays; ++i) {
@@ -24,7 +25,8 @@ void FogOfWar::update(const Pose& pose) {
     const Vec3 direction(-std::sin(yaw), 0, -std::cos(yaw));
     const double reach = scene_.cast(origin, direction, settings_.range);
     for (double t = 0; t <= reach; t += step) {
-      const Cell c = grid_.world_to_cell(origin.x() + t * direction.x(), origin.z() + t * direction.z());
+      const Cell c =
+          grid_.world_to_cell(origin.x() + t * direction.x(), origin.z() + t * direction.z());
       if (grid_.in_bounds(c)) seen_[grid_.index(c)] = 1;
     }
   }

@@ -1,9 +1,9 @@
 #include "render/gl_renderer.h"
 
 #define GL_GLEXT_PROTOTYPES 1
-#include <GL/osmesa.h>
 #include <GL/gl.h>
 #include <GL/glext.h>
+#include <GL/osmesa.h>
 
 #include <Eigen/Dense>
 #include <cmath>
@@ -98,15 +98,28 @@ struct GlRenderer::Context {
   }
 };
 
-GlRenderer::GlRenderer(const Scene& scene, const CameraSettings& camera) : camera_(camera), gl_(new Context) {
+GlRenderer::GlRenderer(const Scene& scene, const CameraSettings& camera)
+    : camera_(camera), gl_(new Context) {
   check_camera(camera);
   // llvmpipe reads its thread count once per process, at the first context: 0 rasterises
   // in the calling thread (one core), which is what the benchmarks and CI want.
   const std::string threads = camera.threads <= 1 ? "0" : std::to_string(camera.threads);
   ::setenv("LP_NUM_THREADS", threads.c_str(), 0);
-  const int attributes[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 24, OSMESA_STENCIL_BITS, 0,
-                            OSMESA_ACCUM_BITS, 0, OSMESA_PROFILE, OSMESA_CORE_PROFILE,
-                            OSMESA_CONTEXT_MAJOR_VERSION, 3, OSMESA_CONTEXT_MINOR_VERSION, 3, 0};
+  const int attributes[] = {OSMESA_FORMAT,
+                            OSMESA_RGBA,
+                            OSMESA_DEPTH_BITS,
+                            24,
+                            OSMESA_STENCIL_BITS,
+                            0,
+                            OSMESA_ACCUM_BITS,
+                            0,
+                            OSMESA_PROFILE,
+                            OSMESA_CORE_PROFILE,
+                            OSMESA_CONTEXT_MAJOR_VERSION,
+                            3,
+                            OSMESA_CONTEXT_MINOR_VERSION,
+                            3,
+                            0};
   gl_->context = OSMesaCreateContextAttribs(attributes, nullptr);
   if (!gl_->context) throw Error("osmesa: cannot create an OpenGL 3.3 core context");
   gl_->color.assign(static_cast<size_t>(camera.width) * camera.height * 4, 0);
@@ -114,7 +127,8 @@ GlRenderer::GlRenderer(const Scene& scene, const CameraSettings& camera) : camer
   OSMesaPixelStore(OSMESA_Y_UP, 1);
 
   const GLuint vs = compile(GL_VERTEX_SHADER, kVertexShader);
-  const GLuint fs = compile(GL_FRAGMENT_SHADER, std::string(kFragmentHead) + shading_glsl() + kFragmentMain);
+  const GLuint fs =
+      compile(GL_FRAGMENT_SHADER, std::string(kFragmentHead) + shading_glsl() + kFragmentMain);
   gl_->program = glCreateProgram();
   glAttachShader(gl_->program, vs);
   glAttachShader(gl_->program, fs);
@@ -136,9 +150,9 @@ GlRenderer::GlRenderer(const Scene& scene, const CameraSettings& camera) : camer
     const float kind = static_cast<float>(texture_kind(material.material.kind));
     for (int k = 0; k < 3; ++k) {
       const uint32_t i = m.indices[3 * t + k];
-      data.insert(data.end(), {m.positions[i].x(), m.positions[i].y(), m.positions[i].z(), m.normals[i].x(),
-                               m.normals[i].y(), m.normals[i].z(), m.uvs[i].x(), m.uvs[i].y(),
-                               static_cast<float>(material.material.color.x()),
+      data.insert(data.end(), {m.positions[i].x(), m.positions[i].y(), m.positions[i].z(),
+                               m.normals[i].x(), m.normals[i].y(), m.normals[i].z(), m.uvs[i].x(),
+                               m.uvs[i].y(), static_cast<float>(material.material.color.x()),
                                static_cast<float>(material.material.color.y()),
                                static_cast<float>(material.material.color.z()), kind});
     }
@@ -148,13 +162,15 @@ GlRenderer::GlRenderer(const Scene& scene, const CameraSettings& camera) : camer
   glBindVertexArray(gl_->vao);
   glGenBuffers(1, &gl_->vbo);
   glBindBuffer(GL_ARRAY_BUFFER, gl_->vbo);
-  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)), data.data(), GL_STATIC_DRAW);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)), data.data(),
+               GL_STATIC_DRAW);
   const GLsizei stride = 12 * sizeof(float);
   const int sizes[] = {3, 3, 2, 3, 1};
   size_t offset = 0;
   for (GLuint a = 0; a < 5; ++a) {
     glEnableVertexAttribArray(a);
-    glVertexAttribPointer(a, sizes[a], GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(offset * sizeof(float)));
+    glVertexAttribPointer(a, sizes[a], GL_FLOAT, GL_FALSE, stride,
+                          reinterpret_cast<void*>(offset * sizeof(float)));
     offset += sizes[a];
   }
   glEnable(GL_DEPTH_TEST);
@@ -181,7 +197,8 @@ void GlRenderer::read_back(Frame& frame) {
     for (int x = 0; x < camera_.width; ++x) {
       rgb[3 * x] = rgba[4 * x], rgb[3 * x + 1] = rgba[4 * x + 1], rgb[3 * x + 2] = rgba[4 * x + 2];
       const size_t i = static_cast<size_t>(source_row) * width + x;
-      const uint32_t z = bytes == 2 ? static_cast<const uint16_t*>(buffer)[i] : static_cast<const uint32_t*>(buffer)[i];
+      const uint32_t z = bytes == 2 ? static_cast<const uint16_t*>(buffer)[i]
+                                    : static_cast<const uint32_t*>(buffer)[i];
       if (z >= max_z) {
         depth[x] = 1.0f;
         continue;
@@ -197,7 +214,8 @@ void GlRenderer::render(const Pose& pose, Frame& frame) {
   gl_->make_current(camera_.width, camera_.height);
   const CameraFrame f = camera_frame(camera_, pose);
   Eigen::Matrix4f view = Eigen::Matrix4f::Identity();
-  const Eigen::Vector3f r = f.right.cast<float>(), u = f.up.cast<float>(), b = (-f.forward).cast<float>();
+  const Eigen::Vector3f r = f.right.cast<float>(), u = f.up.cast<float>(),
+                        b = (-f.forward).cast<float>();
   const Eigen::Vector3f eye = f.eye.cast<float>();
   view.block<1, 3>(0, 0) = r.transpose(), view(0, 3) = -r.dot(eye);
   view.block<1, 3>(1, 0) = u.transpose(), view(1, 3) = -u.dot(eye);

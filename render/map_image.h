@@ -26,11 +26,12 @@ Image depth_image(const Frame& frame);
 
 // The whole house from above (-Z up): rooms tinted by type, obstacles dark, the agent as an
 // arrow with its field of view, `seen` (if given) leaves unseen cells darkened by half.
-Image topdown_image(const TopDownMaps& maps, const Pose& pose, const std::vector<uint8_t>* seen = nullptr,
-                    int pixels_per_cell = 2);
+Image topdown_image(const TopDownMaps& maps, const Pose& pose,
+                    const std::vector<uint8_t>* seen = nullptr, int pixels_per_cell = 2);
 
 // The five ego crops side by side with their type names: white outside the house, grey
 // inside it, the type's colour in rooms of that type; the agent at the centre, facing up.
-Image crops_image(const std::array<std::vector<uint8_t>, kNumTargetTypes>& crops, int cells, int scale = 3);
+Image crops_image(const std::array<std::vector<uint8_t>, kNumTargetTypes>& crops, int cells,
+                  int scale = 3);
 
 }  // namespace unscene

@@ -6,7 +6,8 @@
 
 namespace unscene {
 
-std::unique_ptr<Renderer> make_renderer(const std::string& name, const Scene& scene, const CameraSettings& camera) {
+std::unique_ptr<Renderer> make_renderer(const std::string& name, const Scene& scene,
+                                        const CameraSettings& camera) {
   if (name == "gl") return std::make_unique<GlRenderer>(scene, camera);
   if (name == "embree") return std::make_unique<EmbreeRenderer>(scene, camera);
   throw Error("unknown renderer '" + name + "' (known: gl, embree)");

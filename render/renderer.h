@@ -21,7 +21,8 @@ class Renderer {
 };
 
 // "gl" or "embree"; throws Error for an unknown name or a back-end that fails to start.
-std::unique_ptr<Renderer> make_renderer(const std::string& name, const Scene& scene, const CameraSettings& camera);
+std::unique_ptr<Renderer> make_renderer(const std::string& name, const Scene& scene,
+                                        const CameraSettings& camera);
 
 class RendererSensors : public Sensors {
  public:

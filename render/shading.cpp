@@ -27,7 +27,8 @@ float noise(float x, float y) {
   const int ix = static_cast<int>(std::floor(x)), iy = static_cast<int>(std::floor(y));
   const float fx = x - ix, fy = y - iy;
   const float ux = fx * fx * (3 - 2 * fx), uy = fy * fy * (3 - 2 * fy);
-  const float a = hash2(ix, iy), b = hash2(ix + 1, iy), c = hash2(ix, iy + 1), d = hash2(ix + 1, iy + 1);
+  const float a = hash2(ix, iy), b = hash2(ix + 1, iy), c = hash2(ix, iy + 1),
+              d = hash2(ix + 1, iy + 1);
   return a + (b - a) * ux + (c - a) * uy + (a - b - c + d) * ux * uy;
 }
 
@@ -41,7 +42,7 @@ float grout(float u, float v, float size, float width) {
 }  // namespace
 
 TextureKind texture_kind(const std::string& k) {
-  static const char* kNames[] = {"paint", "tile",  "wood",    "carpet",    "stone", "wallpaper",
+  static const char* kNames[] = {"paint",  "tile",  "wood",    "carpet",    "stone", "wallpaper",
                                  "fabric", "metal", "plastic", "porcelain", "glass"};
   for (int i = 0; i < 11; ++i)
     if (k == kNames[i]) return static_cast<TextureKind>(i);
@@ -54,7 +55,8 @@ Vec3f albedo(TextureKind kind, const Vec3f& color, const Eigen::Vector2f& uv) {
   switch (kind) {
     case TextureKind::paint: f = 0.97f + 0.06f * noise(u * 4, v * 4); break;
     case TextureKind::tile: {
-      const float cell = hash2(static_cast<int>(std::floor(u / 0.3f)), static_cast<int>(std::floor(v / 0.3f)));
+      const float cell =
+          hash2(static_cast<int>(std::floor(u / 0.3f)), static_cast<int>(std::floor(v / 0.3f)));
       f = (0.93f + 0.1f * cell) * (0.55f + 0.45f * grout(u, v, 0.3f, 0.012f));
       break;
     }
@@ -65,14 +67,19 @@ Vec3f albedo(TextureKind kind, const Vec3f& color, const Eigen::Vector2f& uv) {
       const float seam = std::min(fract(v / 0.15f), 1 - fract(v / 0.15f)) * 0.15f;
       const float joint = std::min(fract(along / 1.2f), 1 - fract(along / 1.2f)) * 1.2f;
       const float grain = 0.5f + 0.5f * std::sin(along * 40.0f + 6.0f * noise(along * 2, v * 20));
-      f = (0.85f + 0.2f * hash2(static_cast<int>(plank), static_cast<int>(std::floor(along / 1.2f)))) *
+      f = (0.85f +
+           0.2f * hash2(static_cast<int>(plank), static_cast<int>(std::floor(along / 1.2f)))) *
           (0.9f + 0.12f * grain) * (0.7f + 0.3f * smoothstep(0, 0.006f, std::min(seam, joint)));
       break;
     }
-    case TextureKind::carpet: f = 0.88f + 0.16f * noise(u * 60, v * 60) + 0.06f * noise(u * 3, v * 3); break;
+    case TextureKind::carpet:
+      f = 0.88f + 0.16f * noise(u * 60, v * 60) + 0.06f * noise(u * 3, v * 3);
+      break;
     case TextureKind::stone: {
-      const float slab = hash2(static_cast<int>(std::floor(u / 0.6f)), static_cast<int>(std::floor(v / 0.6f)));
-      f = (0.85f + 0.15f * slab + 0.1f * noise(u * 8, v * 8)) * (0.6f + 0.4f * grout(u, v, 0.6f, 0.008f));
+      const float slab =
+          hash2(static_cast<int>(std::floor(u / 0.6f)), static_cast<int>(std::floor(v / 0.6f)));
+      f = (0.85f + 0.15f * slab + 0.1f * noise(u * 8, v * 8)) *
+          (0.6f + 0.4f * grout(u, v, 0.6f, 0.008f));
       break;
     }
     case TextureKind::wallpaper: f = fract(u / 0.2f) < 0.5f ? 1.0f : 0.88f; break;

@@ -18,7 +18,8 @@ TopDownMaps build_topdown(const Scene& scene, const NavMesh& navmesh, double met
     const Cell lo = g.world_to_cell(box.min), hi = g.world_to_cell(box.max);
     for (int row = std::max(0, lo.row); row <= std::min(g.rows - 1, hi.row); ++row)
       for (int col = std::max(0, lo.col); col <= std::min(g.cols - 1, hi.col); ++col)
-        if (contains(polygon, g.cell_to_world({row, col}))) maps.room[g.index({row, col})] = static_cast<int16_t>(r);
+        if (contains(polygon, g.cell_to_world({row, col})))
+          maps.room[g.index({row, col})] = static_cast<int16_t>(r);
   }
   // The navigable grid rasterises the navmesh on its own bounds; resample it cell by cell.
   const NavigableGrid nav = NavigableGrid::from_navmesh(navmesh, metres_per_cell);
@@ -57,18 +58,22 @@ Vec2 ego_crop_point(const Pose& pose, int row, int col, const EgoCropSettings& s
   return Vec2(pose.position.x(), pose.position.z()) + ahead * forward + right * to_right;
 }
 
-std::vector<uint8_t> ego_crop(const TopDownMaps& maps, RoomType target, const Pose& pose, const EgoCropSettings& s) {
+std::vector<uint8_t> ego_crop(const TopDownMaps& maps, RoomType target, const Pose& pose,
+                              const EgoCropSettings& s) {
   std::vector<uint8_t> out(static_cast<size_t>(s.cells) * s.cells);
   for (int row = 0; row < s.cells; ++row)
     for (int col = 0; col < s.cells; ++col)
-      out[static_cast<size_t>(row) * s.cells + col] = maps.class_at(target, ego_crop_point(pose, row, col, s));
+      out[static_cast<size_t>(row) * s.cells + col] =
+          maps.class_at(target, ego_crop_point(pose, row, col, s));
   return out;
 }
 
-std::array<std::vector<uint8_t>, kNumTargetTypes> ego_crops(const TopDownMaps& maps, const Pose& pose,
+std::array<std::vector<uint8_t>, kNumTargetTypes> ego_crops(const TopDownMaps& maps,
+                                                            const Pose& pose,
                                                             const EgoCropSettings& s) {
   std::array<std::vector<uint8_t>, kNumTargetTypes> out;
-  for (int t = 0; t < kNumTargetTypes; ++t) out[t] = ego_crop(maps, static_cast<RoomType>(t), pose, s);
+  for (int t = 0; t < kNumTargetTypes; ++t)
+    out[t] = ego_crop(maps, static_cast<RoomType>(t), pose, s);
   return out;
 }
 

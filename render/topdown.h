@@ -18,8 +18,8 @@ enum MapClass : uint8_t { kOutsideHouse = 0, kInsideOther = 1, kInsideTarget = 2
 
 struct TopDownMaps {
   MapGrid grid;
-  std::vector<uint8_t> navigable;  // 1 where the cell centre is on the navmesh
-  std::vector<int16_t> room;       // room index per cell, -1 outside the house
+  std::vector<uint8_t> navigable;    // 1 where the cell centre is on the navmesh
+  std::vector<int16_t> room;         // room index per cell, -1 outside the house
   std::vector<RoomType> room_types;  // per room index
 
   // The 3-class map for target type r.
@@ -27,7 +27,8 @@ struct TopDownMaps {
   uint8_t class_at(RoomType target, const Vec2& xz) const;
 };
 
-TopDownMaps build_topdown(const Scene& scene, const NavMesh& navmesh, double metres_per_cell = 0.05);
+TopDownMaps build_topdown(const Scene& scene, const NavMesh& navmesh,
+                          double metres_per_cell = 0.05);
 
 // Egocentric crops (docs/maps.md): size_m x size_m around the agent, `cells` x `cells`,
 // the agent at the centre facing up (row 0 is ahead of it, column 0 to its left).
@@ -44,7 +45,8 @@ std::vector<uint8_t> ego_crop(const TopDownMaps& maps, RoomType target, const Po
                               const EgoCropSettings& settings = {});
 
 // The five target types' crops, in type order.
-std::array<std::vector<uint8_t>, kNumTargetTypes> ego_crops(const TopDownMaps& maps, const Pose& pose,
+std::array<std::vector<uint8_t>, kNumTargetTypes> ego_crops(const TopDownMaps& maps,
+                                                            const Pose& pose,
                                                             const EgoCropSettings& settings = {});
 
 }  // namespace unscene

@@ -33,7 +33,8 @@ const std::vector<Move>& moves() {
               const double t = k / 64.0;
               // Cell centres sit at integer coordinates; a cell spans +-0.5 around them.
               const double r = t * dr, c = t * dc;
-              cells.insert({static_cast<int>(std::floor(r + 0.5)), static_cast<int>(std::floor(c + 0.5))});
+              cells.insert(
+                  {static_cast<int>(std::floor(r + 0.5)), static_cast<int>(std::floor(c + 0.5))});
             }
             cells.erase({0, 0});
             cells.erase({dr, dc});
@@ -53,7 +54,8 @@ NavigableGrid NavigableGrid::from_navmesh(const NavMesh& navmesh, double metres_
   const auto triangles = navmesh.triangles();
   NavigableGrid out;
   if (triangles.empty()) return out;
-  Rect bounds{{triangles[0][0].x(), triangles[0][0].z()}, {triangles[0][0].x(), triangles[0][0].z()}};
+  Rect bounds{{triangles[0][0].x(), triangles[0][0].z()},
+              {triangles[0][0].x(), triangles[0][0].z()}};
   double height = 0;
   for (const auto& t : triangles)
     for (const Vec3& v : t) {
@@ -77,10 +79,11 @@ NavigableGrid NavigableGrid::from_navmesh(const NavMesh& navmesh, double metres_
         uint8_t& cell = out.navigable_[out.grid_.index({r, col})];
         if (cell) continue;
         const Vec2 p = out.grid_.cell_to_world({r, col});
-        const bool inside = orientation * cross2(b - a, p - a) >= 0 && orientation * cross2(c - b, p - b) >= 0 &&
+        const bool inside = orientation * cross2(b - a, p - a) >= 0 &&
+                            orientation * cross2(c - b, p - b) >= 0 &&
                             orientation * cross2(a - c, p - c) >= 0;
-        if (inside || distance_to_segment(p, a, b) <= reach || distance_to_segment(p, b, c) <= reach ||
-            distance_to_segment(p, c, a) <= reach)
+        if (inside || distance_to_segment(p, a, b) <= reach ||
+            distance_to_segment(p, b, c) <= reach || distance_to_segment(p, c, a) <= reach)
           cell = 1;
       }
   }
@@ -102,7 +105,8 @@ int NavigableGrid::nearest_navigable(const Vec3& p, int search) const {
   return best;
 }
 
-std::vector<float> DistanceField::search(const NavigableGrid& g, std::vector<std::pair<int, float>> sources) {
+std::vector<float> DistanceField::search(const NavigableGrid& g,
+                                         std::vector<std::pair<int, float>> sources) {
   const MapGrid& grid = g.grid();
   const float metres = static_cast<float>(grid.metres_per_cell);
   std::vector<float> distance(grid.size(), std::numeric_limits<float>::infinity());
@@ -149,12 +153,15 @@ DistanceField DistanceField::from_point(const NavigableGrid& grid, const Vec3& p
   for (int dr = -1; dr <= 1; ++dr)
     for (int dc = -1; dc <= 1; ++dc) {
       const Cell c{centre.row + dr, centre.col + dc};
-      if (grid.navigable(c)) sources.push_back({g.index(c), static_cast<float>((g.cell_to_world(c) - xz).norm())});
+      if (grid.navigable(c))
+        sources.push_back({g.index(c), static_cast<float>((g.cell_to_world(c) - xz).norm())});
     }
   if (sources.empty()) {
     const int nearest = grid.nearest_navigable(p);
     if (nearest >= 0)
-      sources.push_back({nearest, static_cast<float>((g.cell_to_world({nearest / g.cols, nearest % g.cols}) - xz).norm())});
+      sources.push_back(
+          {nearest, static_cast<float>(
+                        (g.cell_to_world({nearest / g.cols, nearest % g.cols}) - xz).norm())});
   }
   return DistanceField(grid, search(grid, std::move(sources)));
 }
@@ -174,7 +181,8 @@ double DistanceField::at(const Vec3& p) const {
   for (int dr = -1; dr <= 1; ++dr)
     for (int dc = -1; dc <= 1; ++dc) {
       const Cell c{centre.row + dr, centre.col + dc};
-      if (grid_->navigable(c)) best = std::min(best, distance_[g.index(c)] + (g.cell_to_world(c) - xz).norm());
+      if (grid_->navigable(c))
+        best = std::min(best, distance_[g.index(c)] + (g.cell_to_world(c) - xz).norm());
     }
   if (best < std::numeric_limits<double>::infinity()) return best;
   const int index = grid_->nearest_navigable(p);

@@ -21,7 +21,9 @@ class NavigableGrid {
 
   const MapGrid& grid() const { return grid_; }
   bool navigable(int index) const { return navigable_[index] != 0; }
-  bool navigable(const Cell& cell) const { return grid_.in_bounds(cell) && navigable_[grid_.index(cell)]; }
+  bool navigable(const Cell& cell) const {
+    return grid_.in_bounds(cell) && navigable_[grid_.index(cell)];
+  }
   // The navigable cell containing p, or the nearest one within `search` cells; -1 if none.
   int nearest_navigable(const Vec3& p, int search = 3) const;
   float height() const { return height_; }
@@ -47,7 +49,8 @@ class DistanceField {
  private:
   DistanceField(const NavigableGrid& grid, std::vector<float> distance)
       : grid_(&grid), distance_(std::move(distance)) {}
-  static std::vector<float> search(const NavigableGrid& grid, std::vector<std::pair<int, float>> sources);
+  static std::vector<float> search(const NavigableGrid& grid,
+                                   std::vector<std::pair<int, float>> sources);
 
   const NavigableGrid* grid_;
   std::vector<float> distance_;

@@ -22,7 +22,8 @@ Observation Env::step(Action action) {
   const MotionResult moved = apply_action(house_->navmesh, pose_, action, settings_.motion);
   pose_ = moved.pose;
   trajectory_.push_back({static_cast<int>(trajectory_.size()), pose_, action, moved.collided});
-  if (action == Action::stop || static_cast<int>(trajectory_.size()) - 1 >= settings_.max_steps) done_ = true;
+  if (action == Action::stop || static_cast<int>(trajectory_.size()) - 1 >= settings_.max_steps)
+    done_ = true;
   return observe(action);
 }
 
@@ -47,7 +48,8 @@ EpisodeMetrics Env::metrics() const {
   const auto room = house_->scene.room_at(last);
   std::optional<RoomType> stopped_in;
   if (room) stopped_in = house_->plan().rooms[*room].type;
-  return compute_metrics(trajectory_, episode_->geodesic_distance, ground_truth_->in_target_region(last),
+  return compute_metrics(trajectory_, episode_->geodesic_distance,
+                         ground_truth_->in_target_region(last),
                          ground_truth_->distance_to_target(last), stopped_in);
 }
 

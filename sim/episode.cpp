@@ -19,11 +19,14 @@ double round_mm(double v) {
   const double r = std::round(v * 1e4) / 1e4;
   return r == 0 ? 0.0 : r;
 }
-json vec3_json(const Vec3& v) { return json::array({round_mm(v.x()), round_mm(v.y()), round_mm(v.z())}); }
+json vec3_json(const Vec3& v) {
+  return json::array({round_mm(v.x()), round_mm(v.y()), round_mm(v.z())});
+}
 
 class Fields {
  public:
-  Fields(const std::string& source, const std::string& episode) : where_(source + ": episode " + episode) {}
+  Fields(const std::string& source, const std::string& episode)
+      : where_(source + ": episode " + episode) {}
   [[noreturn]] void fail(const std::string& field, const std::string& problem) const {
     throw Error(where_ + ": field '" + field + "' " + problem);
   }
@@ -44,7 +47,8 @@ class Fields {
   }
   Vec3 vec3(const json& object, const char* key, const std::string& path) const {
     const json& v = get(object, key, path);
-    if (!v.is_array() || v.size() != 3 || !v[0].is_number() || !v[1].is_number() || !v[2].is_number())
+    if (!v.is_array() || v.size() != 3 || !v[0].is_number() || !v[1].is_number() ||
+        !v[2].is_number())
       fail(path, "must be three numbers [x, y, z]");
     return {v[0].get<double>(), v[1].get<double>(), v[2].get<double>()};
   }
@@ -83,7 +87,8 @@ std::string episodes_to_json(const std::vector<Episode>& episodes) {
                       {"aim_position", vec3_json(e.aim_position)}}}});
   }
   std::string text = "{\"episodes\": [\n";
-  for (size_t i = 0; i < list.size(); ++i) text += list[i].dump() + (i + 1 < list.size() ? ",\n" : "\n");
+  for (size_t i = 0; i < list.size(); ++i)
+    text += list[i].dump() + (i + 1 < list.size() ? ",\n" : "\n");
   return text + "]}\n";
 }
 
@@ -100,9 +105,10 @@ std::vector<Episode> episodes_from_json(const std::string& text, const std::stri
   const json& list = j["episodes"];
   for (size_t i = 0; i < list.size(); ++i) {
     const json& item = list[i];
-    const std::string label = item.is_object() && item.contains("episode_id") && item["episode_id"].is_string()
-                                  ? item["episode_id"].get<std::string>()
-                                  : "#" + std::to_string(i);
+    const std::string label =
+        item.is_object() && item.contains("episode_id") && item["episode_id"].is_string()
+            ? item["episode_id"].get<std::string>()
+            : "#" + std::to_string(i);
     Fields f(source, label);
     if (!item.is_object()) f.fail("", "must be an object");
     Episode e;
@@ -110,7 +116,8 @@ std::vector<Episode> episodes_from_json(const std::string& text, const std::stri
     e.scene_id = f.text(item, "scene_id", "scene_id");
     e.start_position = f.vec3(item, "start_position", "start_position");
     const json& rotation = f.get(item, "start_rotation", "start_rotation");
-    if (!rotation.is_array() || rotation.size() != 4) f.fail("start_rotation", "must be a quaternion [x, y, z, w]");
+    if (!rotation.is_array() || rotation.size() != 4)
+      f.fail("start_rotation", "must be a quaternion [x, y, z, w]");
     std::array<double, 4> q{};
     for (size_t k = 0; k < 4; ++k) {
       if (!rotation[k].is_number()) f.fail("start_rotation", "must be four numbers");
@@ -137,7 +144,8 @@ std::vector<Episode> episodes_from_json(const std::string& text, const std::stri
       if (!room.is_number_integer()) f.fail(path + ".room_id", "must be an integer");
       goal.room_id = room.get<int>();
       goal.room_type = f.room_type(goals[g], "room_name", path + ".room_name");
-      if (goal.room_type != e.target) f.fail(path + ".room_name", "differs from the target room type");
+      if (goal.room_type != e.target)
+        f.fail(path + ".room_name", "differs from the target room type");
       e.goals.push_back(goal);
     }
     out.push_back(std::move(e));
@@ -159,16 +167,19 @@ void check_episodes_against_houses(const std::vector<Episode>& episodes, const H
     Fields f(source, e.episode_id);
     if (!houses.has(e.scene_id)) f.fail("scene_id", "names an unknown house '" + e.scene_id + "'");
     const House& house = houses.get(e.scene_id);
-    if (!house.navmesh.is_navigable(e.start_position, 0.1)) f.fail("start_position", "is off the navmesh");
+    if (!house.navmesh.is_navigable(e.start_position, 0.1))
+      f.fail("start_position", "is off the navmesh");
     for (size_t g = 0; g < e.goals.size(); ++g) {
       const std::string path = "goals[" + std::to_string(g) + "]";
       const RoomGoal& goal = e.goals[g];
       if (goal.room_id < 0 || goal.room_id >= static_cast<int>(house.plan().rooms.size()) ||
           house.plan().rooms[goal.room_id].type != goal.room_type)
         f.fail(path + ".room_id", "is not a room of type " + std::string(name_of(goal.room_type)));
-      if (!house.navmesh.is_navigable(goal.position, 0.1)) f.fail(path + ".position", "is off the navmesh");
+      if (!house.navmesh.is_navigable(goal.position, 0.1))
+        f.fail(path + ".position", "is off the navmesh");
     }
-    if (!house.navmesh.is_navigable(e.aim_position, 0.1)) f.fail("info.aim_position", "is off the navmesh");
+    if (!house.navmesh.is_navigable(e.aim_position, 0.1))
+      f.fail("info.aim_position", "is off the navmesh");
   }
 }
 

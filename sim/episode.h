@@ -17,7 +17,7 @@ class HouseSet;
 constexpr double kSuccessMargin = 0.2;  // metres inside the target room's boundary
 
 struct RoomGoal {
-  Vec3 position;   // the nearest navigable point of this room's shrunk region
+  Vec3 position;                   // the nearest navigable point of this room's shrunk region
   double radius = kSuccessMargin;  // the inward margin success requires
   int room_id = 0;
   RoomType room_type = RoomType::bathroom;
@@ -29,8 +29,8 @@ struct Episode {
   Vec3 start_position = Vec3::Zero();
   double start_yaw = 0;
   RoomType target = RoomType::bathroom;
-  std::vector<RoomGoal> goals;  // every room of the target type, nearest (P_GT) first
-  double geodesic_distance = 0;  // l
+  std::vector<RoomGoal> goals;       // every room of the target type, nearest (P_GT) first
+  double geodesic_distance = 0;      // l
   Vec3 aim_position = Vec3::Zero();  // where point-goal navigators are sent (docs/metrics.md)
 
   const Vec3& goal_position() const { return goals.front().position; }

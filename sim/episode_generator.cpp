@@ -59,8 +59,9 @@ Vec3 cell_point(const House& house, int cell) {
 
 }  // namespace
 
-std::vector<Episode> generate_episodes(const HouseSet& houses, const std::vector<std::string>& house_ids,
-                                       int count, uint64_t seed, const EpisodeSettings& s) {
+std::vector<Episode> generate_episodes(const HouseSet& houses,
+                                       const std::vector<std::string>& house_ids, int count,
+                                       uint64_t seed, const EpisodeSettings& s) {
   if (house_ids.empty()) throw Error(houses.dir().string() + ": no houses to make episodes in");
   Rng rng(mix64(seed ^ 0xE915D0DEull));
   std::array<int, kNumTargetTypes> used{};
@@ -77,7 +78,8 @@ std::vector<Episode> generate_episodes(const HouseSet& houses, const std::vector
     // The least-used target type this house has; ties broken at random.
     std::vector<RoomType> present;
     for (const Room& room : rooms)
-      if (is_target(room.type) && std::find(present.begin(), present.end(), room.type) == present.end())
+      if (is_target(room.type) &&
+          std::find(present.begin(), present.end(), room.type) == present.end())
         present.push_back(room.type);
     std::sort(present.begin(), present.end());
     rng.shuffle(present);
@@ -97,17 +99,21 @@ std::vector<Episode> generate_episodes(const HouseSet& houses, const std::vector
           if (rooms[r].type != target) continue;
           const Nearest n = nearest_cell(cells[r], field, s.success_margin);
           if (n.cell < 0 || n.distance == kUnreachable) continue;
-          goals.push_back({n.distance, {cell_point(house, n.cell), s.success_margin, static_cast<int>(r), target}});
+          goals.push_back(
+              {n.distance,
+               {cell_point(house, n.cell), s.success_margin, static_cast<int>(r), target}});
           if (n.distance < best.distance) best = n, nearest_room = static_cast<int>(r);
         }
         if (nearest_room < 0) continue;
-        std::sort(goals.begin(), goals.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+        std::sort(goals.begin(), goals.end(),
+                  [](const auto& a, const auto& b) { return a.first < b.first; });
         const Vec3 goal = goals.front().second.position;
         const double l = house.navmesh.geodesic_distance(start, goal);
         if (!(l >= s.min_geodesic && l <= s.max_geodesic)) continue;
         const double euclidean = (goal - start).norm();
         const double ratio = l / std::max(euclidean, 1e-6);
-        if (ratio < s.straight_ratio && rng.uniform() > 20 * (ratio - 0.98) * (ratio - 0.98)) continue;
+        if (ratio < s.straight_ratio && rng.uniform() > 20 * (ratio - 0.98) * (ratio - 0.98))
+          continue;
 
         float deepest = 0;
         for (float m : cells[nearest_room].margin) deepest = std::max(deepest, m);
@@ -132,10 +138,13 @@ std::vector<Episode> generate_episodes(const HouseSet& houses, const std::vector
     if (made) {
       failures_in_a_row = 0;
     } else if (++failures_in_a_row > static_cast<int>(2 * house_ids.size())) {
-      throw Error(houses.dir().string() + ": cannot make RoomNav episodes in these houses (no start "
+      throw Error(houses.dir().string() +
+                  ": cannot make RoomNav episodes in these houses (no start "
                   "4 to 45 m from a target room)");
     } else {
-      log(Module::sim).warn("house {}: no episode found after {} attempts per type", id, s.attempts_per_episode);
+      log(Module::sim)
+          .warn("house {}: no episode found after {} attempts per type", id,
+                s.attempts_per_episode);
     }
   }
   return episodes;

@@ -38,7 +38,8 @@ struct RoomCells {
 std::vector<RoomCells> room_cells(const House& house);
 
 // Throws Error when a house cannot yield episodes after many attempts.
-std::vector<Episode> generate_episodes(const HouseSet& houses, const std::vector<std::string>& house_ids,
-                                       int count, uint64_t seed, const EpisodeSettings& settings = {});
+std::vector<Episode> generate_episodes(const HouseSet& houses,
+                                       const std::vector<std::string>& house_ids, int count,
+                                       uint64_t seed, const EpisodeSettings& settings = {});
 
 }  // namespace unscene

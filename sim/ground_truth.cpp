@@ -19,7 +19,10 @@ DistanceField target_region_field(const House& house, const Episode& episode) {
 }  // namespace
 
 GroundTruth::GroundTruth(const House& house, const Episode& episode, const Pose& pose)
-    : house_(&house), episode_(&episode), pose_(&pose), target_field_(target_region_field(house, episode)) {}
+    : house_(&house),
+      episode_(&episode),
+      pose_(&pose),
+      target_field_(target_region_field(house, episode)) {}
 
 bool GroundTruth::in_target_region(const Vec3& p) const {
   return house_->scene.in_room_of_type(p, episode_->target, kSuccessMargin);

@@ -26,8 +26,12 @@ class GroundTruth {
   bool in_target_region(const Vec3& p) const;
   // Geodesic distance from p to the nearest point of the target region (0 inside it).
   double distance_to_target(const Vec3& p) const;
-  double geodesic_distance(const Vec3& a, const Vec3& b) const { return house_->navmesh.geodesic_distance(a, b); }
-  ShortestPath shortest_path(const Vec3& a, const Vec3& b) const { return house_->navmesh.shortest_path(a, b); }
+  double geodesic_distance(const Vec3& a, const Vec3& b) const {
+    return house_->navmesh.geodesic_distance(a, b);
+  }
+  ShortestPath shortest_path(const Vec3& a, const Vec3& b) const {
+    return house_->navmesh.shortest_path(a, b);
+  }
 
  private:
   friend class Env;

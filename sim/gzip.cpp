@@ -60,7 +60,8 @@ std::string gzip_decompress(const std::string& bytes, const std::string& source)
     z.get()->avail_out = sizeof buffer;
     status = inflate(z.get(), Z_NO_FLUSH);
     if (status != Z_OK && status != Z_STREAM_END && status != Z_BUF_ERROR)
-      throw Error(source + ": not valid gzip data" + (z.get()->msg ? std::string(" (") + z.get()->msg + ")" : ""));
+      throw Error(source + ": not valid gzip data" +
+                  (z.get()->msg ? std::string(" (") + z.get()->msg + ")" : ""));
     out.append(buffer, sizeof buffer - z.get()->avail_out);
     if (status == Z_BUF_ERROR) break;
   }

@@ -19,7 +19,8 @@ HouseSet::HouseSet(std::filesystem::path dir) : dir_(std::move(dir)) {
   const std::string suffix = ".house.json";
   for (const auto& entry : std::filesystem::directory_iterator(dir_)) {
     const std::string name = entry.path().filename().string();
-    if (name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0)
+    if (name.size() > suffix.size() &&
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0)
       ids_.push_back(name.substr(0, name.size() - suffix.size()));
   }
   std::sort(ids_.begin(), ids_.end());

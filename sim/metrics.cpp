@@ -16,8 +16,9 @@ std::string_view name_of(Outcome outcome) {
   return "timeout";
 }
 
-EpisodeMetrics compute_metrics(const std::vector<TrajectoryStep>& trajectory, double l, bool success,
-                               double final_distance, std::optional<RoomType> stopped_in) {
+EpisodeMetrics compute_metrics(const std::vector<TrajectoryStep>& trajectory, double l,
+                               bool success, double final_distance,
+                               std::optional<RoomType> stopped_in) {
   EpisodeMetrics m;
   m.geodesic_distance = l;
   m.final_distance = final_distance;
@@ -48,9 +49,11 @@ EpisodeMetrics compute_metrics(const std::vector<TrajectoryStep>& trajectory, do
     int collided = 0;
     for (int i = 0; i < window; ++i) collided += trajectory[trajectory.size() - 1 - i].collided;
     const double moved = window > 0 ? (trajectory.back().pose.position -
-                                       trajectory[trajectory.size() - 1 - window].pose.position).norm()
+                                       trajectory[trajectory.size() - 1 - window].pose.position)
+                                          .norm()
                                     : 0;
-    m.outcome = window == kStuckWindow && 2 * collided >= window && moved < 0.5 ? Outcome::stuck : Outcome::timeout;
+    m.outcome = window == kStuckWindow && 2 * collided >= window && moved < 0.5 ? Outcome::stuck
+                                                                                : Outcome::timeout;
   }
   return m;
 }

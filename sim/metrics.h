@@ -11,12 +11,12 @@
 namespace unscene {
 
 enum class Outcome {
-  success,        // STOP at least 0.2 m inside a room of the target type
-  near_target,    // STOP within 1 m (geodesic) of the target region, but not inside it
-  wrong_room,     // STOP inside a room of another target type
-  elsewhere,      // STOP anywhere else (hallway, entryway, closet, ...)
-  stuck,          // no STOP; most of the last actions collided, with little progress
-  timeout,        // no STOP within the action budget
+  success,      // STOP at least 0.2 m inside a room of the target type
+  near_target,  // STOP within 1 m (geodesic) of the target region, but not inside it
+  wrong_room,   // STOP inside a room of another target type
+  elsewhere,    // STOP anywhere else (hallway, entryway, closet, ...)
+  stuck,        // no STOP; most of the last actions collided, with little progress
+  timeout,      // no STOP within the action budget
 };
 constexpr int kNumOutcomes = 6;
 std::string_view name_of(Outcome outcome);
@@ -32,9 +32,9 @@ struct TrajectoryStep {
 struct EpisodeMetrics {
   bool success = false;
   double spl = 0;
-  double path_length = 0;     // p: sum of per-step Euclidean displacements
+  double path_length = 0;        // p: sum of per-step Euclidean displacements
   double geodesic_distance = 0;  // l
-  double final_distance = 0;  // geodesic distance from the last position to the target region
+  double final_distance = 0;     // geodesic distance from the last position to the target region
   int steps = 0;
   int collisions = 0;
   bool called_stop = false;
@@ -45,8 +45,9 @@ struct EpisodeMetrics {
 constexpr int kStuckWindow = 20;
 
 // success: stop called inside the target region. final_distance: to the target region.
-EpisodeMetrics compute_metrics(const std::vector<TrajectoryStep>& trajectory, double l, bool success,
-                               double final_distance, std::optional<RoomType> stopped_in);
+EpisodeMetrics compute_metrics(const std::vector<TrajectoryStep>& trajectory, double l,
+                               bool success, double final_distance,
+                               std::optional<RoomType> stopped_in);
 
 // RoomNav SPL = S * l / max(l, p).
 inline double room_nav_spl(bool success, double l, double p) {

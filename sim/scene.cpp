@@ -126,8 +126,8 @@ void build_ground(const HousePlan& plan, MeshBuilder& b) {
   const float y = -0.02f;
   const float x0 = static_cast<float>(r.min.x()), x1 = static_cast<float>(r.max.x());
   const float z0 = static_cast<float>(r.min.y()), z1 = static_cast<float>(r.max.y());
-  b.face({{x0, y, z0}, {x0, y, z1}, {x1, y, z1}, {x1, y, z0}}, {0, 1, 0}, b.material(kGroundMaterial, Surface::ground),
-         kOutside);
+  b.face({{x0, y, z0}, {x0, y, z1}, {x1, y, z1}, {x1, y, z0}}, {0, 1, 0},
+         b.material(kGroundMaterial, Surface::ground), kOutside);
 }
 
 void build_walls(const HousePlan& plan, MeshBuilder& b) {

@@ -11,14 +11,14 @@
 #include "sim/env.h"
 #include "sim/episode_generator.h"
 #include "sim/house_generator.h"
+#include "sim/house_stats.h"
 #include "sim/io.h"
+#include "sim/navmesh.h"
+#include "sim/scene.h"
 #include "viewer/composer.h"
 #include "viewer/rasterizer.h"
 #include "viewer/run_driver.h"
 #include "viewer/video_writer.h"
-#include "sim/house_stats.h"
-#include "sim/navmesh.h"
-#include "sim/scene.h"
 
 namespace unscene {
 namespace {
@@ -88,14 +88,16 @@ BENCHMARK(BM_TryStep)->Unit(benchmark::kMicrosecond);
 
 // Episode generation on one typical house: items per second = episodes per second.
 void BM_EpisodeGeneration(benchmark::State& state) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "unscene-bench-episodes";
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / "unscene-bench-episodes";
   make_directories(dir);
   const HousePlan plan = generate_house(Split::val, 7, 1);
   save_house_plan(plan, dir / (plan.id + ".house.json"));
   const HouseSet houses(dir);
   houses.get(plan.id);  // build outside the timing
   uint64_t seed = 0;
-  for (auto _ : state) benchmark::DoNotOptimize(generate_episodes(houses, {plan.id}, 50, seed++).size());
+  for (auto _ : state)
+    benchmark::DoNotOptimize(generate_episodes(houses, {plan.id}, 50, seed++).size());
   state.SetItemsProcessed(state.iterations() * 50);
   std::filesystem::remove_all(dir);
 }
@@ -136,7 +138,8 @@ void BM_RenderRGBD(benchmark::State& state) {
   camera.width = camera.height = size;
   Rng rng(9);
   std::vector<Pose> poses;
-  for (int i = 0; i < 32; ++i) poses.push_back({house->navmesh.random_point(rng), rng.uniform(-M_PI, M_PI)});
+  for (int i = 0; i < 32; ++i)
+    poses.push_back({house->navmesh.random_point(rng), rng.uniform(-M_PI, M_PI)});
   std::unique_ptr<GlRenderer> gl;
   std::unique_ptr<EmbreeRenderer> ray;
   if (embree) {
@@ -157,7 +160,8 @@ void BM_RenderRGBD(benchmark::State& state) {
     benchmark::DoNotOptimize(frame.depth.data());
   }
   const double frame_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / state.iterations();
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() /
+      state.iterations();
   state.SetItemsProcessed(state.iterations());
   // The ceiling, timed over as many frames.
   const auto t0 = std::chrono::steady_clock::now();
@@ -171,7 +175,8 @@ void BM_RenderRGBD(benchmark::State& state) {
     }
   }
   benchmark::DoNotOptimize(hits);
-  const double ceiling_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / n;
+  const double ceiling_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / n;
   state.counters["fps"] = 1.0 / frame_s;
   state.counters["ceiling_fps"] = 1.0 / ceiling_s;
   state.counters["ratio"] = ceiling_s / frame_s;

@@ -29,7 +29,9 @@ std::string fmt(const char* format, double v) {
 
 Color jet(double t) {
   t = std::clamp(t, 0.0, 1.0);
-  auto channel = [](double x) { return static_cast<uint8_t>(255 * std::clamp(1.5 - std::abs(4 * x), 0.0, 1.0)); };
+  auto channel = [](double x) {
+    return static_cast<uint8_t>(255 * std::clamp(1.5 - std::abs(4 * x), 0.0, 1.0));
+  };
   return {channel(t - 0.75), channel(t - 0.5), channel(t - 0.25)};
 }
 
@@ -42,7 +44,8 @@ struct Composer::Layout {
   Eigen::Vector2d map_offset;
 };
 
-Composer::Composer(const House& house, const EpisodeRecord& record, const ComposerSettings& settings)
+Composer::Composer(const House& house, const EpisodeRecord& record,
+                   const ComposerSettings& settings)
     : house_(house),
       record_(record),
       settings_(settings),
@@ -57,7 +60,8 @@ Composer::Composer(const House& house, const EpisodeRecord& record, const Compos
   L.rgb = {L.margin, L.margin, 300 * s, 300 * s};
   L.map = {L.rgb.x + L.rgb.width + L.gap, L.margin, 400 * s, 300 * s};
   L.ego = {L.map.x + L.map.width + L.gap, L.margin, 300 * s, 300 * s};
-  L.status = {L.ego.x + L.ego.width + L.gap, L.margin, width_ - L.margin - (L.ego.x + L.ego.width + L.gap), 300 * s};
+  L.status = {L.ego.x + L.ego.width + L.gap, L.margin,
+              width_ - L.margin - (L.ego.x + L.ego.width + L.gap), 300 * s};
   L.header_y = L.margin + 300 * s + L.gap;
   const int crop = (width_ - 2 * L.margin - 4 * L.gap) / kNumTargetTypes;
   const int row2 = L.header_y + 20 * s, row3 = row2 + crop + L.gap;
@@ -79,13 +83,16 @@ Composer::Composer(const House& house, const EpisodeRecord& record, const Compos
     const Rgb8 c = room_color(maps_.room_types[maps_.room[i]]);
     uint8_t* p = &base_map_.rgb[3 * static_cast<size_t>(i)];
     if (maps_.navigable[i]) {
-      p[0] = static_cast<uint8_t>((c.r + 2 * 255) / 3), p[1] = static_cast<uint8_t>((c.g + 2 * 255) / 3),
+      p[0] = static_cast<uint8_t>((c.r + 2 * 255) / 3),
+      p[1] = static_cast<uint8_t>((c.g + 2 * 255) / 3),
       p[2] = static_cast<uint8_t>((c.b + 2 * 255) / 3);
     } else {
-      p[0] = static_cast<uint8_t>(c.r / 3 + 30), p[1] = static_cast<uint8_t>(c.g / 3 + 30), p[2] = static_cast<uint8_t>(c.b / 3 + 30);
+      p[0] = static_cast<uint8_t>(c.r / 3 + 30), p[1] = static_cast<uint8_t>(c.g / 3 + 30),
+      p[2] = static_cast<uint8_t>(c.b / 3 + 30);
     }
   }
-  L.map_scale = std::min(static_cast<double>(L.map.width) / g.cols, static_cast<double>(L.map.height) / g.rows);
+  L.map_scale = std::min(static_cast<double>(L.map.width) / g.cols,
+                         static_cast<double>(L.map.height) / g.rows);
   L.map_offset = Eigen::Vector2d(L.map.x + (L.map.width - g.cols * L.map_scale) / 2,
                                  L.map.y + (L.map.height - g.rows * L.map_scale) / 2);
 
@@ -101,7 +108,8 @@ Composer::~Composer() = default;
 Eigen::Vector2d Composer::map_to_panel(const Vec3& w) const {
   const MapGrid& g = maps_.grid;
   return layout_->map_offset +
-         layout_->map_scale * Eigen::Vector2d((w.x() - g.origin_x) / g.metres_per_cell, (w.z() - g.origin_z) / g.metres_per_cell);
+         layout_->map_scale * Eigen::Vector2d((w.x() - g.origin_x) / g.metres_per_cell,
+                                              (w.z() - g.origin_z) / g.metres_per_cell);
 }
 
 void Composer::advance_fog(int step) {
@@ -133,11 +141,14 @@ FrameDescription Composer::describe(int frame_index) {
   const auto& seen = fog_.seen();
   for (size_t i = 0; i < seen.size(); ++i)
     if (!seen[i] && maps_.room[i] >= 0)  // outside the house stays white
-      for (int c = 0; c < 3; ++c) fogged.rgb[3 * i + c] = static_cast<uint8_t>(fogged.rgb[3 * i + c] / 2);
+      for (int c = 0; c < 3; ++c)
+        fogged.rgb[3 * i + c] = static_cast<uint8_t>(fogged.rgb[3 * i + c] / 2);
   const MapGrid& g = maps_.grid;
   f.images.push_back({"map", fogged,
-                      Box{static_cast<int>(std::lround(L.map_offset.x())), static_cast<int>(std::lround(L.map_offset.y())),
-                          static_cast<int>(std::lround(g.cols * L.map_scale)), static_cast<int>(std::lround(g.rows * L.map_scale))},
+                      Box{static_cast<int>(std::lround(L.map_offset.x())),
+                          static_cast<int>(std::lround(L.map_offset.y())),
+                          static_cast<int>(std::lround(g.cols * L.map_scale)),
+                          static_cast<int>(std::lround(g.rows * L.map_scale))},
                       false});
 
   // The egocentric map: the fogged map around the agent, heading up.
@@ -149,9 +160,11 @@ FrameDescription Composer::describe(int frame_index) {
   ego.rgb.assign(static_cast<size_t>(ego.width) * ego.height * 3, 255);
   for (int v = 0; v < ego.height; ++v)
     for (int u = 0; u < ego.width; ++u) {
-      const double ahead = (ego.height / 2.0 - v - 0.5) / ego_ppm, aside = (u + 0.5 - ego.width / 2.0) / ego_ppm;
-      const Cell c = g.world_to_cell(step.pose.position.x() + ahead * forward.x() + aside * right.x(),
-                                     step.pose.position.z() + ahead * forward.z() + aside * right.z());
+      const double ahead = (ego.height / 2.0 - v - 0.5) / ego_ppm,
+                   aside = (u + 0.5 - ego.width / 2.0) / ego_ppm;
+      const Cell c =
+          g.world_to_cell(step.pose.position.x() + ahead * forward.x() + aside * right.x(),
+                          step.pose.position.z() + ahead * forward.z() + aside * right.z());
       if (!g.in_bounds(c)) continue;
       const uint8_t* p = &fogged.rgb[3 * static_cast<size_t>(g.index(c))];
       uint8_t* q = &ego.rgb[3 * (static_cast<size_t>(v) * ego.width + u)];
@@ -160,7 +173,8 @@ FrameDescription Composer::describe(int frame_index) {
   f.images.push_back({"ego", ego, L.ego, false});
   auto to_ego = [&](const Vec3& w) {
     const Vec3 d = w - step.pose.position;
-    return Eigen::Vector2d(L.ego.x + L.ego.width / 2.0 + d.dot(right) * ego_ppm, L.ego.y + L.ego.height / 2.0 - d.dot(forward) * ego_ppm);
+    return Eigen::Vector2d(L.ego.x + L.ego.width / 2.0 + d.dot(right) * ego_ppm,
+                           L.ego.y + L.ego.height / 2.0 - d.dot(forward) * ego_ppm);
   };
 
   // Trajectories in a time ramp over the whole episode, on both maps.
@@ -186,8 +200,8 @@ FrameDescription Composer::describe(int frame_index) {
   f.lines.push_back(ego_path);
 
   const double marker = 5.0 * s;
-  auto add_marker = [&](const std::string& name, Eigen::Vector2d at, MarkerShape shape, Color color, double size,
-                        Box clip, double heading = 0) {
+  auto add_marker = [&](const std::string& name, Eigen::Vector2d at, MarkerShape shape, Color color,
+                        double size, Box clip, double heading = 0) {
     f.markers.push_back({name, at, shape, color, size, heading, clip});
   };
   const Vec3& start = record_.steps.front().pose.position;
@@ -196,21 +210,27 @@ FrameDescription Composer::describe(int frame_index) {
   add_marker("ego_start", to_ego(start), MarkerShape::square, kStart, marker, L.ego);
   add_marker("ego_goal", to_ego(e.goal_position()), MarkerShape::circle, kGoal, marker, L.ego);
   if (step.predicted_point) {
-    add_marker("predicted", map_to_panel(*step.predicted_point), MarkerShape::circle, kPredicted, marker, L.map);
-    add_marker("ego_predicted", to_ego(*step.predicted_point), MarkerShape::circle, kPredicted, marker, L.ego);
+    add_marker("predicted", map_to_panel(*step.predicted_point), MarkerShape::circle, kPredicted,
+               marker, L.map);
+    add_marker("ego_predicted", to_ego(*step.predicted_point), MarkerShape::circle, kPredicted,
+               marker, L.ego);
   }
   add_marker("agent", map_to_panel(step.pose.position), MarkerShape::arrow, kAgent, 6.0 * s, L.map,
              std::atan2(forward.z(), forward.x()));
-  add_marker("ego_agent", Eigen::Vector2d(L.ego.x + L.ego.width / 2.0, L.ego.y + L.ego.height / 2.0), MarkerShape::arrow,
-             kAgent, 7.0 * s, L.ego, -M_PI / 2);
+  add_marker("ego_agent",
+             Eigen::Vector2d(L.ego.x + L.ego.width / 2.0, L.ego.y + L.ego.height / 2.0),
+             MarkerShape::arrow, kAgent, 7.0 * s, L.ego, -M_PI / 2);
 
-  for (const Box& b : {L.rgb, L.map, L.ego, L.status}) f.rectangles.push_back({b, Color{90, 90, 90}, std::max(1, s)});
+  for (const Box& b : {L.rgb, L.map, L.ego, L.status})
+    f.rectangles.push_back({b, Color{90, 90, 90}, std::max(1, s)});
 
   // The status panel.
   const double line = 20.0 * s, text = 14.0 * s;
   double y = L.status.y + 8 * s;
-  auto say = [&](const std::string& words, Color color = kText, bool bold = false, double size = 0) {
-    f.labels.push_back({Eigen::Vector2d(L.status.x + 8 * s, y), words, size > 0 ? size : text, color, bold});
+  auto say = [&](const std::string& words, Color color = kText, bool bold = false,
+                 double size = 0) {
+    f.labels.push_back(
+        {Eigen::Vector2d(L.status.x + 8 * s, y), words, size > 0 ? size : text, color, bold});
     y += size > 0 ? size * 1.45 : line;
   };
   say("episode " + e.episode_id, kText, true);
@@ -219,7 +239,8 @@ FrameDescription Composer::describe(int frame_index) {
   say("step " + std::to_string(step.t) + " / " + std::to_string(record_.steps.size() - 1));
   say("action: " + (step.action ? std::string(name_of(*step.action)) : std::string("start")));
   say(step.collided ? "collision: yes" : "collision: no", step.collided ? Color{200, 0, 0} : kText);
-  say("to target: " + (std::isfinite(step.geodesic_distance) ? fmt("%.2f m", step.geodesic_distance) : std::string("unreachable")));
+  say("to target: " + (std::isfinite(step.geodesic_distance) ? fmt("%.2f m", step.geodesic_distance)
+                                                             : std::string("unreachable")));
   if (step.predicted_point) {
     const Vec3 d = *step.predicted_point - e.goal_position();
     say("point error: " + fmt("%.2f m", std::hypot(d.x(), d.z())));
@@ -231,8 +252,8 @@ FrameDescription Composer::describe(int frame_index) {
   if (final_frame) {
     const EpisodeMetrics& m = record_.metrics;
     y += 4 * s;
-    say(m.success ? "SUCCESS" : "FAILED: " + std::string(name_of(m.outcome)), m.success ? Color{0, 150, 0} : Color{200, 0, 0},
-        true, 16.0 * s);
+    say(m.success ? "SUCCESS" : "FAILED: " + std::string(name_of(m.outcome)),
+        m.success ? Color{0, 150, 0} : Color{200, 0, 0}, true, 16.0 * s);
     say("SPL " + fmt("%.3f", m.spl) + "   path " + fmt("%.2f m", m.path_length));
     say("steps " + std::to_string(m.steps) + "   collisions " + std::to_string(m.collisions));
   }
@@ -240,7 +261,8 @@ FrameDescription Composer::describe(int frame_index) {
   // Rows 2 and 3: ground-truth crops and predicted belief maps, per type.
   const auto crops = ego_crops(maps_, step.pose);
   const int cells = EgoCropSettings{}.cells;
-  const BeliefMaps* beliefs = record_.beliefs.empty() || !record_.beliefs[k] ? nullptr : &*record_.beliefs[k];
+  const BeliefMaps* beliefs =
+      record_.beliefs.empty() || !record_.beliefs[k] ? nullptr : &*record_.beliefs[k];
   for (int t = 0; t < kNumTargetTypes; ++t) {
     const Color type = from(room_color(static_cast<RoomType>(t)));
     const Color classes[3] = {{250, 250, 250}, {150, 150, 150}, type};
@@ -251,7 +273,8 @@ FrameDescription Composer::describe(int frame_index) {
       const Color c = classes[crops[t][i]];
       truth.rgb[3 * i] = c.r, truth.rgb[3 * i + 1] = c.g, truth.rgb[3 * i + 2] = c.b;
     }
-    f.images.push_back({"truth_" + std::string(name_of(static_cast<RoomType>(t))), truth, L.truth[t], false});
+    f.images.push_back(
+        {"truth_" + std::string(name_of(static_cast<RoomType>(t))), truth, L.truth[t], false});
     if (beliefs) {
       Image belief;
       belief.width = belief.height = beliefs->size;
@@ -264,20 +287,26 @@ FrameDescription Composer::describe(int frame_index) {
             r += p * classes[klass].r, gg += p * classes[klass].g, b += p * classes[klass].b;
           }
           uint8_t* q = &belief.rgb[3 * (static_cast<size_t>(row) * beliefs->size + col)];
-          q[0] = static_cast<uint8_t>(std::clamp(r, 0.0, 255.0)), q[1] = static_cast<uint8_t>(std::clamp(gg, 0.0, 255.0)),
+          q[0] = static_cast<uint8_t>(std::clamp(r, 0.0, 255.0)),
+          q[1] = static_cast<uint8_t>(std::clamp(gg, 0.0, 255.0)),
           q[2] = static_cast<uint8_t>(std::clamp(b, 0.0, 255.0));
         }
-      f.images.push_back({"belief_" + std::string(name_of(static_cast<RoomType>(t))), belief, L.belief[t], false});
+      f.images.push_back(
+          {"belief_" + std::string(name_of(static_cast<RoomType>(t))), belief, L.belief[t], false});
     } else {
       f.rectangles.push_back({L.belief[t], Color{238, 238, 238}, 0});
       if (t == 0)
-        f.labels.push_back({Eigen::Vector2d(L.belief[t].x + 8 * s, L.belief[t].y + 8 * s), "no belief maps:", 13.0 * s, kMuted, false});
+        f.labels.push_back({Eigen::Vector2d(L.belief[t].x + 8 * s, L.belief[t].y + 8 * s),
+                            "no belief maps:", 13.0 * s, kMuted, false});
       if (t == 0)
-        f.labels.push_back({Eigen::Vector2d(L.belief[t].x + 8 * s, L.belief[t].y + 26 * s), "this agent has no mapper", 13.0 * s, kMuted, false});
+        f.labels.push_back({Eigen::Vector2d(L.belief[t].x + 8 * s, L.belief[t].y + 26 * s),
+                            "this agent has no mapper", 13.0 * s, kMuted, false});
     }
-    for (const Box& b : {L.truth[t], L.belief[t]}) f.rectangles.push_back({b, Color{90, 90, 90}, std::max(1, s)});
+    for (const Box& b : {L.truth[t], L.belief[t]})
+      f.rectangles.push_back({b, Color{90, 90, 90}, std::max(1, s)});
     const bool target = static_cast<int>(e.target) == t;
-    f.labels.push_back({Eigen::Vector2d(L.truth[t].x, L.header_y), (target ? "target: " : "") + std::string(name_of(static_cast<RoomType>(t))),
+    f.labels.push_back({Eigen::Vector2d(L.truth[t].x, L.header_y),
+                        (target ? "target: " : "") + std::string(name_of(static_cast<RoomType>(t))),
                         14.0 * s, target ? kTargetMark : kText, target});
     if (target) {
       const Box column{L.truth[t].x - 3 * s, L.truth[t].y - 3 * s, L.truth[t].width + 6 * s,
@@ -286,16 +315,16 @@ FrameDescription Composer::describe(int frame_index) {
     }
     // The agent at the centre of each crop, heading up.
     for (const Box& b : {L.truth[t], L.belief[t]})
-      add_marker("crop_agent", Eigen::Vector2d(b.x + b.width / 2.0, b.y + b.height / 2.0), MarkerShape::arrow, kAgent, 5.0 * s,
-                 b, -M_PI / 2);
+      add_marker("crop_agent", Eigen::Vector2d(b.x + b.width / 2.0, b.y + b.height / 2.0),
+                 MarkerShape::arrow, kAgent, 5.0 * s, b, -M_PI / 2);
   }
 
   // The legend.
   double x = L.margin;
   const double ly = L.legend_y + 10.0 * s;
   auto legend = [&](MarkerShape shape, Color color, const std::string& words) {
-    add_marker("legend", Eigen::Vector2d(x + 6 * s, ly), shape, color, 5.0 * s, Box{0, 0, width_, height_},
-               shape == MarkerShape::arrow ? -M_PI / 2 : 0);
+    add_marker("legend", Eigen::Vector2d(x + 6 * s, ly), shape, color, 5.0 * s,
+               Box{0, 0, width_, height_}, shape == MarkerShape::arrow ? -M_PI / 2 : 0);
     f.labels.push_back({Eigen::Vector2d(x + 16 * s, ly - 8 * s), words, 13.0 * s, kText, false});
     x += (16 + 8.0 * words.size() + 14) * s;
   };
@@ -311,10 +340,13 @@ FrameDescription Composer::describe(int frame_index) {
     if (i > 0) ramp.colors.push_back(jet(i / 10.0));
   }
   f.lines.push_back(ramp);
-  f.labels.push_back({Eigen::Vector2d(x + 46 * s, ly - 8 * s), "trajectory (time)   darker: unseen   row 2: ground truth   row 3: predicted belief maps",
-                      13.0 * s, kText, false});
+  f.labels.push_back(
+      {Eigen::Vector2d(x + 46 * s, ly - 8 * s),
+       "trajectory (time)   darker: unseen   row 2: ground truth   row 3: predicted belief maps",
+       13.0 * s, kText, false});
 
-  if (step.collided) f.rectangles.push_back({Box{0, 0, width_, height_}, Color{220, 0, 0}, 8 * s, 0.6f});
+  if (step.collided)
+    f.rectangles.push_back({Box{0, 0, width_, height_}, Color{220, 0, 0}, 8 * s, 0.6f});
   return f;
 }
 

@@ -39,14 +39,17 @@ void run_demo(const std::string& out, int houses, int episodes, int threads) {
   config.command = "unscene demo --out " + out;
   std::fflush(stdout);  // before the progress bar on stderr
   const RunSummary s = run_episodes(config);
-  std::printf("\nshortest-path (oracle): %d episodes  success %.3f  SPL %.3f\n", s.episodes, s.success, s.spl);
+  std::printf("\nshortest-path (oracle): %d episodes  success %.3f  SPL %.3f\n", s.episodes,
+              s.success, s.spl);
   std::printf("\nsummary: %s\n", (config.out / "summary.md").c_str());
   std::printf("videos:\n");
   for (const auto& e : load_episodes(episode_file))
     std::printf("  %s\n", (config.out / "episodes" / e.episode_id / "video.mp4").c_str());
-  std::printf("\nPlay a video with any player (ffplay, mpv, VLC) or copy it off this machine; "
-              "re-draw one at 2x with\n  build/bin/unscene render %s --episode 0 --scale 2 --frames --out /tmp/frames\n",
-              config.out.c_str());
+  std::printf(
+      "\nPlay a video with any player (ffplay, mpv, VLC) or copy it off this machine; "
+      "re-draw one at 2x with\n  build/bin/unscene render %s --episode 0 --scale 2 --frames --out "
+      "/tmp/frames\n",
+      config.out.c_str());
 }
 
 }  // namespace
@@ -56,11 +59,18 @@ void add_demo_command(CLI::App& app) {
   auto houses = std::make_shared<int>(4);
   auto episodes = std::make_shared<int>(8);
   auto threads = std::make_shared<int>(2);
-  CLI::App* cmd = app.add_subcommand("demo", "Run the embedded default job: houses, episodes, the agent, videos");
+  CLI::App* cmd = app.add_subcommand(
+      "demo", "Run the embedded default job: houses, episodes, the agent, videos");
   cmd->add_option("--out", *out, "output directory")->capture_default_str();
-  cmd->add_option("--houses", *houses, "number of houses")->capture_default_str()->check(CLI::Range(1, 1000));
-  cmd->add_option("--episodes", *episodes, "number of episodes")->capture_default_str()->check(CLI::Range(1, 100000));
-  cmd->add_option("--threads", *threads, "episodes in parallel")->capture_default_str()->check(CLI::Range(1, 256));
+  cmd->add_option("--houses", *houses, "number of houses")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--episodes", *episodes, "number of episodes")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  cmd->add_option("--threads", *threads, "episodes in parallel")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 256));
   cmd->callback([=] { run_demo(*out, *houses, *episodes, *threads); });
 }
 

@@ -39,7 +39,7 @@ struct Polyline {
   std::vector<Eigen::Vector2d> points;
   std::vector<Color> colors;  // one per segment, or a single colour for all
   double width = 2;
-  Box clip;                   // drawn only inside this box (the panel it belongs to)
+  Box clip;  // drawn only inside this box (the panel it belongs to)
 };
 
 enum class MarkerShape { circle, square, arrow, cross };
@@ -49,9 +49,9 @@ struct Marker {
   Eigen::Vector2d at;
   MarkerShape shape = MarkerShape::circle;
   Color color;
-  double size = 6;       // radius-like, pixels
-  double heading = 0;    // arrows: direction in image coordinates (radians, 0 = +x, +pi/2 = down)
-  Box clip;              // drawn only when its centre is inside this box
+  double size = 6;     // radius-like, pixels
+  double heading = 0;  // arrows: direction in image coordinates (radians, 0 = +x, +pi/2 = down)
+  Box clip;            // drawn only when its centre is inside this box
 };
 
 struct Label {

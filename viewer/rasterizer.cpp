@@ -17,7 +17,9 @@ const char* kRegular = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
 const char* kBold = "/usr/share/fonts/truetype/dejavu/DejaVuSans-Bold.ttf";
 
 cv::Scalar scalar(Color c) { return cv::Scalar(c.r, c.g, c.b); }  // the canvas holds RGB
-cv::Point point(const Eigen::Vector2d& p) { return cv::Point(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y()))); }
+cv::Point point(const Eigen::Vector2d& p) {
+  return cv::Point(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
+}
 
 }  // namespace
 
@@ -54,7 +56,8 @@ struct Rasterizer::Fonts {
 
 Rasterizer::Rasterizer() : fonts_(new Fonts) {
   for (const char* font : {kRegular, kBold})
-    if (!std::filesystem::exists(font)) throw Error(std::string(font) + ": font missing (install fonts-dejavu-core)");
+    if (!std::filesystem::exists(font))
+      throw Error(std::string(font) + ": font missing (install fonts-dejavu-core)");
   fonts_->regular->loadFontData(kRegular, 0);
   fonts_->bold->loadFontData(kBold, 0);
 }
@@ -69,13 +72,15 @@ Image Rasterizer::draw(const FrameDescription& f) {
   canvas.setTo(scalar(f.background));
   for (const ImageLayer& layer : f.images) {
     if (layer.image.width == 0 || layer.area.width <= 0 || layer.area.height <= 0) continue;
-    const cv::Mat source(layer.image.height, layer.image.width, CV_8UC3, const_cast<uint8_t*>(layer.image.rgb.data()));
+    const cv::Mat source(layer.image.height, layer.image.width, CV_8UC3,
+                         const_cast<uint8_t*>(layer.image.rgb.data()));
     const cv::Rect area(layer.area.x, layer.area.y, layer.area.width, layer.area.height);
     cv::Mat target = canvas(area);
     if (source.size() == target.size()) {
       source.copyTo(target);
     } else {
-      cv::resize(source, target, target.size(), 0, 0, layer.smooth ? cv::INTER_AREA : cv::INTER_NEAREST);
+      cv::resize(source, target, target.size(), 0, 0,
+                 layer.smooth ? cv::INTER_AREA : cv::INTER_NEAREST);
     }
   }
   for (const RectangleShape& r : f.rectangles) {
@@ -98,12 +103,14 @@ Image Rasterizer::draw(const FrameDescription& f) {
                       : line.colors.empty()                        ? Color{}
                                                                    : line.colors[0];
       // Drawing into the panel's sub-image clips the line to the panel.
-      cv::line(panel, point(line.points[i - 1]) - offset, point(line.points[i]) - offset, scalar(c), width, cv::LINE_AA);
+      cv::line(panel, point(line.points[i - 1]) - offset, point(line.points[i]) - offset, scalar(c),
+               width, cv::LINE_AA);
     }
   }
   for (const Marker& m : f.markers) {
     const cv::Point at = point(m.at);
-    if (m.clip.width > 0 && !cv::Rect(m.clip.x, m.clip.y, m.clip.width, m.clip.height).contains(at)) continue;
+    if (m.clip.width > 0 && !cv::Rect(m.clip.x, m.clip.y, m.clip.width, m.clip.height).contains(at))
+      continue;
     const int size = std::max(2, static_cast<int>(std::lround(m.size)));
     switch (m.shape) {
       case MarkerShape::circle:
@@ -111,20 +118,27 @@ Image Rasterizer::draw(const FrameDescription& f) {
         cv::circle(canvas, at, size, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
         break;
       case MarkerShape::square:
-        cv::rectangle(canvas, cv::Rect(at.x - size, at.y - size, 2 * size, 2 * size), scalar(m.color), cv::FILLED);
-        cv::rectangle(canvas, cv::Rect(at.x - size, at.y - size, 2 * size, 2 * size), cv::Scalar(255, 255, 255), 1);
+        cv::rectangle(canvas, cv::Rect(at.x - size, at.y - size, 2 * size, 2 * size),
+                      scalar(m.color), cv::FILLED);
+        cv::rectangle(canvas, cv::Rect(at.x - size, at.y - size, 2 * size, 2 * size),
+                      cv::Scalar(255, 255, 255), 1);
         break;
       case MarkerShape::cross:
-        cv::line(canvas, at - cv::Point(size, size), at + cv::Point(size, size), scalar(m.color), 2, cv::LINE_AA);
-        cv::line(canvas, at - cv::Point(size, -size), at + cv::Point(size, -size), scalar(m.color), 2, cv::LINE_AA);
+        cv::line(canvas, at - cv::Point(size, size), at + cv::Point(size, size), scalar(m.color), 2,
+                 cv::LINE_AA);
+        cv::line(canvas, at - cv::Point(size, -size), at + cv::Point(size, -size), scalar(m.color),
+                 2, cv::LINE_AA);
         break;
       case MarkerShape::arrow: {
         const Eigen::Vector2d d(std::cos(m.heading), std::sin(m.heading)), n(-d.y(), d.x());
         const Eigen::Vector2d c = m.at;
-        std::vector<cv::Point> arrow = {point(c + 1.4 * m.size * d), point(c - m.size * d + 0.9 * m.size * n),
-                                        point(c - 0.4 * m.size * d), point(c - m.size * d - 0.9 * m.size * n)};
-        cv::fillPoly(canvas, std::vector<std::vector<cv::Point>>{arrow}, scalar(m.color), cv::LINE_AA);
-        cv::polylines(canvas, std::vector<std::vector<cv::Point>>{arrow}, true, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+        std::vector<cv::Point> arrow = {
+            point(c + 1.4 * m.size * d), point(c - m.size * d + 0.9 * m.size * n),
+            point(c - 0.4 * m.size * d), point(c - m.size * d - 0.9 * m.size * n)};
+        cv::fillPoly(canvas, std::vector<std::vector<cv::Point>>{arrow}, scalar(m.color),
+                     cv::LINE_AA);
+        cv::polylines(canvas, std::vector<std::vector<cv::Point>>{arrow}, true,
+                      cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
         break;
       }
     }

@@ -39,32 +39,36 @@ void put_u32(std::string& out, uint32_t v) {
 uint32_t get_u32(const std::string& in, size_t& at, const std::string& source) {
   if (at + 4 > in.size()) throw Error(source + ": truncated belief maps");
   uint32_t v = 0;
-  for (int i = 0; i < 4; ++i) v |= static_cast<uint32_t>(static_cast<unsigned char>(in[at + i])) << (8 * i);
+  for (int i = 0; i < 4; ++i)
+    v |= static_cast<uint32_t>(static_cast<unsigned char>(in[at + i])) << (8 * i);
   at += 4;
   return v;
 }
 
 json number_or_null(double v) { return std::isfinite(v) ? json(round4(v)) : json(nullptr); }
 
-char quantise(float p) { return static_cast<char>(static_cast<uint8_t>(std::lround(kLevels * std::clamp(p, 0.0f, 1.0f)))); }
+char quantise(float p) {
+  return static_cast<char>(static_cast<uint8_t>(std::lround(kLevels * std::clamp(p, 0.0f, 1.0f))));
+}
 
 }  // namespace
 
-std::string metrics_to_json_line(const std::string& episode_id, const std::string& scene_id, RoomType target,
-                                 const EpisodeMetrics& m) {
-  json j = {{"episode_id", episode_id},
-            {"scene_id", scene_id},
-            {"target_room_type", std::string(name_of(target))},
-            {"success", m.success},
-            {"spl", round4(m.spl)},
-            {"path_length", round4(m.path_length)},
-            {"geodesic_distance", round4(m.geodesic_distance)},
-            {"final_distance", number_or_null(m.final_distance)},
-            {"steps", m.steps},
-            {"collisions", m.collisions},
-            {"called_stop", m.called_stop},
-            {"stopped_in", m.stopped_in ? json(std::string(name_of(*m.stopped_in))) : json(nullptr)},
-            {"outcome", std::string(name_of(m.outcome))}};
+std::string metrics_to_json_line(const std::string& episode_id, const std::string& scene_id,
+                                 RoomType target, const EpisodeMetrics& m) {
+  json j = {
+      {"episode_id", episode_id},
+      {"scene_id", scene_id},
+      {"target_room_type", std::string(name_of(target))},
+      {"success", m.success},
+      {"spl", round4(m.spl)},
+      {"path_length", round4(m.path_length)},
+      {"geodesic_distance", round4(m.geodesic_distance)},
+      {"final_distance", number_or_null(m.final_distance)},
+      {"steps", m.steps},
+      {"collisions", m.collisions},
+      {"called_stop", m.called_stop},
+      {"stopped_in", m.stopped_in ? json(std::string(name_of(*m.stopped_in))) : json(nullptr)},
+      {"outcome", std::string(name_of(m.outcome))}};
   return j.dump();
 }
 
@@ -75,11 +79,13 @@ EpisodeMetrics metrics_from_json_line(const std::string& line) {
   m.spl = j.at("spl").get<double>();
   m.path_length = j.at("path_length").get<double>();
   m.geodesic_distance = j.at("geodesic_distance").get<double>();
-  m.final_distance = j.at("final_distance").is_null() ? kUnreachable : j.at("final_distance").get<double>();
+  m.final_distance =
+      j.at("final_distance").is_null() ? kUnreachable : j.at("final_distance").get<double>();
   m.steps = j.at("steps").get<int>();
   m.collisions = j.at("collisions").get<int>();
   m.called_stop = j.at("called_stop").get<bool>();
-  if (!j.at("stopped_in").is_null()) m.stopped_in = parse_room_type(j.at("stopped_in").get<std::string>());
+  if (!j.at("stopped_in").is_null())
+    m.stopped_in = parse_room_type(j.at("stopped_in").get<std::string>());
   const std::string outcome = j.at("outcome").get<std::string>();
   for (int o = 0; o < kNumOutcomes; ++o)
     if (name_of(static_cast<Outcome>(o)) == outcome) m.outcome = static_cast<Outcome>(o);
@@ -89,15 +95,17 @@ EpisodeMetrics metrics_from_json_line(const std::string& line) {
 std::string steps_to_jsonl(const std::vector<StepRecord>& steps) {
   std::string out;
   for (const StepRecord& s : steps) {
-    json line = {{"t", s.t},
-                 {"position", vec3_json(s.pose.position)},
-                 {"yaw", round4(s.pose.yaw)},
-                 {"action", s.action ? json(std::string(name_of(*s.action))) : json(nullptr)},
-                 {"collided", s.collided},
-                 {"geodesic_distance", std::isfinite(s.geodesic_distance) ? json(round4(s.geodesic_distance)) : json(nullptr)},
-                 {"room_type", s.room_type ? json(std::string(name_of(*s.room_type))) : json(nullptr)},
-                 {"predicted_point", optional_vec3(s.predicted_point)},
-                 {"waypoint", optional_vec3(s.waypoint)}};
+    json line = {
+        {"t", s.t},
+        {"position", vec3_json(s.pose.position)},
+        {"yaw", round4(s.pose.yaw)},
+        {"action", s.action ? json(std::string(name_of(*s.action))) : json(nullptr)},
+        {"collided", s.collided},
+        {"geodesic_distance",
+         std::isfinite(s.geodesic_distance) ? json(round4(s.geodesic_distance)) : json(nullptr)},
+        {"room_type", s.room_type ? json(std::string(name_of(*s.room_type))) : json(nullptr)},
+        {"predicted_point", optional_vec3(s.predicted_point)},
+        {"waypoint", optional_vec3(s.waypoint)}};
     out += line.dump() + "\n";
   }
   return out;
@@ -131,10 +139,13 @@ std::string encode_beliefs(const std::vector<std::optional<BeliefMaps>>& beliefs
   return out;
 }
 
-std::vector<std::optional<BeliefMaps>> decode_beliefs(const std::string& in, const std::string& source) {
-  if (in.size() < 12 || std::memcmp(in.data(), kBeliefMagic, 4) != 0) throw Error(source + ": not a belief map file");
+std::vector<std::optional<BeliefMaps>> decode_beliefs(const std::string& in,
+                                                      const std::string& source) {
+  if (in.size() < 12 || std::memcmp(in.data(), kBeliefMagic, 4) != 0)
+    throw Error(source + ": not a belief map file");
   size_t at = 4;
-  if (get_u32(in, at, source) != kBeliefVersion) throw Error(source + ": unsupported belief map version");
+  if (get_u32(in, at, source) != kBeliefVersion)
+    throw Error(source + ": unsupported belief map version");
   const uint32_t steps = get_u32(in, at, source);
   std::vector<std::optional<BeliefMaps>> out;
   for (uint32_t s = 0; s < steps; ++s) {
@@ -149,12 +160,15 @@ std::vector<std::optional<BeliefMaps>> decode_beliefs(const std::string& in, con
     const std::string bytes = gzip_decompress(in.substr(at, length), source);
     at += length;
     const size_t plane = static_cast<size_t>(size) * size;
-    if (bytes.size() != static_cast<size_t>(kNumTargetTypes) * 2 * plane) throw Error(source + ": belief maps of the wrong size");
+    if (bytes.size() != static_cast<size_t>(kNumTargetTypes) * 2 * plane)
+      throw Error(source + ": belief maps of the wrong size");
     BeliefMaps b(static_cast<int>(size));
     for (int t = 0; t < kNumTargetTypes; ++t)
       for (size_t i = 0; i < plane; ++i) {
-        const float inside = static_cast<uint8_t>(bytes[(static_cast<size_t>(t) * 2) * plane + i]) / kLevels;
-        const float p2 = static_cast<uint8_t>(bytes[(static_cast<size_t>(t) * 2 + 1) * plane + i]) / kLevels;
+        const float inside =
+            static_cast<uint8_t>(bytes[(static_cast<size_t>(t) * 2) * plane + i]) / kLevels;
+        const float p2 =
+            static_cast<uint8_t>(bytes[(static_cast<size_t>(t) * 2 + 1) * plane + i]) / kLevels;
         const float p1 = std::max(0.0f, inside - p2);
         b.probability[(static_cast<size_t>(t) * 3 + 1) * plane + i] = p1;
         b.probability[(static_cast<size_t>(t) * 3 + 2) * plane + i] = p2;
@@ -168,10 +182,13 @@ std::vector<std::optional<BeliefMaps>> decode_beliefs(const std::string& in, con
 void save_record(const EpisodeRecord& r, const fs::path& dir, const std::string& metrics_line) {
   make_directories(dir);
   write_file_atomic(dir / "steps.jsonl", steps_to_jsonl(r.steps));
-  const bool any_beliefs = std::any_of(r.beliefs.begin(), r.beliefs.end(), [](const auto& b) { return b.has_value(); });
+  const bool any_beliefs =
+      std::any_of(r.beliefs.begin(), r.beliefs.end(), [](const auto& b) { return b.has_value(); });
   if (any_beliefs) write_file_atomic(dir / "beliefs.bin", encode_beliefs(r.beliefs));
   const json episodes = json::parse(episodes_to_json({r.episode}));
-  json j = {{"renderer", r.renderer}, {"metrics", json::parse(metrics_line)}, {"episodes", episodes["episodes"]}};
+  json j = {{"renderer", r.renderer},
+            {"metrics", json::parse(metrics_line)},
+            {"episodes", episodes["episodes"]}};
   write_file_atomic(dir / "episode.json", j.dump() + "\n");
 }
 
@@ -188,7 +205,8 @@ EpisodeRecord load_record(const fs::path& dir) {
   const auto episodes = episodes_from_json(text, episode_path.string());
   if (episodes.size() != 1) throw Error(episode_path.string() + ": expected one episode");
   r.episode = episodes[0];
-  if (!j.contains("renderer") || !j["renderer"].is_string()) throw Error(episode_path.string() + ": missing field 'renderer'");
+  if (!j.contains("renderer") || !j["renderer"].is_string())
+    throw Error(episode_path.string() + ": missing field 'renderer'");
   r.renderer = j["renderer"].get<std::string>();
   if (!j.contains("metrics")) throw Error(episode_path.string() + ": missing field 'metrics'");
   r.metrics = metrics_from_json_line(j["metrics"].dump());
@@ -199,7 +217,8 @@ EpisodeRecord load_record(const fs::path& dir) {
   int line_number = 0;
   while (start < steps.size()) {
     const size_t end = steps.find('\n', start);
-    const std::string line = steps.substr(start, end == std::string::npos ? std::string::npos : end - start);
+    const std::string line =
+        steps.substr(start, end == std::string::npos ? std::string::npos : end - start);
     start = end == std::string::npos ? steps.size() : end + 1;
     ++line_number;
     if (line.empty()) continue;
@@ -211,8 +230,11 @@ EpisodeRecord load_record(const fs::path& dir) {
       step.pose.yaw = s.at("yaw").get<double>();
       if (!s.at("action").is_null()) step.action = parse_action(s.at("action").get<std::string>());
       step.collided = s.at("collided").get<bool>();
-      step.geodesic_distance = s.at("geodesic_distance").is_null() ? kUnreachable : s.at("geodesic_distance").get<double>();
-      if (!s.at("room_type").is_null()) step.room_type = parse_room_type(s.at("room_type").get<std::string>());
+      step.geodesic_distance = s.at("geodesic_distance").is_null()
+                                   ? kUnreachable
+                                   : s.at("geodesic_distance").get<double>();
+      if (!s.at("room_type").is_null())
+        step.room_type = parse_room_type(s.at("room_type").get<std::string>());
       step.predicted_point = read_optional_vec3(s.at("predicted_point"));
       step.waypoint = read_optional_vec3(s.at("waypoint"));
       r.steps.push_back(step);
@@ -224,7 +246,8 @@ EpisodeRecord load_record(const fs::path& dir) {
   std::error_code ec;
   if (fs::exists(dir / "beliefs.bin", ec)) {
     r.beliefs = decode_beliefs(read_file(dir / "beliefs.bin"), (dir / "beliefs.bin").string());
-    if (r.beliefs.size() != r.steps.size()) throw Error((dir / "beliefs.bin").string() + ": step count differs from steps.jsonl");
+    if (r.beliefs.size() != r.steps.size())
+      throw Error((dir / "beliefs.bin").string() + ": step count differs from steps.jsonl");
   }
   return r;
 }

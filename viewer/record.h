@@ -39,17 +39,19 @@ struct EpisodeRecord {
 std::string steps_to_jsonl(const std::vector<StepRecord>& steps);
 
 // One episode's metrics as one JSON line (metrics.jsonl), and back.
-std::string metrics_to_json_line(const std::string& episode_id, const std::string& scene_id, RoomType target,
-                                 const EpisodeMetrics& m);
+std::string metrics_to_json_line(const std::string& episode_id, const std::string& scene_id,
+                                 RoomType target, const EpisodeMetrics& m);
 EpisodeMetrics metrics_from_json_line(const std::string& line);
 
 // Belief maps of a whole episode: a small header, then per step, per type, the planes
 // P(inside the house) and P(type r) quantised to 1/63 and deflated (docs/formats.md).
 std::string encode_beliefs(const std::vector<std::optional<BeliefMaps>>& beliefs);
-std::vector<std::optional<BeliefMaps>> decode_beliefs(const std::string& bytes, const std::string& source);
+std::vector<std::optional<BeliefMaps>> decode_beliefs(const std::string& bytes,
+                                                      const std::string& source);
 
 // Writes the three files atomically; episode.json last.
-void save_record(const EpisodeRecord& record, const std::filesystem::path& dir, const std::string& metrics_line);
+void save_record(const EpisodeRecord& record, const std::filesystem::path& dir,
+                 const std::string& metrics_line);
 // Throws Error naming the file and the problem.
 EpisodeRecord load_record(const std::filesystem::path& dir);
 

@@ -12,8 +12,9 @@
 
 namespace unscene {
 
-int render_episode(const std::filesystem::path& run_dir, const std::string& episode_id, const VideoOptions& o,
-                   const House& house, const std::filesystem::path& out_dir) {
+int render_episode(const std::filesystem::path& run_dir, const std::string& episode_id,
+                   const VideoOptions& o, const House& house,
+                   const std::filesystem::path& out_dir) {
   const std::filesystem::path dir = run_dir / "episodes" / episode_id;
   const std::filesystem::path out = out_dir.empty() ? dir : out_dir;
   if (o.scale < 1 || o.scale > 8) throw UsageError("--scale must lie in [1, 8]");
@@ -22,7 +23,8 @@ int render_episode(const std::filesystem::path& run_dir, const std::string& epis
   make_directories(out);
   Composer composer(house, record, ComposerSettings{o.scale, 1});
   Rasterizer rasterizer;
-  VideoWriter video(out / "video.mp4", composer.width(), composer.height(), VideoSettings{o.fps, o.crf, o.preset, o.threads});
+  VideoWriter video(out / "video.mp4", composer.width(), composer.height(),
+                    VideoSettings{o.fps, o.crf, o.preset, o.threads});
   for (int i = 0; i < composer.frame_count(); ++i) {
     const Image frame = rasterizer.draw(composer.describe(i));
     video.write(frame);

@@ -21,7 +21,8 @@ struct VideoOptions {
 
 // Draws run_dir/episodes/<id>/ into out_dir: video.mp4 and, with frames, frame_NNNN.png.
 // Returns the number of frames.
-int render_episode(const std::filesystem::path& run_dir, const std::string& episode_id, const VideoOptions& options,
-                   const House& house, const std::filesystem::path& out_dir = {});
+int render_episode(const std::filesystem::path& run_dir, const std::string& episode_id,
+                   const VideoOptions& options, const House& house,
+                   const std::filesystem::path& out_dir = {});
 
 }  // namespace unscene

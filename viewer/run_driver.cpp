@@ -32,14 +32,14 @@ double round4(double v) {
   return r == 0 ? 0.0 : r;
 }
 
-
 uint64_t episode_seed(uint64_t run_seed, const std::string& episode_id) {
   uint64_t h = mix64(run_seed);
   for (char c : episode_id) h = mix64(h ^ static_cast<unsigned char>(c));
   return h;
 }
 
-RunSummary summarise(const std::vector<Episode>& episodes, const std::vector<EpisodeMetrics>& metrics) {
+RunSummary summarise(const std::vector<Episode>& episodes,
+                     const std::vector<EpisodeMetrics>& metrics) {
   RunSummary s;
   s.per_type.assign(kNumTargetTypes, {});
   s.outcomes.assign(kNumOutcomes, 0);
@@ -71,7 +71,8 @@ json summary_json(const RunSummary& s, const RunConfig& c) {
         {"episodes", ts.episodes}, {"success", round4(ts.success)}, {"spl", round4(ts.spl)}};
   }
   json outcomes = json::object();
-  for (int o = 0; o < kNumOutcomes; ++o) outcomes[std::string(name_of(static_cast<Outcome>(o)))] = s.outcomes[o];
+  for (int o = 0; o < kNumOutcomes; ++o)
+    outcomes[std::string(name_of(static_cast<Outcome>(o)))] = s.outcomes[o];
   return {{"agent", c.agent.preset},
           {"nav", c.agent.nav},
           {"episodes", s.episodes},
@@ -87,24 +88,28 @@ std::string summary_markdown(const RunSummary& s, const RunConfig& c) {
   std::ostringstream md;
   char buf[256];
   md << "# Run summary: `" << c.agent.preset << "`";
-  if (c.agent.preset != "random" && c.agent.preset != "shortest-path") md << " (`--nav " << c.agent.nav << "`)";
+  if (c.agent.preset != "random" && c.agent.preset != "shortest-path")
+    md << " (`--nav " << c.agent.nav << "`)";
   md << "\n\n";
-  std::snprintf(buf, sizeof buf, "%d episodes from `%s`, houses `%s`.\n\n", s.episodes, c.episodes.string().c_str(),
-                c.houses.string().c_str());
+  std::snprintf(buf, sizeof buf, "%d episodes from `%s`, houses `%s`.\n\n", s.episodes,
+                c.episodes.string().c_str(), c.houses.string().c_str());
   md << buf;
   md << "| target | episodes | success | SPL |\n|---|---:|---:|---:|\n";
   for (int t = 0; t < kNumTargetTypes; ++t) {
     const TypeSummary& ts = s.per_type[t];
-    std::snprintf(buf, sizeof buf, "| %s | %d | %.3f | %.3f |\n", std::string(name_of(static_cast<RoomType>(t))).c_str(),
-                  ts.episodes, ts.success, ts.spl);
+    std::snprintf(buf, sizeof buf, "| %s | %d | %.3f | %.3f |\n",
+                  std::string(name_of(static_cast<RoomType>(t))).c_str(), ts.episodes, ts.success,
+                  ts.spl);
     md << buf;
   }
-  std::snprintf(buf, sizeof buf, "| **all** | %d | **%.3f** | **%.3f** |\n\n", s.episodes, s.success, s.spl);
+  std::snprintf(buf, sizeof buf, "| **all** | %d | **%.3f** | **%.3f** |\n\n", s.episodes,
+                s.success, s.spl);
   md << buf;
   md << "| outcome | episodes | share |\n|---|---:|---:|\n";
   for (int o = 0; o < kNumOutcomes; ++o) {
-    std::snprintf(buf, sizeof buf, "| %s | %d | %.3f |\n", std::string(name_of(static_cast<Outcome>(o))).c_str(),
-                  s.outcomes[o], s.outcomes[o] / static_cast<double>(std::max(1, s.episodes)));
+    std::snprintf(buf, sizeof buf, "| %s | %d | %.3f |\n",
+                  std::string(name_of(static_cast<Outcome>(o))).c_str(), s.outcomes[o],
+                  s.outcomes[o] / static_cast<double>(std::max(1, s.episodes)));
     md << buf;
   }
   return md.str();
@@ -125,8 +130,8 @@ std::optional<std::string> finished_line(const fs::path& dir) {
 
 }  // namespace
 
-EpisodeRecord run_episode(const House& house, const Episode& e, const AgentOptions& options, uint64_t seed,
-                          Sensors* sensors) {
+EpisodeRecord run_episode(const House& house, const Episode& e, const AgentOptions& options,
+                          uint64_t seed, Sensors* sensors) {
   Env env(house, sensors);
   Observation obs = env.reset(e);
   auto agent = make_agent(options, env.ground_truth(), seed);
@@ -136,10 +141,16 @@ EpisodeRecord run_episode(const House& house, const Episode& e, const AgentOptio
   bool has_beliefs = false;
   auto note = [&](const AgentDebug& debug) {
     const TrajectoryStep& last = env.trajectory().back();
-    StepRecord step{last.t, last.pose, last.action, last.collided,
-                    env.ground_truth().distance_to_target(last.pose.position), std::nullopt,
-                    debug.predicted_point, debug.waypoint};
-    if (const auto room = house.scene.room_at(last.pose.position)) step.room_type = house.plan().rooms[*room].type;
+    StepRecord step{last.t,
+                    last.pose,
+                    last.action,
+                    last.collided,
+                    env.ground_truth().distance_to_target(last.pose.position),
+                    std::nullopt,
+                    debug.predicted_point,
+                    debug.waypoint};
+    if (const auto room = house.scene.room_at(last.pose.position))
+      step.room_type = house.plan().rooms[*room].type;
     record.steps.push_back(step);
     record.beliefs.push_back(debug.beliefs);
     has_beliefs |= debug.beliefs.has_value();
@@ -168,7 +179,8 @@ RunSummary run_episodes(const RunConfig& c) {
   }
   const HouseSet houses(c.houses);
   std::vector<Episode> episodes = load_episodes(c.episodes);
-  if (c.max_episodes >= 0 && static_cast<int>(episodes.size()) > c.max_episodes) episodes.resize(c.max_episodes);
+  if (c.max_episodes >= 0 && static_cast<int>(episodes.size()) > c.max_episodes)
+    episodes.resize(c.max_episodes);
   if (episodes.empty()) throw Error(c.episodes.string() + ": no episodes to run");
   check_episodes_against_houses(episodes, houses, c.episodes.string());
 
@@ -218,9 +230,11 @@ RunSummary run_episodes(const RunConfig& c) {
         if (c.renderer != "none") {
           CameraSettings camera;
           camera.width = camera.height = c.resolution;
-          sensors = std::make_unique<RendererSensors>(make_renderer(c.renderer, house.scene, camera));
+          sensors =
+              std::make_unique<RendererSensors>(make_renderer(c.renderer, house.scene, camera));
         }
-        EpisodeRecord record = run_episode(house, e, c.agent, episode_seed(c.seed, e.episode_id), sensors.get());
+        EpisodeRecord record =
+            run_episode(house, e, c.agent, episode_seed(c.seed, e.episode_id), sensors.get());
         record.renderer = c.renderer == "none" ? "gl" : c.renderer;
         const fs::path dir = c.out / "episodes" / e.episode_id;
         lines[i] = metrics_to_json_line(e.episode_id, e.scene_id, e.target, record.metrics);
@@ -252,7 +266,8 @@ RunSummary run_episodes(const RunConfig& c) {
   write_file_atomic(c.out / "summary.json", summary_json(summary, c).dump(2) + "\n");
   write_file_atomic(c.out / "summary.md", summary_markdown(summary, c));
 
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   run["status"] = "complete";
   run["timing"] = {{"wall_seconds", wall},
                    {"episodes_run", static_cast<int>(episodes.size()) - resumed},

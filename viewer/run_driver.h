@@ -57,11 +57,10 @@ RunSummary run_episodes(const RunConfig& config);
 
 // One episode of an agent preset, recorded step by step (the agent's debug state included).
 // The record's renderer is left at its default.
-EpisodeRecord run_episode(const House& house, const Episode& episode, const AgentOptions& agent, uint64_t seed,
-                          Sensors* sensors = nullptr);
+EpisodeRecord run_episode(const House& house, const Episode& episode, const AgentOptions& agent,
+                          uint64_t seed, Sensors* sensors = nullptr);
 
 // The houses directory a run used, from its run.json; throws Error naming the file.
 std::string run_houses_dir(const std::filesystem::path& run_dir);
-
 
 }  // namespace unscene

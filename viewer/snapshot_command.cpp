@@ -64,22 +64,29 @@ void snapshot(const SnapshotOptions& o) {
   write_png(topdown_image(maps, pose), out / "topdown.png");
   write_png(crops_image(ego_crops(maps, pose, crop), crop.cells), out / "crops.png");
   const auto room = house->scene.room_at(pose.position);
-  std::printf("pose (%.3f, %.3f, %.3f) yaw %.1f deg in %s; wrote rgb.png, depth.png, topdown.png, crops.png to %s\n",
-              pose.position.x(), pose.position.y(), pose.position.z(), pose.yaw * 180 / M_PI,
-              room ? std::string(name_of(house->plan().rooms[*room].type)).c_str() : "no room", o.out.c_str());
+  std::printf(
+      "pose (%.3f, %.3f, %.3f) yaw %.1f deg in %s; wrote rgb.png, depth.png, topdown.png, "
+      "crops.png to %s\n",
+      pose.position.x(), pose.position.y(), pose.position.z(), pose.yaw * 180 / M_PI,
+      room ? std::string(name_of(house->plan().rooms[*room].type)).c_str() : "no room",
+      o.out.c_str());
 }
 
 }  // namespace
 
 void add_snapshot_command(CLI::App& app) {
   auto o = std::make_shared<SnapshotOptions>();
-  CLI::App* cmd = app.add_subcommand("snapshot", "One pose's RGB, depth, top-down map and ego crops as PNGs");
+  CLI::App* cmd =
+      app.add_subcommand("snapshot", "One pose's RGB, depth, top-down map and ego crops as PNGs");
   cmd->add_option("--house", o->house, "house plan, FILE.house.json")->required();
-  cmd->add_option("--position", o->position, "X,Y,Z on the navmesh (default: a seeded random navigable point)");
-  cmd->add_option("--yaw", o->yaw_deg, "heading in degrees (0 faces -Z, 90 faces -X)")->capture_default_str();
+  cmd->add_option("--position", o->position,
+                  "X,Y,Z on the navmesh (default: a seeded random navigable point)");
+  cmd->add_option("--yaw", o->yaw_deg, "heading in degrees (0 faces -Z, 90 faces -X)")
+      ->capture_default_str();
   cmd->add_option("--out", o->out, "output directory")->required();
   cmd->add_option("--renderer", o->renderer, "gl (OSMesa) or embree")->capture_default_str();
-  cmd->add_option("--resolution", o->resolution, "image width and height in pixels")->capture_default_str();
+  cmd->add_option("--resolution", o->resolution, "image width and height in pixels")
+      ->capture_default_str();
   cmd->add_option("--seed", o->seed, "seed of the random pose")->capture_default_str();
   cmd->callback([o] { snapshot(*o); });
 }

@@ -39,8 +39,8 @@ void make_episodes(const EpisodesOptions& o) {
   int per_type[kNumTargetTypes] = {};
   double mean_l = 0;
   for (const Episode& e : episodes) ++per_type[index_of(e.target)], mean_l += e.geodesic_distance;
-  std::printf("wrote %zu %s episodes over %zu houses to %s (mean l %.1f m;", episodes.size(), o.split.c_str(),
-              houses.ids().size(), o.out.c_str(), mean_l / episodes.size());
+  std::printf("wrote %zu %s episodes over %zu houses to %s (mean l %.1f m;", episodes.size(),
+              o.split.c_str(), houses.ids().size(), o.out.c_str(), mean_l / episodes.size());
   for (int t = 0; t < kNumTargetTypes; ++t)
     std::printf(" %s %d", std::string(name_of(static_cast<RoomType>(t))).c_str(), per_type[t]);
   std::printf(")\n");
@@ -50,7 +50,8 @@ void make_episodes(const EpisodesOptions& o) {
 
 void add_episodes_command(CLI::App& app) {
   auto o = std::make_shared<EpisodesOptions>();
-  CLI::App* cmd = app.add_subcommand("episodes", "Generate RoomNav episodes for a directory of houses");
+  CLI::App* cmd =
+      app.add_subcommand("episodes", "Generate RoomNav episodes for a directory of houses");
   cmd->add_option("--houses", o->houses, "directory of *.house.json plans")->required();
   cmd->add_option("--split", o->split, "train, val or test; must match the plans")->required();
   cmd->add_option("--count", o->count, "number of episodes")->capture_default_str();
@@ -63,22 +64,30 @@ void add_run_command(CLI::App& app, const std::string& command_line) {
   auto c = std::make_shared<RunConfig>();
   auto houses = std::make_shared<std::string>(), episodes = std::make_shared<std::string>(),
        out = std::make_shared<std::string>();
-  CLI::App* cmd = app.add_subcommand("run", "Run an agent preset on episodes: records, metrics, summary");
+  CLI::App* cmd =
+      app.add_subcommand("run", "Run an agent preset on episodes: records, metrics, summary");
   cmd->add_option("--houses", *houses, "directory of *.house.json plans")->required();
   cmd->add_option("--episodes", *episodes, "episode file, FILE.json.gz")->required();
-  cmd->add_option("--agent", c->agent.preset, "agent preset: random, shortest-path, gtpoint+pointnav")->required();
-  cmd->add_option("--nav", c->agent.nav, "point navigator: oracle (planner and policy to come)")->capture_default_str();
+  cmd->add_option("--agent", c->agent.preset,
+                  "agent preset: random, shortest-path, gtpoint+pointnav")
+      ->required();
+  cmd->add_option("--nav", c->agent.nav, "point navigator: oracle (planner and policy to come)")
+      ->capture_default_str();
   cmd->add_option("--out", *out, "run directory")->required();
   cmd->add_option("--max-episodes", c->max_episodes, "run only the first N episodes of the file");
   cmd->add_option("--threads", c->threads, "episodes run in parallel")->capture_default_str();
   cmd->add_option("--seed", c->seed, "seed for stochastic agents")->capture_default_str();
   cmd->add_flag("--resume", c->resume, "skip episodes a previous run of this directory completed");
-  cmd->add_option("--renderer", c->renderer, "sensors: none, gl (OSMesa) or embree")->capture_default_str();
-  cmd->add_option("--resolution", c->resolution, "sensor width and height in pixels")->capture_default_str();
+  cmd->add_option("--renderer", c->renderer, "sensors: none, gl (OSMesa) or embree")
+      ->capture_default_str();
+  cmd->add_option("--resolution", c->resolution, "sensor width and height in pixels")
+      ->capture_default_str();
   cmd->add_flag("--video", c->video, "write episodes/<id>/video.mp4, drawn from the record");
   cmd->add_flag("--frames", c->video_options.frames, "with --video, also the frames as PNGs");
   cmd->add_option("--fps", c->video_options.fps, "video frames per second")->capture_default_str();
-  cmd->add_option("--crf", c->video_options.crf, "x264 constant rate factor (quality; lower is better)")->capture_default_str();
+  cmd->add_option("--crf", c->video_options.crf,
+                  "x264 constant rate factor (quality; lower is better)")
+      ->capture_default_str();
   cmd->add_option("--preset", c->video_options.preset, "x264 preset")->capture_default_str();
   cmd->callback([c, houses, episodes, out, command_line] {
     c->houses = *houses;
@@ -87,7 +96,8 @@ void add_run_command(CLI::App& app, const std::string& command_line) {
     c->command = command_line;
     if (c->video_options.frames && !c->video) throw UsageError("--frames needs --video");
     const RunSummary s = run_episodes(*c);
-    std::printf("%s: %d episodes  success %.3f  SPL %.3f\n", c->agent.preset.c_str(), s.episodes, s.success, s.spl);
+    std::printf("%s: %d episodes  success %.3f  SPL %.3f\n", c->agent.preset.c_str(), s.episodes,
+                s.success, s.spl);
     for (int t = 0; t < kNumTargetTypes; ++t)
       if (s.per_type[t].episodes > 0)
         std::printf("  %-12s %4d episodes  success %.3f  SPL %.3f\n",
@@ -95,7 +105,8 @@ void add_run_command(CLI::App& app, const std::string& command_line) {
                     s.per_type[t].success, s.per_type[t].spl);
     std::printf("  outcomes:");
     for (int o = 0; o < kNumOutcomes; ++o)
-      if (s.outcomes[o] > 0) std::printf(" %s %d", std::string(name_of(static_cast<Outcome>(o))).c_str(), s.outcomes[o]);
+      if (s.outcomes[o] > 0)
+        std::printf(" %s %d", std::string(name_of(static_cast<Outcome>(o))).c_str(), s.outcomes[o]);
     std::printf("\nwrote %s (summary.md, metrics.jsonl, episodes/%s)\n", c->out.string().c_str(),
                 c->video ? "<id>/video.mp4" : "");
   });
@@ -118,12 +129,14 @@ struct RenderOptions {
 
 void add_render_command(CLI::App& app) {
   auto o = std::make_shared<RenderOptions>();
-  CLI::App* cmd = app.add_subcommand("render", "Re-render an episode's video or frames from its record");
+  CLI::App* cmd =
+      app.add_subcommand("render", "Re-render an episode's video or frames from its record");
   cmd->add_option("run_dir", o->run_dir, "run directory")->required();
   cmd->add_option("--episode", o->episode, "episode id")->required();
   cmd->add_option("--out", o->out, "output directory (video.mp4, frame_NNNN.png)")->required();
   cmd->add_option("--houses", o->houses, "house plans (default: the run's, from run.json)");
-  cmd->add_option("--scale", o->video.scale, "draw every panel at this multiple of its size")->capture_default_str();
+  cmd->add_option("--scale", o->video.scale, "draw every panel at this multiple of its size")
+      ->capture_default_str();
   cmd->add_option("--fps", o->video.fps, "video frames per second")->capture_default_str();
   cmd->add_option("--crf", o->video.crf, "x264 constant rate factor")->capture_default_str();
   cmd->add_option("--preset", o->video.preset, "x264 preset")->capture_default_str();
@@ -134,8 +147,10 @@ void add_render_command(CLI::App& app) {
     if (houses.empty()) houses = run_houses_dir(run);
     const EpisodeRecord record = load_record(run / "episodes" / o->episode);
     const HouseSet set(houses);
-    const int frames = render_episode(run, o->episode, o->video, set.get(record.episode.scene_id), o->out);
-    std::printf("wrote %d frames to %s/video.mp4%s\n", frames, o->out.c_str(), o->video.frames ? " and frame_NNNN.png" : "");
+    const int frames =
+        render_episode(run, o->episode, o->video, set.get(record.episode.scene_id), o->out);
+    std::printf("wrote %d frames to %s/video.mp4%s\n", frames, o->out.c_str(),
+                o->video.frames ? " and frame_NNNN.png" : "");
   });
 }
 

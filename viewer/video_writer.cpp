@@ -84,16 +84,21 @@ struct VideoWriter::State {
   int64_t next_pts = 0;
 };
 
-VideoWriter::VideoWriter(const std::filesystem::path& path, int width, int height, const VideoSettings& s)
-    : state_(new State), path_(path), temporary_(path.string() + ".tmp." + std::to_string(::getpid()) + ".mp4") {
+VideoWriter::VideoWriter(const std::filesystem::path& path, int width, int height,
+                         const VideoSettings& s)
+    : state_(new State),
+      path_(path),
+      temporary_(path.string() + ".tmp." + std::to_string(::getpid()) + ".mp4") {
   const std::string where = path.string() + ": ";
   if (width <= 0 || height <= 0 || width % 2 || height % 2)
-    throw Error(where + "video dimensions must be even, not " + std::to_string(width) + "x" + std::to_string(height));
+    throw Error(where + "video dimensions must be even, not " + std::to_string(width) + "x" +
+                std::to_string(height));
   State& st = *state_;
   st.width = width, st.height = height;
   av_log_set_level(AV_LOG_ERROR);  // libx264's statistics are not for our users' terminals
   int rc = avformat_alloc_output_context2(&st.format.context, nullptr, "mp4", temporary_.c_str());
-  if (rc < 0 || !st.format.context) throw Error(where + "cannot create an MP4 container: " + av_message(rc));
+  if (rc < 0 || !st.format.context)
+    throw Error(where + "cannot create an MP4 container: " + av_message(rc));
   const AVCodec* codec = avcodec_find_encoder_by_name("libx264");
   if (!codec) throw Error(where + "libav has no libx264 encoder");
   st.stream = avformat_new_stream(st.format.context, nullptr);
@@ -108,10 +113,12 @@ VideoWriter::VideoWriter(const std::filesystem::path& path, int width, int heigh
   c->gop_size = s.fps;  // a keyframe, hence a fragment, every second
   c->max_b_frames = 0;
   c->thread_count = s.threads;
-  if (st.format.context->oformat->flags & AVFMT_GLOBALHEADER) c->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
+  if (st.format.context->oformat->flags & AVFMT_GLOBALHEADER)
+    c->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
   av_opt_set(c->priv_data, "preset", s.preset.c_str(), 0);
   av_opt_set(c->priv_data, "crf", std::to_string(s.crf).c_str(), 0);
-  if ((rc = avcodec_open2(c, codec, nullptr)) < 0) throw Error(where + "cannot open libx264: " + av_message(rc));
+  if ((rc = avcodec_open2(c, codec, nullptr)) < 0)
+    throw Error(where + "cannot open libx264: " + av_message(rc));
   if ((rc = avcodec_parameters_from_context(st.stream->codecpar, c)) < 0)
     throw Error(where + "cannot set stream parameters: " + av_message(rc));
   st.stream->time_base = c->time_base;
@@ -128,9 +135,10 @@ VideoWriter::VideoWriter(const std::filesystem::path& path, int width, int heigh
   st.frame.frame->format = AV_PIX_FMT_YUV420P;
   st.frame.frame->width = width;
   st.frame.frame->height = height;
-  if ((rc = av_frame_get_buffer(st.frame.frame, 0)) < 0) throw Error(where + "cannot allocate a frame: " + av_message(rc));
-  st.scaler.context = sws_getContext(width, height, AV_PIX_FMT_RGB24, width, height, AV_PIX_FMT_YUV420P, SWS_BILINEAR,
-                                     nullptr, nullptr, nullptr);
+  if ((rc = av_frame_get_buffer(st.frame.frame, 0)) < 0)
+    throw Error(where + "cannot allocate a frame: " + av_message(rc));
+  st.scaler.context = sws_getContext(width, height, AV_PIX_FMT_RGB24, width, height,
+                                     AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr, nullptr, nullptr);
   if (!st.scaler.context) throw Error(where + "cannot create the colour converter");
   if (s.background) {
     queue_ = std::make_unique<Queue>();
@@ -183,8 +191,8 @@ void VideoWriter::write(const Image& image) { write(Image(image)); }
 
 void VideoWriter::write(Image&& image) {
   if (image.width != state_->width || image.height != state_->height)
-    throw Error(path_.string() + ": frame size " + std::to_string(image.width) + "x" + std::to_string(image.height) +
-                " differs from the video's");
+    throw Error(path_.string() + ": frame size " + std::to_string(image.width) + "x" +
+                std::to_string(image.height) + " differs from the video's");
   ++frames_;
   if (!queue_) {
     encode(image);
@@ -205,9 +213,11 @@ void VideoWriter::encode(const Image& image) {
   if (rc < 0) throw Error(where + "frame not writable: " + av_message(rc));
   const uint8_t* source[1] = {image.rgb.data()};
   const int stride[1] = {3 * image.width};
-  sws_scale(st.scaler.context, source, stride, 0, image.height, st.frame.frame->data, st.frame.frame->linesize);
+  sws_scale(st.scaler.context, source, stride, 0, image.height, st.frame.frame->data,
+            st.frame.frame->linesize);
   st.frame.frame->pts = st.next_pts++;
-  if ((rc = avcodec_send_frame(st.codec.context, st.frame.frame)) < 0) throw Error(where + "encoder: " + av_message(rc));
+  if ((rc = avcodec_send_frame(st.codec.context, st.frame.frame)) < 0)
+    throw Error(where + "encoder: " + av_message(rc));
   drain();
 }
 
@@ -227,7 +237,8 @@ void VideoWriter::close() {
   int rc = avcodec_send_frame(st.codec.context, nullptr);
   if (rc < 0) throw Error(where + "encoder: " + av_message(rc));
   drain();
-  if ((rc = av_write_trailer(st.format.context)) < 0) throw Error(where + "cannot finish the file: " + av_message(rc));
+  if ((rc = av_write_trailer(st.format.context)) < 0)
+    throw Error(where + "cannot finish the file: " + av_message(rc));
   avio_closep(&st.format.context->pb);
   std::error_code ec;
   std::filesystem::rename(temporary_, path_, ec);
@@ -255,13 +266,15 @@ VideoInfo probe_video(const std::filesystem::path& path) {
   FormatInput input;
   int rc = avformat_open_input(&input.context, path.c_str(), nullptr, nullptr);
   if (rc < 0) throw Error(where + "cannot open: " + av_message(rc));
-  if ((rc = avformat_find_stream_info(input.context, nullptr)) < 0) throw Error(where + "no stream info: " + av_message(rc));
+  if ((rc = avformat_find_stream_info(input.context, nullptr)) < 0)
+    throw Error(where + "no stream info: " + av_message(rc));
   const int index = av_find_best_stream(input.context, AVMEDIA_TYPE_VIDEO, -1, -1, nullptr, 0);
   if (index < 0) throw Error(where + "no video stream");
   const AVCodecParameters* par = input.context->streams[index]->codecpar;
   VideoInfo info;
   info.codec = avcodec_get_name(par->codec_id);
-  info.pixel_format = par->format >= 0 ? av_get_pix_fmt_name(static_cast<AVPixelFormat>(par->format)) : "unknown";
+  info.pixel_format =
+      par->format >= 0 ? av_get_pix_fmt_name(static_cast<AVPixelFormat>(par->format)) : "unknown";
   info.width = par->width;
   info.height = par->height;
   const AVCodec* decoder = avcodec_find_decoder(par->codec_id);
@@ -269,14 +282,17 @@ VideoInfo probe_video(const std::filesystem::path& path) {
   CodecContext codec;
   codec.context = avcodec_alloc_context3(decoder);
   avcodec_parameters_to_context(codec.context, par);
-  if ((rc = avcodec_open2(codec.context, decoder, nullptr)) < 0) throw Error(where + "cannot open the decoder: " + av_message(rc));
+  if ((rc = avcodec_open2(codec.context, decoder, nullptr)) < 0)
+    throw Error(where + "cannot open the decoder: " + av_message(rc));
   PacketPtr packet;
   FramePtr frame;
   auto receive = [&] {
     while (avcodec_receive_frame(codec.context, frame.frame) == 0) ++info.frames;
   };
   while (av_read_frame(input.context, packet.packet) >= 0) {
-    if (packet.packet->stream_index == index && avcodec_send_packet(codec.context, packet.packet) >= 0) receive();
+    if (packet.packet->stream_index == index &&
+        avcodec_send_packet(codec.context, packet.packet) >= 0)
+      receive();
     av_packet_unref(packet.packet);
   }
   avcodec_send_packet(codec.context, nullptr);

@@ -7,8 +7,8 @@
 
 #include <filesystem>
 #include <memory>
-#include <thread>
 #include <string>
+#include <thread>
 
 #include "render/map_image.h"
 
@@ -27,7 +27,8 @@ struct VideoSettings {
 class VideoWriter {
  public:
   // Width and height must be even. Throws Error naming the path on failure.
-  VideoWriter(const std::filesystem::path& path, int width, int height, const VideoSettings& settings = {});
+  VideoWriter(const std::filesystem::path& path, int width, int height,
+              const VideoSettings& settings = {});
   ~VideoWriter();
   VideoWriter(const VideoWriter&) = delete;
   VideoWriter& operator=(const VideoWriter&) = delete;

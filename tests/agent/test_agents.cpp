@@ -31,7 +31,8 @@ TEST(RandomAgent, UniformActionsThenStopAfterSixty) {
   std::map<Action, int> counts;
   for (int i = 0; i < 60; ++i) ++counts[agent.act(Observation{})];
   EXPECT_EQ(counts[Action::stop], 0);
-  for (Action a : {Action::move_forward, Action::turn_left, Action::turn_right}) EXPECT_NEAR(counts[a], 20, 9);
+  for (Action a : {Action::move_forward, Action::turn_left, Action::turn_right})
+    EXPECT_NEAR(counts[a], 20, 9);
   EXPECT_EQ(agent.act(Observation{}), Action::stop);
   RandomAgent same(7), other(8);
   same.reset(Observation{});

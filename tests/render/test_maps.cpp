@@ -18,7 +18,8 @@ TEST(TopDown, ClassMapsAndRooms) {
   EXPECT_EQ(maps.class_at(RoomType::bedroom, {2, 2}), kInsideOther);
   EXPECT_EQ(maps.class_at(RoomType::bedroom, {-0.3, 2}), kOutsideHouse);
   EXPECT_EQ(maps.class_at(RoomType::kitchen, {6, 2}), kInsideOther);
-  const Cell centre = maps.grid.world_to_cell(Vec2(2, 2)), wall = maps.grid.world_to_cell(Vec2(4, 3));
+  const Cell centre = maps.grid.world_to_cell(Vec2(2, 2)),
+             wall = maps.grid.world_to_cell(Vec2(4, 3));
   EXPECT_TRUE(maps.navigable[maps.grid.index(centre)]);
   EXPECT_FALSE(maps.navigable[maps.grid.index(wall)]);
   const auto classes = maps.class_map(RoomType::living_room);
@@ -67,7 +68,8 @@ TEST(EgoCrop, MatchesTheAllocentricMapAtTheAgentsCell) {
     if (!house->scene.room_at(pose.position, 0.6)) continue;  // well inside one room
     const auto crops = ego_crops(maps, pose);
     for (int t = 0; t < kNumTargetTypes; ++t) {
-      const uint8_t expected = maps.class_at(static_cast<RoomType>(t), Vec2(pose.position.x(), pose.position.z()));
+      const uint8_t expected =
+          maps.class_at(static_cast<RoomType>(t), Vec2(pose.position.x(), pose.position.z()));
       for (int row : {31, 32})
         for (int col : {31, 32}) EXPECT_EQ(crops[t][row * 64 + col], expected);
     }

@@ -89,7 +89,8 @@ TEST(Sensors, BackEndsAgreeOnDepthOverManyPoses) {
       int agree = 0;
       for (size_t p = 0; p < a.depth.size(); ++p)
         agree += std::abs(a.depth[p] - b.depth[p]) <= 0.01 * std::max(b.depth[p], 1e-3f);
-      EXPECT_GE(agree, 0.99 * static_cast<double>(a.depth.size())) << "house " << h << " pose " << i;
+      EXPECT_GE(agree, 0.99 * static_cast<double>(a.depth.size()))
+          << "house " << h << " pose " << i;
     }
   }
 }

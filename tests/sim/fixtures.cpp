@@ -2,34 +2,61 @@
 
 namespace unscene::testing {
 
-HousePlan two_room_plan() {
+namespace {
+
+struct RowRoom {
+  RoomType type;
+  double width;
+};
+
+// Rooms side by side along x, 4 m deep (z in [0, 4]), wood floors and white paint; a
+// doorway in each shared wall centred at z = shared_door_z[i], and one exterior door on the
+// wall `exterior_wall` (an index into the walls as built here) centred at `exterior_at`.
+HousePlan rooms_in_a_row(const std::string& id, const std::vector<RowRoom>& rooms,
+                         const std::vector<double>& shared_door_z, double shared_door_width,
+                         int exterior_wall, const Vec2& exterior_at) {
   HousePlan plan;
-  plan.id = "fixture-two-rooms";
+  plan.id = id;
   plan.split = Split::val;
   plan.seed = 1;
   plan.shape = "rectangle";
   plan.wall_height = 2.6;
-  plan.footprint = {{0, 0}, {8, 0}, {8, 4}, {0, 4}};
   const Material paint{"paint", Vec3(0.9, 0.9, 0.9)};
   const Material wood{"wood", Vec3(0.6, 0.4, 0.3)};
-  plan.rooms.push_back({RoomType::living_room, {{0, 0}, {4, 0}, {4, 4}, {0, 4}}, wood, paint});
-  plan.rooms.push_back({RoomType::bedroom, {{4, 0}, {8, 0}, {8, 4}, {4, 4}}, wood, paint});
+  std::vector<double> x = {0};
+  for (const RowRoom& r : rooms) x.push_back(x.back() + r.width);
+  plan.footprint = {{0, 0}, {x.back(), 0}, {x.back(), 4}, {0, 4}};
+  for (size_t i = 0; i < rooms.size(); ++i)
+    plan.rooms.push_back(
+        {rooms[i].type, {{x[i], 0}, {x[i + 1], 0}, {x[i + 1], 4}, {x[i], 4}}, wood, paint});
   auto wall = [&](Vec2 a, Vec2 b, int ra, int rb) {
     Wall w;
     w.a = a, w.b = b, w.room_a = ra, w.room_b = rb;
     w.thickness = rb == kOutside ? 0.2 : 0.12;
     plan.walls.push_back(w);
   };
-  wall({0, 0}, {4, 0}, 0, kOutside);
-  wall({4, 0}, {8, 0}, 1, kOutside);
-  wall({0, 4}, {4, 4}, 0, kOutside);
-  wall({4, 4}, {8, 4}, 1, kOutside);
+  const int n = static_cast<int>(rooms.size());
+  for (int i = 0; i < n; ++i) wall({x[i], 0}, {x[i + 1], 0}, i, kOutside);
+  for (int i = 0; i < n; ++i) wall({x[i], 4}, {x[i + 1], 4}, i, kOutside);
   wall({0, 0}, {0, 4}, 0, kOutside);
-  wall({8, 0}, {8, 4}, 1, kOutside);
-  wall({4, 0}, {4, 4}, 0, 1);
-  plan.doors.push_back({6, {4, 0.8}, 0.9, 2.1});
-  plan.doors.push_back({4, {0, 2}, 1.0, 2.1});
+  wall({x.back(), 0}, {x.back(), 4}, n - 1, kOutside);
+  for (int i = 1; i < n; ++i) {
+    wall({x[i], 0}, {x[i], 4}, i - 1, i);
+    plan.doors.push_back({static_cast<int>(plan.walls.size()) - 1,
+                          {x[i], shared_door_z[i - 1]},
+                          shared_door_width,
+                          2.1});
+  }
+  plan.doors.push_back({exterior_wall, exterior_at, 1.0, 2.1});
   return plan;
+}
+
+}  // namespace
+
+HousePlan two_room_plan() {
+  // Walls: 0-1 bottom, 2-3 top, 4 left, 5 right, 6 shared; doors[0] is the shared doorway.
+  return rooms_in_a_row("fixture-two-rooms", {{RoomType::living_room, 4}, {RoomType::bedroom, 4}},
+                        {0.8}, 0.9, 4, {0, 2});
 }
 
 }  // namespace unscene::testing
@@ -43,37 +70,12 @@ HousePlan two_room_plan() {
 namespace unscene::testing {
 
 HousePlan three_room_plan() {
-  HousePlan plan;
-  plan.id = "fixture-three-rooms";
-  plan.split = Split::val;
+  // Walls: 0-2 bottom, 3-5 top, 6 left, 7 right, 8-9 shared; the exterior door on the bottom.
+  HousePlan plan =
+      rooms_in_a_row("fixture-three-rooms",
+                     {{RoomType::bedroom, 4}, {RoomType::living_room, 12}, {RoomType::bedroom, 4}},
+                     {2, 2}, 0.9, 1, {10, 0});
   plan.seed = 2;
-  plan.shape = "rectangle";
-  plan.wall_height = 2.6;
-  plan.footprint = {{0, 0}, {20, 0}, {20, 4}, {0, 4}};
-  const Material paint{"paint", Vec3(0.9, 0.9, 0.9)};
-  const Material wood{"wood", Vec3(0.6, 0.4, 0.3)};
-  plan.rooms.push_back({RoomType::bedroom, {{0, 0}, {4, 0}, {4, 4}, {0, 4}}, wood, paint});
-  plan.rooms.push_back({RoomType::living_room, {{4, 0}, {16, 0}, {16, 4}, {4, 4}}, wood, paint});
-  plan.rooms.push_back({RoomType::bedroom, {{16, 0}, {20, 0}, {20, 4}, {16, 4}}, wood, paint});
-  auto wall = [&](Vec2 a, Vec2 b, int ra, int rb) {
-    Wall w;
-    w.a = a, w.b = b, w.room_a = ra, w.room_b = rb;
-    w.thickness = rb == kOutside ? 0.2 : 0.12;
-    plan.walls.push_back(w);
-  };
-  wall({0, 0}, {4, 0}, 0, kOutside);
-  wall({4, 0}, {16, 0}, 1, kOutside);
-  wall({16, 0}, {20, 0}, 2, kOutside);
-  wall({0, 4}, {4, 4}, 0, kOutside);
-  wall({4, 4}, {16, 4}, 1, kOutside);
-  wall({16, 4}, {20, 4}, 2, kOutside);
-  wall({0, 0}, {0, 4}, 0, kOutside);
-  wall({20, 0}, {20, 4}, 2, kOutside);
-  wall({4, 0}, {4, 4}, 0, 1);
-  wall({16, 0}, {16, 4}, 1, 2);
-  plan.doors.push_back({8, {4, 2}, 0.9, 2.1});
-  plan.doors.push_back({9, {16, 2}, 0.9, 2.1});
-  plan.doors.push_back({1, {10, 0}, 1.0, 2.1});
   return plan;
 }
 

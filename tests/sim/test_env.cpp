@@ -118,9 +118,11 @@ TEST(Metrics, SplOnHandMadeTrajectoriesCountsSliding) {
 
 TEST(Metrics, StuckAndTimeout) {
   std::vector<TrajectoryStep> t = {{0, {Vec3::Zero(), 0}, std::nullopt, false}};
-  for (int i = 1; i <= 30; ++i) t.push_back({i, {Vec3(0, 0, -0.01 * i), 0}, Action::move_forward, true});
+  for (int i = 1; i <= 30; ++i)
+    t.push_back({i, {Vec3(0, 0, -0.01 * i), 0}, Action::move_forward, true});
   EXPECT_EQ(compute_metrics(t, 5, false, 5, std::nullopt).outcome, Outcome::stuck);
-  for (int i = 31; i <= 60; ++i) t.push_back({i, {Vec3(0, 0, -0.25 * i), 0}, Action::move_forward, false});
+  for (int i = 31; i <= 60; ++i)
+    t.push_back({i, {Vec3(0, 0, -0.25 * i), 0}, Action::move_forward, false});
   EXPECT_EQ(compute_metrics(t, 5, false, 5, std::nullopt).outcome, Outcome::timeout);
 }
 

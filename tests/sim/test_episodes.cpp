@@ -73,7 +73,8 @@ TEST_F(Episodes, ConstraintsHoldForEveryEpisode) {
     EXPECT_FALSE(house.scene.in_room_of_type(e.start_position, e.target, 0));
     EXPECT_GE(e.geodesic_distance, 4.0);
     EXPECT_LE(e.geodesic_distance, 45.0);
-    EXPECT_NEAR(house.navmesh.geodesic_distance(e.start_position, e.goal_position()), e.geodesic_distance, 1e-3);
+    EXPECT_NEAR(house.navmesh.geodesic_distance(e.start_position, e.goal_position()),
+                e.geodesic_distance, 1e-3);
     EXPECT_TRUE(house.scene.in_room_of_type(e.goal_position(), e.target, kSuccessMargin - 1e-6));
     EXPECT_TRUE(house.scene.in_room_of_type(e.aim_position, e.target, kSuccessMargin));
     int rooms_of_type = 0;
@@ -94,7 +95,9 @@ TEST_F(Episodes, GoalIsTheNearestPointOverEveryRoomOfTheType) {
       for (double x = box.min.x(); x <= box.max.x(); x += 0.25)
         for (double z = box.min.y(); z <= box.max.y(); z += 0.25) {
           const Vec3 p(x, 0, z);
-          if (!contains_with_margin(room.polygon, {x, z}, kSuccessMargin) || !house.navmesh.is_navigable(p)) continue;
+          if (!contains_with_margin(room.polygon, {x, z}, kSuccessMargin) ||
+              !house.navmesh.is_navigable(p))
+            continue;
           best = std::min(best, house.navmesh.geodesic_distance(e.start_position, p));
         }
     }
@@ -119,7 +122,10 @@ TEST(EpisodeGoal, PicksTheNearerOfTwoBedrooms) {
     if (std::abs(e.start_position.x() - 10) > 0.5) {
       EXPECT_EQ(e.goals[0].room_id, nearer);
     }
-    EXPECT_LE(e.geodesic_distance, houses.get(e.scene_id).navmesh.geodesic_distance(e.start_position, e.goals[1].position) + 1e-6);
+    EXPECT_LE(
+        e.geodesic_distance,
+        houses.get(e.scene_id).navmesh.geodesic_distance(e.start_position, e.goals[1].position) +
+            1e-6);
   }
   EXPECT_GT(bedroom_episodes, 5);
 }
@@ -144,9 +150,11 @@ TEST_F(Episodes, FileRoundTripsInHabitatLayout) {
   EXPECT_EQ(episodes_to_json(loaded), episodes_to_json(*episodes_));
   const auto j = nlohmann::json::parse(gzip_decompress(read_file(path), path.string()));
   const auto& first = j.at("episodes").at(0);
-  for (const char* key : {"episode_id", "scene_id", "start_position", "start_rotation", "goals", "info"})
+  for (const char* key :
+       {"episode_id", "scene_id", "start_position", "start_rotation", "goals", "info"})
     EXPECT_TRUE(first.contains(key)) << key;
-  for (const char* key : {"position", "radius", "room_id", "room_name"}) EXPECT_TRUE(first["goals"][0].contains(key));
+  for (const char* key : {"position", "radius", "room_id", "room_name"})
+    EXPECT_TRUE(first["goals"][0].contains(key));
   EXPECT_TRUE(first["info"].contains("geodesic_distance"));
   EXPECT_TRUE(first["info"].contains("target_room_type"));
   check_episodes_against_houses(loaded, *houses_, path.string());
@@ -177,15 +185,19 @@ TEST_F(Episodes, LoaderRefusesBadEpisodesNamingFileEpisodeAndField) {
             "val.json.gz: episode 0: field 'scene_id' names an unknown house 'nowhere'");
   Episode off = e;
   off.start_position.x() += 50;
-  EXPECT_EQ(refusal(episodes_to_json({off}), houses_), "val.json.gz: episode 0: field 'start_position' is off the navmesh");
+  EXPECT_EQ(refusal(episodes_to_json({off}), houses_),
+            "val.json.gz: episode 0: field 'start_position' is off the navmesh");
   EXPECT_EQ(refusal(edit("\"start_position\":[", "\"start_position\":[1,")),
             "val.json.gz: episode 0: field 'start_position' must be three numbers [x, y, z]");
   EXPECT_EQ(refusal(edit("\"start_rotation\":[0.0", "\"start_rotation\":[0.5")),
             "val.json.gz: episode 0: field 'start_rotation' is not a unit rotation about +Y");
-  EXPECT_EQ(refusal(edit("\"target_room_type\":\"", "\"target_room_type\":\"garage")).rfind(
-                "val.json.gz: episode 0: field 'info.target_room_type' names an unknown room type", 0),
-            0u);
-  EXPECT_EQ(refusal(edit("\"scene_id\"", "\"scene\"")), "val.json.gz: episode 0: field 'scene_id' is missing");
+  EXPECT_EQ(
+      refusal(edit("\"target_room_type\":\"", "\"target_room_type\":\"garage"))
+          .rfind("val.json.gz: episode 0: field 'info.target_room_type' names an unknown room type",
+                 0),
+      0u);
+  EXPECT_EQ(refusal(edit("\"scene_id\"", "\"scene\"")),
+            "val.json.gz: episode 0: field 'scene_id' is missing");
   const std::string zipped = gzip_compress(good);
   try {
     gzip_decompress(zipped.substr(0, zipped.size() / 2), "val.json.gz");

@@ -91,26 +91,35 @@ TEST(Cli, EpisodesRefuseASplitMismatchAndRunRefusesBadInput) {
   const fs::path houses = scratch("task_houses");
   ASSERT_EQ(run("houses --split train --count 2 --seed 3 --out " + houses.string()).status, 0);
   const fs::path episodes = houses / "val.json.gz";
-  const Outcome mismatch = run("episodes --houses " + houses.string() + " --split val --count 5 --out " + episodes.string());
+  const Outcome mismatch = run("episodes --houses " + houses.string() +
+                               " --split val --count 5 --out " + episodes.string());
   EXPECT_EQ(mismatch.status, 1);
-  EXPECT_NE(mismatch.output.find("records split 'train', not 'val'"), std::string::npos) << mismatch.output;
+  EXPECT_NE(mismatch.output.find("records split 'train', not 'val'"), std::string::npos)
+      << mismatch.output;
   EXPECT_FALSE(fs::exists(episodes));
 
   const fs::path train = houses / "train.json.gz";
-  ASSERT_EQ(run("episodes --houses " + houses.string() + " --split train --count 6 --seed 1 --out " + train.string()).status, 0);
+  ASSERT_EQ(run("episodes --houses " + houses.string() +
+                " --split train --count 6 --seed 1 --out " + train.string())
+                .status,
+            0);
   const Outcome ok = run("run --houses " + houses.string() + " --episodes " + train.string() +
                          " --agent shortest-path --out " + (houses / "run").string());
   EXPECT_EQ(ok.status, 0) << ok.output;
   EXPECT_NE(ok.output.find("success 1.000"), std::string::npos) << ok.output;
-  EXPECT_EQ(run("run --houses " + houses.string() + " --episodes " + train.string() + " --agent teleport --out " +
-                (houses / "bad").string()).status, 2);
-  const Outcome missing = run("run --houses " + houses.string() + " --episodes " + (houses / "none.json.gz").string() +
-                              " --agent random --out " + (houses / "bad").string());
+  EXPECT_EQ(run("run --houses " + houses.string() + " --episodes " + train.string() +
+                " --agent teleport --out " + (houses / "bad").string())
+                .status,
+            2);
+  const Outcome missing =
+      run("run --houses " + houses.string() + " --episodes " + (houses / "none.json.gz").string() +
+          " --agent random --out " + (houses / "bad").string());
   EXPECT_EQ(missing.status, 1);
   EXPECT_NE(missing.output.find("none.json.gz: cannot read"), std::string::npos) << missing.output;
   write_file_atomic(houses / "cut.json.gz", read_file(train).substr(0, 40));
-  const Outcome cut = run("run --houses " + houses.string() + " --episodes " + (houses / "cut.json.gz").string() +
-                          " --agent random --out " + (houses / "bad").string());
+  const Outcome cut =
+      run("run --houses " + houses.string() + " --episodes " + (houses / "cut.json.gz").string() +
+          " --agent random --out " + (houses / "bad").string());
   EXPECT_EQ(cut.status, 1);
   EXPECT_NE(cut.output.find("cut.json.gz: truncated gzip data"), std::string::npos) << cut.output;
 }
@@ -126,18 +135,26 @@ TEST(Cli, SnapshotWritesFourPicturesAndRefusesBadPoses) {
   const std::string house = std::string(UNSCENE_TEST_DATA) + "/golden_house.house.json";
   for (const char* renderer : {"gl", "embree"}) {
     const fs::path out = dir / renderer;
-    const Outcome ok = run("snapshot --house " + house + " --out " + out.string() + " --resolution 64 --renderer " + renderer);
+    const Outcome ok = run("snapshot --house " + house + " --out " + out.string() +
+                           " --resolution 64 --renderer " + renderer);
     EXPECT_EQ(ok.status, 0) << ok.output;
     for (const char* png : {"rgb.png", "depth.png", "topdown.png", "crops.png"})
       EXPECT_GT(fs::file_size(out / png), 100u) << renderer << " " << png;
   }
-  const Outcome off = run("snapshot --house " + house + " --out " + (dir / "off").string() + " --position 40,0,40");
+  const Outcome off =
+      run("snapshot --house " + house + " --out " + (dir / "off").string() + " --position 40,0,40");
   EXPECT_EQ(off.status, 1);
   EXPECT_NE(off.output.find("is off the navmesh"), std::string::npos) << off.output;
   EXPECT_EQ(std::count(off.output.begin(), off.output.end(), '\n'), 1);
-  EXPECT_EQ(run("snapshot --house " + house + " --out " + (dir / "x").string() + " --resolution 0").status, 1);
-  EXPECT_EQ(run("snapshot --house " + house + " --out " + (dir / "x").string() + " --resolution 5000").status, 1);
-  const Outcome unknown = run("snapshot --house " + house + " --out " + (dir / "x").string() + " --renderer vulkan");
+  EXPECT_EQ(run("snapshot --house " + house + " --out " + (dir / "x").string() + " --resolution 0")
+                .status,
+            1);
+  EXPECT_EQ(
+      run("snapshot --house " + house + " --out " + (dir / "x").string() + " --resolution 5000")
+          .status,
+      1);
+  const Outcome unknown =
+      run("snapshot --house " + house + " --out " + (dir / "x").string() + " --renderer vulkan");
   EXPECT_EQ(unknown.status, 1);
   EXPECT_NE(unknown.output.find("unknown renderer 'vulkan'"), std::string::npos);
 }

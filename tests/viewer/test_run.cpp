@@ -31,7 +31,8 @@ class RunTest : public ::testing::Test {
     delete runs_;
   }
 
-  static RunConfig config(const std::string& agent, const std::string& out, int threads, int max_episodes = -1) {
+  static RunConfig config(const std::string& agent, const std::string& out, int threads,
+                          int max_episodes = -1) {
     RunConfig c;
     c.houses = *houses_;
     c.episodes = *episodes_;
@@ -61,7 +62,8 @@ TEST_F(RunTest, OracleSucceedsOnHeldOutHouses) {
   EXPECT_EQ(s.episodes, 200);
   EXPECT_GE(s.success, 0.98);
   EXPECT_GE(s.spl, 0.95);
-  const auto summary = nlohmann::json::parse(read_file(config("shortest-path", "oracle", 2).out / "summary.json"));
+  const auto summary =
+      nlohmann::json::parse(read_file(config("shortest-path", "oracle", 2).out / "summary.json"));
   EXPECT_EQ(summary["episodes"], 200);
   EXPECT_TRUE(summary["per_target"].contains("bathroom"));
 }
@@ -78,7 +80,8 @@ TEST_F(RunTest, RandomScoresNearZero) {
 }
 
 TEST_F(RunTest, OutputsDoNotDependOnTheThreadCount) {
-  const RunConfig one = config("random", "threads1", 1, 40), two = config("random", "threads2", 2, 40);
+  const RunConfig one = config("random", "threads1", 1, 40),
+                  two = config("random", "threads2", 2, 40);
   run(one);
   run(two);
   for (const char* file : {"metrics.jsonl", "summary.json", "summary.md", "episodes/7/steps.jsonl"})
@@ -95,7 +98,8 @@ TEST_F(RunTest, ResumeSkipsFinishedEpisodesAndEndsTheSame) {
   RunConfig cut = config("random", "resume-cut", 2, 30);
   run(cut);
   // As if killed: the summaries never written, some episodes not done, one half-written.
-  for (const char* file : {"metrics.jsonl", "summary.json", "summary.md"}) fs::remove(cut.out / file);
+  for (const char* file : {"metrics.jsonl", "summary.json", "summary.md"})
+    fs::remove(cut.out / file);
   for (int i = 10; i < 20; ++i) fs::remove_all(cut.out / "episodes" / std::to_string(i));
   write_file_atomic(cut.out / "episodes" / "3" / "metrics.json", "{\"episode_id\": \"3\", \"succ");
   cut.resume = true;

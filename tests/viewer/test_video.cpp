@@ -26,7 +26,8 @@ class VideoTest : public ::testing::Test {
     root_ = new fs::path(testing::scratch_dir("video"));
     const fs::path houses = *root_ / "houses";
     make_directories(houses);
-    fs::copy_file(std::string(UNSCENE_TEST_DATA) + "/golden_house.house.json", houses / "golden_house.house.json");
+    fs::copy_file(std::string(UNSCENE_TEST_DATA) + "/golden_house.house.json",
+                  houses / "golden_house.house.json");
     houses_ = new HouseSet(houses);
     save_episodes(generate_episodes(*houses_, houses_->ids(), 2, 3), *root_ / "episodes.json.gz");
     RunConfig c;
@@ -79,7 +80,8 @@ TEST_F(VideoTest, AFrameRenderedAgainFromTheRecordEqualsTheFrameOfTheRun) {
   VideoOptions options;
   options.frames = true;
   const fs::path again = *root_ / "again";
-  const int frames = render_episode(*root_ / "run", "0", options, houses_->get(record.episode.scene_id), again);
+  const int frames =
+      render_episode(*root_ / "run", "0", options, houses_->get(record.episode.scene_id), again);
   EXPECT_EQ(frames, static_cast<int>(record.steps.size()) + 1);
   for (const char* name : {"frame_0000.png", "frame_0005.png"})
     EXPECT_EQ(read_file(again / name), read_file(episode_dir() / name)) << name;
@@ -102,7 +104,8 @@ TEST_F(VideoTest, GoldenComposedFrame) {
   for (int y = 0; y < frame.height; ++y)
     for (int x = 0; x < frame.width; ++x)
       for (int c = 0; c < 3; ++c)
-        total += std::abs(int(frame.rgb[3 * (y * frame.width + x) + c]) - int(expected.at<cv::Vec3b>(y, x)[2 - c]));
+        total += std::abs(int(frame.rgb[3 * (y * frame.width + x) + c]) -
+                          int(expected.at<cv::Vec3b>(y, x)[2 - c]));
   EXPECT_LT(total / (3.0 * frame.width * frame.height), 1.5);
 }
 
@@ -124,14 +127,16 @@ TEST_F(VideoTest, DescriptionPlacesMarkersAndMarksCollisions) {
   ASSERT_TRUE(f.marker("predicted"));
   EXPECT_EQ(f.marker("predicted")->color.g, 200);
   auto has_red_border = [](const FrameDescription& d) {
-    return std::any_of(d.rectangles.begin(), d.rectangles.end(),
-                       [&](const RectangleShape& r) { return r.color.r == 220 && r.alpha < 1 && r.box.width == d.width; });
+    return std::any_of(d.rectangles.begin(), d.rectangles.end(), [&](const RectangleShape& r) {
+      return r.color.r == 220 && r.alpha < 1 && r.box.width == d.width;
+    });
   };
   EXPECT_TRUE(has_red_border(f));
   EXPECT_FALSE(has_red_border(composer.describe(2)));
   // The final frame carries the metrics.
   const FrameDescription last = composer.describe(composer.frame_count() - 1);
-  EXPECT_TRUE(std::any_of(last.labels.begin(), last.labels.end(), [](const Label& l) { return l.text == "SUCCESS"; }));
+  EXPECT_TRUE(std::any_of(last.labels.begin(), last.labels.end(),
+                          [](const Label& l) { return l.text == "SUCCESS"; }));
   // Scale 2 doubles the canvas and keeps it even.
   Composer big(houses_->get(record.episode.scene_id), record, ComposerSettings{2, 1});
   EXPECT_EQ(big.width(), 2 * composer.width());
@@ -175,7 +180,8 @@ TEST(Beliefs, QuantisedCompressedAndSmallEnough) {
           // Smooth blobs, as a decoder of transposed convolutions makes, plus noise.
           const double d = std::hypot(row - 20 - type * 5 - t % 7, col - 30);
           const float inside = static_cast<float>(std::exp(-d * d / 200.0));
-          const float target = static_cast<float>(std::clamp(0.5 * std::exp(-d * d / 60.0) + 0.02 * rng.uniform(), 0.0, 1.0));
+          const float target = static_cast<float>(
+              std::clamp(0.5 * std::exp(-d * d / 60.0) + 0.02 * rng.uniform(), 0.0, 1.0));
           b.at(type, 2, row, col) = target;
           b.at(type, 1, row, col) = std::max(0.0f, inside - target);
           b.at(type, 0, row, col) = 1 - b.at(type, 1, row, col) - b.at(type, 2, row, col);
@@ -188,7 +194,8 @@ TEST(Beliefs, QuantisedCompressedAndSmallEnough) {
   const auto back = decode_beliefs(bytes, "beliefs.bin");
   ASSERT_EQ(back.size(), steps.size());
   EXPECT_FALSE(back[3].has_value());
-  for (int klass = 0; klass < 3; ++klass) EXPECT_NEAR(back[10]->at(2, klass, 25, 30), steps[10]->at(2, klass, 25, 30), 2.01 / 63);
+  for (int klass = 0; klass < 3; ++klass)
+    EXPECT_NEAR(back[10]->at(2, klass, 25, 30), steps[10]->at(2, klass, 25, 30), 2.01 / 63);
   EXPECT_THROW(decode_beliefs(bytes.substr(0, bytes.size() / 2), "beliefs.bin"), Error);
 }
 
