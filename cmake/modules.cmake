@@ -13,6 +13,9 @@ function(unscene_module name)
 
   set(allowed ${name} ${ARG_MODULES})
   foreach(src ${ARG_SOURCES})
+    if(IS_ABSOLUTE ${src})
+      continue()  # generated sources
+    endif()
     file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/${src} includes REGEX "^#include \"[a-z]+/")
     foreach(line ${includes})
       string(REGEX REPLACE "^#include \"([a-z]+)/.*" "\\1" used "${line}")

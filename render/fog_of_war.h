@@ -23,6 +23,8 @@ class FogOfWar {
  public:
   FogOfWar(const EmbreeScene& scene, const MapGrid& grid, FogSettings settings = {});
   void reset();
+  // Back to a state saved from seen().
+  void restore(const std::vector<uint8_t>& seen) { seen_ = seen; }
   void update(const Pose& pose);
   const std::vector<uint8_t>& seen() const { return seen_; }
   bool seen_at(const Vec2& xz) const;

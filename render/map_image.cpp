@@ -45,14 +45,17 @@ void draw_agent(cv::Mat& m, cv::Point2d centre, double heading_x, double heading
 
 }  // namespace
 
-void write_png(const Image& image, const std::filesystem::path& path) {
+std::string encode_png(const Image& image) {
   cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<uint8_t*>(image.rgb.data()));
   cv::Mat bgr;
   cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
   std::vector<uchar> bytes;
-  if (!cv::imencode(".png", bgr, bytes)) throw Error(path.string() + ": cannot encode PNG");
-  write_file_atomic(path, std::string(bytes.begin(), bytes.end()));
+  // Fast deflate: frames are served on demand, and maps compress well even so.
+  if (!cv::imencode(".png", bgr, bytes, {cv::IMWRITE_PNG_COMPRESSION, 1})) throw Error("cannot encode a PNG");
+  return std::string(bytes.begin(), bytes.end());
 }
+
+void write_png(const Image& image, const std::filesystem::path& path) { write_file_atomic(path, encode_png(image)); }
 
 Image rgb_image(const Frame& frame) { return Image{frame.width, frame.height, frame.rgb}; }
 

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include "render/camera.h"
@@ -17,6 +18,8 @@ struct Image {
   std::vector<uint8_t> rgb;  // rows from the top, 3 bytes a pixel
 };
 
+// The PNG bytes of an image.
+std::string encode_png(const Image& image);
 // Writes a PNG atomically; throws Error naming the path.
 void write_png(const Image& image, const std::filesystem::path& path);
 

@@ -1,3 +1,14 @@
+# The web app is compiled in: viewer/web/ becomes web_assets.cpp.
+file(GLOB WEB_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/web/*)
+list(JOIN WEB_FILES "|" WEB_FILE_LIST)  # a list would split into several arguments
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp "-DFILES=${WEB_FILE_LIST}"
+          -DBASE=${CMAKE_CURRENT_SOURCE_DIR}/web -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+  DEPENDS ${WEB_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+  COMMENT "Embedding the web viewer"
+  VERBATIM)
+
 unscene_module(viewer
   SOURCES
     cli.h cli.cpp progress.h progress.cpp
@@ -7,10 +18,12 @@ unscene_module(viewer
     snapshot_command.h snapshot_command.cpp
     record.h record.cpp frame.h rasterizer.h rasterizer.cpp composer.h composer.cpp
     video_writer.h video_writer.cpp render_episode.h render_episode.cpp
+    web_assets.h web_server.h web_server.cpp view_command.h view_command.cpp
+    ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp
   MODULES sim render agent
   PUBLIC_LIBS CLI11::CLI11
   PRIVATE_LIBS benchmark::benchmark nlohmann_json::nlohmann_json Threads::Threads ${OpenCV_LIBS}
-    PkgConfig::LIBAV)
+    PkgConfig::LIBAV PkgConfig::HTTPLIB)
 target_include_directories(viewer SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 add_executable(unscene main.cpp)

@@ -253,6 +253,27 @@ void BM_VideoLoop(benchmark::State& state) {
 }
 BENCHMARK(BM_VideoLoop)->Unit(benchmark::kMillisecond)->Iterations(8);
 
+// The web viewer's on-demand frame at the default scale: describe, rasterise and PNG-encode
+// one frame of a recorded episode, jumping around its steps as a user scrubbing would.
+void BM_ViewerFrame(benchmark::State& state) {
+  const auto house = House::build(generate_house(Split::val, 7, 1));
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "unscene-bench-viewer";
+  make_directories(dir);
+  save_house_plan(house->plan(), dir / (house->plan().id + ".house.json"));
+  const HouseSet houses(dir);
+  const auto episodes = generate_episodes(houses, {house->plan().id}, 1, 4);
+  const EpisodeRecord record = run_episode(houses.get(episodes[0].scene_id), episodes[0], {"shortest-path", "oracle"}, 0);
+  Composer composer(houses.get(episodes[0].scene_id), record);
+  Rasterizer rasterizer;
+  Rng rng(3);
+  for (auto _ : state) {
+    const int frame = rng.uniform_int(0, composer.frame_count() - 1);
+    benchmark::DoNotOptimize(encode_png(rasterizer.draw(composer.describe(frame))).size());
+  }
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_ViewerFrame)->Unit(benchmark::kMillisecond);
+
 }  // namespace
 
 void add_bench_command(CLI::App& app) {

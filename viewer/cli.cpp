@@ -10,6 +10,7 @@
 #include "viewer/houses_command.h"
 #include "viewer/snapshot_command.h"
 #include "viewer/task_commands.h"
+#include "viewer/view_command.h"
 
 namespace unscene {
 
@@ -25,6 +26,7 @@ int run_cli(int argc, char** argv) {
   add_run_command(app, command_line);
   add_snapshot_command(app);
   add_render_command(app);
+  add_view_command(app);
   add_demo_command(app);
   add_bench_command(app);
   try {

@@ -113,11 +113,23 @@ Eigen::Vector2d Composer::map_to_panel(const Vec3& w) const {
 }
 
 void Composer::advance_fog(int step) {
+  // Random access (a user scrubbing back) restarts from the nearest checkpoint at or before
+  // the step rather than from the start; checkpoints are kept every kFogCheckpoint steps.
   if (step < fog_step_) {
-    fog_.reset();
-    fog_step_ = -1;
+    const int from = (step / kFogCheckpoint) * kFogCheckpoint;
+    const auto it = fog_checkpoints_.find(from);
+    if (it != fog_checkpoints_.end()) {
+      fog_.restore(it->second);
+      fog_step_ = from;
+    } else {
+      fog_.reset();
+      fog_step_ = -1;
+    }
   }
-  for (int k = fog_step_ + 1; k <= step; ++k) fog_.update(record_.steps[k].pose);
+  for (int k = fog_step_ + 1; k <= step; ++k) {
+    fog_.update(record_.steps[k].pose);
+    if (k % kFogCheckpoint == 0) fog_checkpoints_.emplace(k, fog_.seen());
+  }
   fog_step_ = step;
 }
 

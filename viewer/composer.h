@@ -8,6 +8,7 @@
 // the fog of war re-accumulated from the recorded poses.
 #pragma once
 
+#include <map>
 #include <memory>
 
 #include "render/embree_scene.h"
@@ -51,6 +52,8 @@ class Composer {
   EmbreeScene embree_;
   FogOfWar fog_;
   int fog_step_ = -1;
+  static constexpr int kFogCheckpoint = 25;
+  std::map<int, std::vector<uint8_t>> fog_checkpoints_;  // step -> seen cells after it
   std::unique_ptr<Renderer> renderer_;
   Frame frame_;
 };

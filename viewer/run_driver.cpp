@@ -188,7 +188,7 @@ RunSummary run_episodes(const RunConfig& c) {
   const auto started = std::chrono::steady_clock::now();
   json run = {{"command", c.command},
               {"config",
-               {{"houses", c.houses.string()},
+               {{"houses", fs::absolute(c.houses).string()},
                 {"episodes", c.episodes.string()},
                 {"agent", c.agent.preset},
                 {"nav", c.agent.nav},

@@ -1,5 +1,10 @@
 unscene_test(test_viewer
-  SOURCES test_cli.cpp test_run.cpp test_video.cpp ../sim/fixtures.cpp
-  LIBS viewer sim nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+  SOURCES test_cli.cpp test_run.cpp test_video.cpp test_web.cpp ../sim/fixtures.cpp
+  LIBS viewer sim nlohmann_json::nlohmann_json ${OpenCV_LIBS} PkgConfig::HTTPLIB)
 target_include_directories(test_viewer SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 add_dependencies(test_viewer unscene)
+
+# The viewer in a real browser: Debian's chromium driven by playwright-core (tests/e2e).
+add_test(NAME ViewerBrowser.FailuresEpisodeTenSteps
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/e2e/run.sh $<TARGET_FILE:unscene> ${CMAKE_BINARY_DIR}/test-artifacts/viewer-e2e)
+set_tests_properties(ViewerBrowser.FailuresEpisodeTenSteps PROPERTIES TIMEOUT 180)

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# The viewer's browser test: makes a small run with failures, serves it, drives Chromium.
+# Usage: run.sh UNSCENE_BINARY WORK_DIR
+set -euo pipefail
+unscene=$1
+work=$2
+here=$(cd "$(dirname "$0")" && pwd)
+rm -rf "$work" && mkdir -p "$work"
+"$unscene" houses --split val --count 2 --seed 5 --out "$work/houses" > /dev/null 2>&1
+"$unscene" episodes --houses "$work/houses" --split val --count 6 --seed 2 --out "$work/val.json.gz" > /dev/null
+"$unscene" run --houses "$work/houses" --episodes "$work/val.json.gz" --agent random --out "$work/run" --threads 2 > /dev/null 2>&1
+"$unscene" view "$work/run" --port 0 > "$work/view.log" 2>&1 &
+server=$!
+trap 'kill $server 2> /dev/null || true' EXIT
+for _ in $(seq 50); do
+  url=$(grep -o 'http://[^ ]*' "$work/view.log" || true)
+  [ -n "$url" ] && break
+  sleep 0.1
+done
+[ -n "$url" ] || { echo "viewer e2e: the server did not start"; cat "$work/view.log"; exit 1; }
+cd "$here"
+[ -d node_modules/playwright-core ] || npm ci --no-audit --no-fund > /dev/null
+node viewer.test.mjs "$url" "$work/viewer.png"

@@ -1,0 +1,138 @@
+// The web viewer's API, with the server started in process on an ephemeral port.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <thread>
+
+#include "sim/episode_generator.h"
+#include "sim/io.h"
+#include "tests/sim/fixtures.h"
+#include "viewer/run_driver.h"
+#include "viewer/web_server.h"
+
+// Last: httplib pulls in <resolv.h>, whose `_res` macro breaks Eigen headers included after it.
+#include <httplib.h>
+
+namespace unscene {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+class WebTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = new fs::path(testing::scratch_dir("web"));
+    const fs::path houses = *root_ / "houses";
+    make_directories(houses);
+    fs::copy_file(std::string(UNSCENE_TEST_DATA) + "/golden_house.house.json", houses / "golden_house.house.json");
+    const HouseSet set(houses);
+    save_episodes(generate_episodes(set, set.ids(), 4, 3), *root_ / "episodes.json.gz");
+    for (const char* agent : {"shortest-path", "random"}) {
+      RunConfig c;
+      c.houses = houses;
+      c.episodes = *root_ / "episodes.json.gz";
+      c.out = *root_ / agent;
+      c.agent.preset = agent;
+      c.video = std::string(agent) == "shortest-path";
+      c.video_options.frames = c.video;
+      c.progress = false;
+      run_episodes(c);
+    }
+    // Something outside the runs that a symlink inside one points to.
+    write_file_atomic(*root_ / "secret.txt", "secret");
+    fs::create_directory_symlink(*root_ / "shortest-path" / "episodes" / "0", *root_ / "random" / "episodes" / "linked");
+    server_ = new WebServer({*root_ / "shortest-path", *root_ / "random"});
+    port_ = server_->bind("127.0.0.1", 0);
+    thread_ = new std::thread([] { server_->serve(); });
+  }
+  static void TearDownTestSuite() {
+    server_->stop();
+    thread_->join();
+    delete thread_;
+    delete server_;
+    delete root_;
+  }
+  static httplib::Result get(const std::string& path) {
+    httplib::Client client("127.0.0.1", port_);
+    client.set_read_timeout(20, 0);
+    return client.Get(path.c_str());
+  }
+  static fs::path* root_;
+  static WebServer* server_;
+  static std::thread* thread_;
+  static int port_;
+};
+fs::path* WebTest::root_ = nullptr;
+WebServer* WebTest::server_ = nullptr;
+std::thread* WebTest::thread_ = nullptr;
+int WebTest::port_ = 0;
+
+TEST_F(WebTest, ServesTheAppAndTheRunSummaries) {
+  const auto page = get("/");
+  ASSERT_TRUE(page);
+  EXPECT_EQ(page->status, 200);
+  EXPECT_NE(page->body.find("<script type=\"module\" src=\"/app.js\">"), std::string::npos);
+  EXPECT_EQ(get("/app.js")->status, 200);
+  const auto runs = get("/api/runs");
+  ASSERT_EQ(runs->status, 200);
+  const json j = json::parse(runs->body);
+  ASSERT_EQ(j.size(), 2u);
+  EXPECT_EQ(j[0]["agent"], "shortest-path");
+  EXPECT_EQ(j[0]["summary"]["episodes"], 4);
+  EXPECT_EQ(j[1]["agent"], "random");
+}
+
+TEST_F(WebTest, EpisodeListsAndFilters) {
+  const json all = json::parse(get("/api/runs/0/episodes")->body);
+  ASSERT_EQ(all.size(), 4u);
+  EXPECT_EQ(all[0]["episode_id"], "0");
+  EXPECT_EQ(json::parse(get("/api/runs/0/episodes?success=1")->body).size(), 4u);
+  EXPECT_EQ(json::parse(get("/api/runs/1/episodes?success=1")->body).size(), 0u);
+  const std::string target = all[0]["target_room_type"];
+  for (const json& e : json::parse(get("/api/runs/0/episodes?target=" + target)->body)) EXPECT_EQ(e["target_room_type"], target);
+  const json detail = json::parse(get("/api/runs/0/episodes/0")->body);
+  EXPECT_EQ(detail["frames"], detail["steps"].size() + 1);
+  EXPECT_TRUE(detail["has_video"]);
+  EXPECT_TRUE(detail["steps"][1].contains("point_error"));
+}
+
+TEST_F(WebTest, AFrameIsTheRecordedFrame) {
+  const auto frame = get("/api/runs/0/episodes/0/frames/3.png");
+  ASSERT_EQ(frame->status, 200);
+  EXPECT_EQ(frame->get_header_value("Content-Type"), "image/png");
+  EXPECT_EQ(frame->body, read_file(*root_ / "shortest-path" / "episodes" / "0" / "frame_0003.png"));
+  EXPECT_EQ(get("/api/runs/0/episodes/0/frames/3.png?scale=2")->status, 200);
+  EXPECT_EQ(get("/api/runs/0/episodes/0/video.mp4")->status, 200);
+}
+
+TEST_F(WebTest, RefusesEverythingOutsideTheRuns) {
+  for (const char* path : {"/../../etc/passwd", "/%2e%2e/%2e%2e/etc/passwd", "/..%2f..%2fetc%2fpasswd", "//etc/passwd",
+                           "/api/runs/0/episodes/..", "/api/runs/0/episodes/%2e%2e/frames/1.png",
+                           "/api/runs/0/episodes/..%2f..%2fsecret.txt/video.mp4", "/api/runs/9/episodes",
+                           "/api/runs/0/episodes/404", "/api/runs/0/episodes/0/frames/99999.png", "/secret.txt",
+                           "/api/runs/1/episodes/linked/video.mp4", "/api/runs/1/episodes/linked"}) {
+    const auto r = get(path);
+    ASSERT_TRUE(r) << path;
+    EXPECT_GE(r->status, 400) << path;
+    EXPECT_LT(r->status, 500) << path;
+    EXPECT_EQ(r->body.find("secret"), std::string::npos) << path;
+    EXPECT_NO_THROW(json::parse(r->body)) << path;
+  }
+  EXPECT_EQ(get("/api/runs/0/episodes/0/frames/1.png?scale=99")->status, 400);
+}
+
+TEST_F(WebTest, ALiveRunIsReadFromItsCompletionMarks) {
+  const fs::path live = *root_ / "random";
+  const std::string run_json = read_file(live / "run.json");
+  write_file_atomic(live / "run.json", json{{"status", "running"}, {"config", json::parse(run_json)["config"]}}.dump());
+  fs::remove(live / "metrics.jsonl");
+  fs::remove(live / "episodes" / "2" / "metrics.json");  // not finished yet
+  const json list = json::parse(get("/api/runs/1/episodes")->body);
+  EXPECT_EQ(list.size(), 3u);
+  write_file_atomic(live / "run.json", run_json);
+}
+
+}  // namespace
+}  // namespace unscene
