@@ -1,6 +1,6 @@
 unscene_module(sim
   SOURCES
-    error.h io.h io.cpp log.h log.cpp random.h
+    error.h io.h io.cpp log.h log.cpp random.h rounding.h
     geometry.h geometry.cpp map_grid.h room_types.h room_types.cpp
     house_plan.h house_plan.cpp house_generator.h house_generator.cpp
     furnishing.h furnishing.cpp house_stats.h house_stats.cpp

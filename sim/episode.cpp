@@ -9,18 +9,15 @@
 #include "sim/house.h"
 #include "sim/io.h"
 #include "sim/motion.h"
+#include "sim/rounding.h"
 
 namespace unscene {
 namespace {
 
 using json = nlohmann::ordered_json;
 
-double round_mm(double v) {
-  const double r = std::round(v * 1e4) / 1e4;
-  return r == 0 ? 0.0 : r;
-}
 json vec3_json(const Vec3& v) {
-  return json::array({round_mm(v.x()), round_mm(v.y()), round_mm(v.z())});
+  return json::array({round_to(v.x(), 4), round_to(v.y(), 4), round_to(v.z(), 4)});
 }
 
 class Fields {
@@ -81,7 +78,7 @@ std::string episodes_to_json(const std::vector<Episode>& episodes) {
                     {"start_rotation", json::array({q[0], q[1], q[2], q[3]})},
                     {"goals", goals},
                     {"info",
-                     {{"geodesic_distance", round_mm(e.geodesic_distance)},
+                     {{"geodesic_distance", round_to(e.geodesic_distance, 4)},
                       {"target_room_type", std::string(name_of(e.target))},
                       {"target_room_index", index_of(e.target)},
                       {"aim_position", vec3_json(e.aim_position)}}}});

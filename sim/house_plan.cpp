@@ -8,17 +8,14 @@
 
 #include "sim/error.h"
 #include "sim/io.h"
+#include "sim/rounding.h"
 
 namespace unscene {
 namespace {
 
 using json = nlohmann::ordered_json;
 
-double round_mm(double v) {
-  const double r = std::round(v * 1000.0) / 1000.0;
-  return r == 0 ? 0.0 : r;  // no "-0.0" in files
-}
-double round_color(double v) { return std::round(v * 1000.0) / 1000.0; }
+double round_mm(double v) { return round_to(v, 3); }
 
 json point_json(const Vec2& p) { return json::array({round_mm(p.x()), round_mm(p.y())}); }
 json vec3_json(const Vec3& v) {
@@ -26,8 +23,8 @@ json vec3_json(const Vec3& v) {
 }
 json material_json(const Material& m) {
   return {{"kind", m.kind},
-          {"color", json::array({round_color(m.color.x()), round_color(m.color.y()),
-                                 round_color(m.color.z())})}};
+          {"color",
+           json::array({round_mm(m.color.x()), round_mm(m.color.y()), round_mm(m.color.z())})}};
 }
 
 // Reads fields with errors that name the source, the element and the field.

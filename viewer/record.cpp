@@ -8,6 +8,7 @@
 #include "sim/error.h"
 #include "sim/gzip.h"
 #include "sim/io.h"
+#include "sim/rounding.h"
 
 namespace unscene {
 namespace {
@@ -21,11 +22,9 @@ constexpr uint32_t kBeliefVersion = 1;
 // halves the compressed size of a noisy decoder's output against 8 bits.
 constexpr float kLevels = 63.0f;
 
-double round4(double v) {
-  const double r = std::round(v * 1e4) / 1e4;
-  return r == 0 ? 0.0 : r;
+json vec3_json(const Vec3& v) {
+  return json::array({round_to(v.x(), 4), round_to(v.y(), 4), round_to(v.z(), 4)});
 }
-json vec3_json(const Vec3& v) { return json::array({round4(v.x()), round4(v.y()), round4(v.z())}); }
 json optional_vec3(const std::optional<Vec3>& v) { return v ? vec3_json(*v) : json(nullptr); }
 
 std::optional<Vec3> read_optional_vec3(const json& j) {
@@ -45,7 +44,7 @@ uint32_t get_u32(const std::string& in, size_t& at, const std::string& source) {
   return v;
 }
 
-json number_or_null(double v) { return std::isfinite(v) ? json(round4(v)) : json(nullptr); }
+json number_or_null(double v) { return std::isfinite(v) ? json(round_to(v, 4)) : json(nullptr); }
 
 char quantise(float p) {
   return static_cast<char>(static_cast<uint8_t>(std::lround(kLevels * std::clamp(p, 0.0f, 1.0f))));
@@ -60,9 +59,9 @@ std::string metrics_to_json_line(const std::string& episode_id, const std::strin
       {"scene_id", scene_id},
       {"target_room_type", std::string(name_of(target))},
       {"success", m.success},
-      {"spl", round4(m.spl)},
-      {"path_length", round4(m.path_length)},
-      {"geodesic_distance", round4(m.geodesic_distance)},
+      {"spl", round_to(m.spl, 4)},
+      {"path_length", round_to(m.path_length, 4)},
+      {"geodesic_distance", round_to(m.geodesic_distance, 4)},
       {"final_distance", number_or_null(m.final_distance)},
       {"steps", m.steps},
       {"collisions", m.collisions},
@@ -98,11 +97,12 @@ std::string steps_to_jsonl(const std::vector<StepRecord>& steps) {
     json line = {
         {"t", s.t},
         {"position", vec3_json(s.pose.position)},
-        {"yaw", round4(s.pose.yaw)},
+        {"yaw", round_to(s.pose.yaw, 4)},
         {"action", s.action ? json(std::string(name_of(*s.action))) : json(nullptr)},
         {"collided", s.collided},
-        {"geodesic_distance",
-         std::isfinite(s.geodesic_distance) ? json(round4(s.geodesic_distance)) : json(nullptr)},
+        {"geodesic_distance", std::isfinite(s.geodesic_distance)
+                                  ? json(round_to(s.geodesic_distance, 4))
+                                  : json(nullptr)},
         {"room_type", s.room_type ? json(std::string(name_of(*s.room_type))) : json(nullptr)},
         {"predicted_point", optional_vec3(s.predicted_point)},
         {"waypoint", optional_vec3(s.waypoint)}};

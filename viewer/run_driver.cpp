@@ -16,6 +16,7 @@
 #include "sim/house.h"
 #include "sim/io.h"
 #include "sim/random.h"
+#include "sim/rounding.h"
 #include "viewer/progress.h"
 #include "viewer/record.h"
 #include "viewer/render_episode.h"
@@ -25,12 +26,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using json = nlohmann::ordered_json;
-
-double round4(double v) {
-  if (!std::isfinite(v)) return v;
-  const double r = std::round(v * 1e4) / 1e4;
-  return r == 0 ? 0.0 : r;
-}
 
 uint64_t episode_seed(uint64_t run_seed, const std::string& episode_id) {
   uint64_t h = mix64(run_seed);
@@ -68,7 +63,9 @@ json summary_json(const RunSummary& s, const RunConfig& c) {
   for (int t = 0; t < kNumTargetTypes; ++t) {
     const TypeSummary& ts = s.per_type[t];
     per_type[std::string(name_of(static_cast<RoomType>(t)))] = {
-        {"episodes", ts.episodes}, {"success", round4(ts.success)}, {"spl", round4(ts.spl)}};
+        {"episodes", ts.episodes},
+        {"success", round_to(ts.success, 4)},
+        {"spl", round_to(ts.spl, 4)}};
   }
   json outcomes = json::object();
   for (int o = 0; o < kNumOutcomes; ++o)
@@ -76,10 +73,10 @@ json summary_json(const RunSummary& s, const RunConfig& c) {
   return {{"agent", c.agent.preset},
           {"nav", c.agent.nav},
           {"episodes", s.episodes},
-          {"success", round4(s.success)},
-          {"spl", round4(s.spl)},
-          {"mean_path_length", round4(s.path_length)},
-          {"mean_geodesic_distance", round4(s.geodesic_distance)},
+          {"success", round_to(s.success, 4)},
+          {"spl", round_to(s.spl, 4)},
+          {"mean_path_length", round_to(s.path_length, 4)},
+          {"mean_geodesic_distance", round_to(s.geodesic_distance, 4)},
           {"per_target", per_type},
           {"outcomes", outcomes}};
 }
