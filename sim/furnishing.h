@@ -1,8 +1,9 @@
 // Materials and furniture for a laid-out house. Both are drawn from per-room-type
-// distributions that correlate with the type without deciding it (tiles are likelier in
-// kitchens and bathrooms, carpet in bedrooms; beds in bedrooms, but wardrobes also stand
-// in hallways' neighbours). Furniture is placed so that every doorway of a room stays
-// reachable from every other, with room to stand well inside the room.
+// distributions that correlate with the type without deciding it: tiles are likelier in
+// kitchens and bathrooms and carpet in bedrooms, but every type has several finishes; beds
+// stand in bedrooms, sofas in living rooms, and optional pieces are often absent. Furniture
+// is placed so that every doorway of a room stays reachable from every other, with room to
+// stand well inside the room.
 #pragma once
 
 #include "sim/house_plan.h"
