@@ -8,10 +8,10 @@ Env::Env(const House& house, Sensors* sensors, EnvSettings settings)
     : house_(&house), sensors_(sensors), settings_(settings) {}
 
 Observation Env::reset(const Episode& episode) {
-  episode_ = &episode;
+  episode_ = episode;
   const Vec3 start = house_->navmesh.snap(episode.start_position).value_or(episode.start_position);
   start_ = pose_ = Pose{start, episode.start_yaw};
-  ground_truth_ = std::make_unique<GroundTruth>(*house_, episode, pose_);
+  ground_truth_ = std::make_unique<GroundTruth>(*house_, episode_, pose_);
   done_ = false;
   trajectory_.assign(1, TrajectoryStep{0, pose_, std::nullopt, false});
   return observe(std::nullopt);
@@ -36,7 +36,7 @@ Observation Env::observe(std::optional<Action> previous) const {
   const double z = s * d.x() + c * d.z();  // start frame z (backwards)
   o.gps = Eigen::Vector2d(-z, x);
   o.compass = wrap_angle(pose_.yaw - start_.yaw);
-  o.target = episode_->target;
+  o.target = episode_.target;
   o.previous_action = previous;
   o.step = static_cast<int>(trajectory_.size()) - 1;
   if (sensors_) sensors_->render(house_->scene, pose_, o);
@@ -48,7 +48,7 @@ EpisodeMetrics Env::metrics() const {
   const auto room = house_->scene.room_at(last);
   std::optional<RoomType> stopped_in;
   if (room) stopped_in = house_->plan().rooms[*room].type;
-  return compute_metrics(trajectory_, episode_->geodesic_distance,
+  return compute_metrics(trajectory_, episode_.geodesic_distance,
                          ground_truth_->in_target_region(last),
                          ground_truth_->distance_to_target(last), stopped_in);
 }

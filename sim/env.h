@@ -19,14 +19,18 @@ struct EnvSettings {
 class Env {
  public:
   explicit Env(const House& house, Sensors* sensors = nullptr, EnvSettings settings = {});
+  // Its GroundTruth points at the Env's own pose and episode, so it stays where it is.
+  Env(const Env&) = delete;
+  Env& operator=(const Env&) = delete;
 
+  // The Env keeps its own copy of the episode; the argument may be a temporary.
   Observation reset(const Episode& episode);
   // Must not be called once done().
   Observation step(Action action);
 
   bool done() const { return done_; }
   const Pose& pose() const { return pose_; }
-  const Episode& episode() const { return *episode_; }
+  const Episode& episode() const { return episode_; }
   const std::vector<TrajectoryStep>& trajectory() const { return trajectory_; }
   // For oracle agents only (docs/architecture.md).
   const GroundTruth& ground_truth() const { return *ground_truth_; }
@@ -41,7 +45,7 @@ class Env {
   const House* house_;
   Sensors* sensors_;
   EnvSettings settings_;
-  const Episode* episode_ = nullptr;
+  Episode episode_;
   std::unique_ptr<GroundTruth> ground_truth_;
   Pose start_;
   Pose pose_;
