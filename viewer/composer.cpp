@@ -166,23 +166,25 @@ FrameDescription Composer::describe(int frame_index) {
   // The egocentric map: the fogged map around the agent, heading up.
   const Vec3 forward = step.pose.forward();
   const Vec3 right(std::cos(step.pose.yaw), 0, -std::sin(step.pose.yaw));
-  const double ego_ppm = L.ego.width / kEgoMetres;
+  const double ego_ppm = L.ego.width / kEgoMetres;  // panel pixels per metre
+  // Sampled once per map cell (10 m / 5 cm = 200 samples a side); the rasteriser scales it.
+  const int samples = static_cast<int>(std::lround(kEgoMetres / g.metres_per_cell));
+  const double spm = samples / kEgoMetres;  // samples per metre
   Image ego;
-  ego.width = L.ego.width, ego.height = L.ego.height;
-  ego.rgb.assign(static_cast<size_t>(ego.width) * ego.height * 3, 255);
-  for (int v = 0; v < ego.height; ++v)
-    for (int u = 0; u < ego.width; ++u) {
-      const double ahead = (ego.height / 2.0 - v - 0.5) / ego_ppm,
-                   aside = (u + 0.5 - ego.width / 2.0) / ego_ppm;
+  ego.width = ego.height = samples;
+  ego.rgb.assign(static_cast<size_t>(samples) * samples * 3, 255);
+  for (int v = 0; v < samples; ++v)
+    for (int u = 0; u < samples; ++u) {
+      const double ahead = (samples / 2.0 - v - 0.5) / spm, aside = (u + 0.5 - samples / 2.0) / spm;
       const Cell c =
           g.world_to_cell(step.pose.position.x() + ahead * forward.x() + aside * right.x(),
                           step.pose.position.z() + ahead * forward.z() + aside * right.z());
       if (!g.in_bounds(c)) continue;
       const uint8_t* p = &fogged.rgb[3 * static_cast<size_t>(g.index(c))];
-      uint8_t* q = &ego.rgb[3 * (static_cast<size_t>(v) * ego.width + u)];
+      uint8_t* q = &ego.rgb[3 * (static_cast<size_t>(v) * samples + u)];
       q[0] = p[0], q[1] = p[1], q[2] = p[2];
     }
-  f.images.push_back({"ego", ego, L.ego, false});
+  f.images.push_back({"ego", std::move(ego), L.ego, false});
   auto to_ego = [&](const Vec3& w) {
     const Vec3 d = w - step.pose.position;
     return Eigen::Vector2d(L.ego.x + L.ego.width / 2.0 + d.dot(right) * ego_ppm,
