@@ -46,10 +46,11 @@ void run_demo(const std::string& out, int houses, int episodes, int threads) {
   for (const auto& e : load_episodes(episode_file))
     std::printf("  %s\n", (config.out / "episodes" / e.episode_id / "video.mp4").c_str());
   std::printf(
-      "\nPlay a video with any player (ffplay, mpv, VLC) or copy it off this machine; "
-      "re-draw one at 2x with\n  build/bin/unscene render %s --episode 0 --scale 2 --frames --out "
-      "/tmp/frames\n",
-      config.out.c_str());
+      "\nPlay a video with any player (ffplay, mpv, VLC), step through the episodes in a browser with\n"
+      "  build/bin/unscene view %s --port 8080   (then open http://localhost:8080/)\n"
+      "or draw one again at 2x with\n"
+      "  build/bin/unscene render %s --episode 0 --scale 2 --frames --out /tmp/frames\n",
+      config.out.c_str(), config.out.c_str());
 }
 
 }  // namespace
