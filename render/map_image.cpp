@@ -38,7 +38,7 @@ void draw_agent(cv::Mat& m, cv::Point2d centre, double heading_x, double heading
   std::vector<cv::Point> arrow = {centre + size * f, centre - 0.6 * size * f + 0.6 * size * r,
                                   centre - 0.3 * size * f,
                                   centre - 0.6 * size * f - 0.6 * size * r};
-  cv::fillConvexPoly(m, arrow, cv::Scalar(0, 60, 220), cv::LINE_AA);
+  cv::fillPoly(m, std::vector<std::vector<cv::Point>>{arrow}, cv::Scalar(0, 60, 220), cv::LINE_AA);  // concave: a notch at the back
   cv::polylines(m, std::vector<std::vector<cv::Point>>{arrow}, true, cv::Scalar(255, 255, 255), 1,
                 cv::LINE_AA);
 }
@@ -96,7 +96,7 @@ Image topdown_image(const TopDownMaps& maps, const Pose& pose, const std::vector
   const double px = (pose.position.x() - g.origin_x) / g.metres_per_cell * ppc;
   const double py = (pose.position.z() - g.origin_z) / g.metres_per_cell * ppc;
   const Vec3 f = pose.forward();
-  draw_agent(m, {px, py}, f.x(), f.z(), 0.35 / g.metres_per_cell * ppc, true);
+  draw_agent(m, {px, py}, f.x(), f.z(), 0.6 / g.metres_per_cell * ppc, true);
   return image;
 }
 
