@@ -86,35 +86,52 @@ void BM_TryStep(benchmark::State& state) {
 }
 BENCHMARK(BM_TryStep)->Unit(benchmark::kMicrosecond);
 
+// The typical house the per-stage benchmarks share (validation seed 7, house 1), as a
+// one-plan HouseSet in a scratch directory that goes away with it.
+class BenchHouse {
+ public:
+  explicit BenchHouse(const std::string& name)
+      : dir_(std::filesystem::temp_directory_path() / ("unscene-bench-" + name)) {
+    make_directories(dir_);
+    const HousePlan plan = generate_house(Split::val, 7, 1);
+    id_ = plan.id;
+    save_house_plan(plan, dir_ / (plan.id + ".house.json"));
+    houses_ = std::make_unique<HouseSet>(dir_);
+  }
+  ~BenchHouse() {
+    houses_.reset();
+    std::error_code ignored;
+    std::filesystem::remove_all(dir_, ignored);
+  }
+  const HouseSet& houses() const { return *houses_; }
+  const std::string& id() const { return id_; }
+  const House& house() const { return houses_->get(id_); }
+
+ private:
+  std::filesystem::path dir_;
+  std::string id_;
+  std::unique_ptr<HouseSet> houses_;
+};
+
 // Episode generation on one typical house: items per second = episodes per second.
 void BM_EpisodeGeneration(benchmark::State& state) {
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / "unscene-bench-episodes";
-  make_directories(dir);
-  const HousePlan plan = generate_house(Split::val, 7, 1);
-  save_house_plan(plan, dir / (plan.id + ".house.json"));
-  const HouseSet houses(dir);
-  houses.get(plan.id);  // build outside the timing
+  const BenchHouse bench("episodes");
+  bench.house();  // build outside the timing
   uint64_t seed = 0;
   for (auto _ : state)
-    benchmark::DoNotOptimize(generate_episodes(houses, {plan.id}, 50, seed++).size());
+    benchmark::DoNotOptimize(generate_episodes(bench.houses(), {bench.id()}, 50, seed++).size());
   state.SetItemsProcessed(state.iterations() * 50);
-  std::filesystem::remove_all(dir);
 }
 BENCHMARK(BM_EpisodeGeneration)->Unit(benchmark::kMillisecond);
 
 // One oracle episode (shortest-path agent), items per second = episodes per second.
 void BM_OracleEpisode(benchmark::State& state) {
-  auto house = House::build(generate_house(Split::val, 7, 1));
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "unscene-bench-oracle";
-  make_directories(dir);
-  save_house_plan(house->plan(), dir / (house->plan().id + ".house.json"));
-  const HouseSet houses(dir);
-  const auto episodes = generate_episodes(houses, {house->plan().id}, 20, 1);
+  const BenchHouse bench("oracle");
+  const auto episodes = generate_episodes(bench.houses(), {bench.id()}, 20, 1);
   size_t k = 0;
   for (auto _ : state) {
     const Episode& e = episodes[k++ % episodes.size()];
-    Env env(houses.get(e.scene_id));
+    Env env(bench.house());
     Observation o = env.reset(e);
     auto agent = make_agent({"shortest-path", "oracle"}, env.ground_truth(), 0);
     agent->reset(o);
@@ -122,7 +139,6 @@ void BM_OracleEpisode(benchmark::State& state) {
     benchmark::DoNotOptimize(env.metrics().spl);
   }
   state.SetItemsProcessed(state.iterations());
-  std::filesystem::remove_all(dir);
 }
 BENCHMARK(BM_OracleEpisode)->Unit(benchmark::kMillisecond);
 
@@ -195,13 +211,12 @@ BENCHMARK(BM_RenderRGBD)
 // frames per second end to end; each stage's cost per frame and share of the work; and, in
 // the same run, libx264 alone re-encoding the same frames.
 void BM_VideoLoop(benchmark::State& state) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "unscene-bench-video";
+  const BenchHouse bench("video");
+  const House& house = bench.house();
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / "unscene-bench-video-out";
   make_directories(dir);
-  const HousePlan plan = generate_house(Split::val, 7, 1);
-  save_house_plan(plan, dir / (plan.id + ".house.json"));
-  const HouseSet houses(dir);
-  const House& house = houses.get(plan.id);
-  const auto episodes = generate_episodes(houses, {plan.id}, 8, 2);
+  const auto episodes = generate_episodes(bench.houses(), {bench.id()}, 8, 2);
   double sim = 0, compose = 0, wall = 0, x264 = 0;
   long frames = 0;
   size_t k = 0;
@@ -256,21 +271,17 @@ BENCHMARK(BM_VideoLoop)->Unit(benchmark::kMillisecond)->Iterations(8);
 // The web viewer's on-demand frame at the default scale: describe, rasterise and PNG-encode
 // one frame of a recorded episode, jumping around its steps as a user scrubbing would.
 void BM_ViewerFrame(benchmark::State& state) {
-  const auto house = House::build(generate_house(Split::val, 7, 1));
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "unscene-bench-viewer";
-  make_directories(dir);
-  save_house_plan(house->plan(), dir / (house->plan().id + ".house.json"));
-  const HouseSet houses(dir);
-  const auto episodes = generate_episodes(houses, {house->plan().id}, 1, 4);
-  const EpisodeRecord record = run_episode(houses.get(episodes[0].scene_id), episodes[0], {"shortest-path", "oracle"}, 0);
-  Composer composer(houses.get(episodes[0].scene_id), record);
+  const BenchHouse bench("viewer");
+  const auto episodes = generate_episodes(bench.houses(), {bench.id()}, 1, 4);
+  const EpisodeRecord record =
+      run_episode(bench.house(), episodes[0], {"shortest-path", "oracle"}, 0);
+  Composer composer(bench.house(), record);
   Rasterizer rasterizer;
   Rng rng(3);
   for (auto _ : state) {
     const int frame = rng.uniform_int(0, composer.frame_count() - 1);
     benchmark::DoNotOptimize(encode_png(rasterizer.draw(composer.describe(frame))).size());
   }
-  std::filesystem::remove_all(dir);
 }
 BENCHMARK(BM_ViewerFrame)->Unit(benchmark::kMillisecond);
 
