@@ -40,6 +40,10 @@ add_library(recastnavigation INTERFACE)
 target_include_directories(recastnavigation SYSTEM INTERFACE ${RECAST_INCLUDE_DIR})
 target_link_libraries(recastnavigation INTERFACE ${DETOUR_LIBRARY} ${RECAST_LIBRARY})
 
+# LibTorch (Debian's libtorch-dev, CPU): kept inside agent/.
+find_package(Torch REQUIRED)
+set_target_properties(torch PROPERTIES SYSTEM TRUE)
+
 include(cmake/modules.cmake)
 
 add_subdirectory(sim)

@@ -1,4 +1,10 @@
 unscene_module(agent
   SOURCES
-    agent.h random_agent.h geodesic_follower.h geodesic_follower.cpp presets.h presets.cpp
-  MODULES sim)
+    agent.h belief_maps.h random_agent.h geodesic_follower.h geodesic_follower.cpp
+    navigator.h oracle_navigator.h depth_planner.h depth_planner.cpp
+    mapper.h mapper.cpp point_predictor.h room_nav_agent.h
+    dataset.h dataset.cpp nets.h nets.cpp learned.h learned.cpp training.h training.cpp
+    presets.h presets.cpp
+  MODULES sim
+  PRIVATE_LIBS ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json)
+target_compile_definitions(agent PRIVATE UNSCENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

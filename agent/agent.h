@@ -7,15 +7,17 @@
 #include <vector>
 
 #include "agent/belief_maps.h"
+#include "sim/geometry.h"
 #include "sim/observation.h"
 
 namespace unscene {
 
+// Points are in the episode frame (sim/episode_frame.h), the only frame an agent knows.
 struct AgentDebug {
-  std::optional<Vec3> predicted_point;  // the point-goal the agent is heading for, world frame
-  std::optional<Vec3> waypoint;         // the next point of its plan
-  std::vector<Vec3> plan;               // the path it intends to follow
-  std::optional<BeliefMaps> beliefs;    // a mapper's belief maps, when it has one
+  std::optional<Eigen::Vector2d> predicted_point;  // the point-goal it is heading for
+  std::optional<Eigen::Vector2d> waypoint;         // the next point of its plan
+  std::vector<Eigen::Vector2d> plan;               // the path it intends to follow
+  std::optional<BeliefMaps> beliefs;               // a mapper's belief maps, when it has one
 };
 
 class Agent {

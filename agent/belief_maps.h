@@ -1,6 +1,6 @@
 // Belief maps: per target room type, a probability for each of the paper's three classes
 // (0 outside the house, 1 inside but not type r, 2 type r) over an egocentric size x size
-// grid laid out as the ego crops (render/topdown.h: agent at the centre, heading up).
+// grid laid out as the ego crops (sim/topdown.h: agent at the centre, heading up).
 #pragma once
 
 #include <vector>

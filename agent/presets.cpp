@@ -1,9 +1,15 @@
 #include "agent/presets.h"
 
 #include <algorithm>
+#include <cstdlib>
 
+#include "agent/depth_planner.h"
 #include "agent/geodesic_follower.h"
+#include "agent/learned.h"
+#include "agent/oracle_navigator.h"
 #include "agent/random_agent.h"
+#include "agent/room_nav_agent.h"
+#include "sim/episode_frame.h"
 #include "sim/error.h"
 
 namespace unscene {
@@ -16,14 +22,13 @@ class ShortestPathAgent : public Agent {
   void reset(const Observation&) override { follower_.reset(); }
   Action act(const Observation&) override {
     if (truth_.in_target_region(truth_.pose().position)) return Action::stop;
-    const Action a = follower_.next(truth_.pose(), truth_.aim_position());
-    // Arrived at the aim point without entering the region cannot happen (the aim lies
-    // inside it); a STOP from the follower is honoured all the same.
-    return a;
+    // The aim lies inside the region, so the follower's own STOP (on arriving) cannot
+    // come first; it is honoured all the same.
+    return follower_.next(truth_.pose(), truth_.aim_position());
   }
   AgentDebug debug() const override {
     AgentDebug d;
-    d.predicted_point = truth_.aim_position();
+    d.predicted_point = EpisodeFrame(truth_.episode().start_pose()).from_world(truth_.aim_position());
     return d;
   }
 
@@ -32,28 +37,57 @@ class ShortestPathAgent : public Agent {
   GeodesicFollower follower_;
 };
 
-// A point-goal navigator given a point; the oracle navigator uses the navmesh.
-class PointNavAgent : public Agent {
- public:
-  PointNavAgent(const GroundTruth& truth, Vec3 point)
-      : truth_(truth), follower_(truth), point_(point) {}
-  void reset(const Observation&) override { follower_.reset(); }
-  Action act(const Observation&) override { return follower_.next(truth_.pose(), point_); }
-  AgentDebug debug() const override {
-    AgentDebug d;
-    d.predicted_point = point_;
-    return d;
-  }
-
- private:
-  const GroundTruth& truth_;
-  GeodesicFollower follower_;
-  Vec3 point_;
+struct PresetParts {
+  std::string mapper;  // "", "gt" or a model file name
+  std::string point;   // "gt" or a model file name
 };
+
+// The parts of the RoomNav presets; model names are files in the models directory.
+const std::vector<std::pair<std::string, PresetParts>>& room_nav_presets() {
+  static const std::vector<std::pair<std::string, PresetParts>> presets = {
+      {"gtpoint+pointnav", {"", "gt"}},
+      {"pointpred+pointnav", {"", "point-nomaps.pt"}},
+      {"mapgen+pointpred+pointnav", {"mapper-lstm.pt", "point-predmaps.pt"}},
+      {"gtmaps+pointpred+pointnav", {"gt", "point-gtmaps.pt"}},
+      {"mapgen-cnn+pointpred+pointnav", {"mapper-cnn.pt", "point-predmaps.pt"}},
+      {"mapgen-nomaps+pointpred+pointnav", {"mapper-lstm-nomaps.pt", "point-predmaps.pt"}},
+  };
+  return presets;
+}
+
+const PresetParts* parts_of(const std::string& preset) {
+  for (const auto& [name, parts] : room_nav_presets())
+    if (name == preset) return &parts;
+  return nullptr;
+}
+
+std::string model_path(const AgentOptions& o, const std::string& name) {
+  const std::string dir = o.models_dir.empty() ? default_models_dir() : o.models_dir;
+  return dir + "/" + name;
+}
 
 }  // namespace
 
-std::vector<std::string> preset_names() { return {"random", "shortest-path", "gtpoint+pointnav"}; }
+std::vector<std::string> preset_names() {
+  std::vector<std::string> names = {"random", "shortest-path"};
+  for (const auto& preset : room_nav_presets()) names.push_back(preset.first);
+  return names;
+}
+
+std::string default_models_dir() {
+  if (const char* env = std::getenv("UNSCENE_MODELS"); env && *env) return env;
+  return UNSCENE_SOURCE_DIR "/assets/models";
+}
+
+PresetModels preset_models(const AgentOptions& o) {
+  PresetModels m;
+  const PresetParts* parts = parts_of(o.preset);
+  if (!parts) return m;
+  if (!parts->mapper.empty() && parts->mapper != "gt")
+    m.mapper = o.mapper.empty() ? model_path(o, parts->mapper) : o.mapper;
+  if (parts->point != "gt") m.point = o.point.empty() ? model_path(o, parts->point) : o.point;
+  return m;
+}
 
 void check_agent_options(const AgentOptions& o) {
   const auto names = preset_names();
@@ -64,8 +98,26 @@ void check_agent_options(const AgentOptions& o) {
   }
   if (o.nav != "oracle" && o.nav != "planner" && o.nav != "policy")
     throw UsageError("--nav must be planner, policy or oracle, not '" + o.nav + "'");
-  if (o.preset == "gtpoint+pointnav" && o.nav != "oracle")
-    throw Error("--nav " + o.nav + " is not available yet: only the oracle point navigator exists");
+  if (o.nav == "policy")
+    throw Error("--nav policy is not available yet: the learned point-navigation policy is not trained");
+  const PresetModels models = preset_models(o);
+  if (!models.mapper.empty()) check_model_file(models.mapper, "mapper");
+  if (!models.point.empty()) {
+    check_model_file(models.point, "point");
+    const PresetParts& parts = *parts_of(o.preset);
+    const bool has_maps = !parts.mapper.empty();
+    if (point_model_uses_maps(models.point) != has_maps)
+      throw Error(models.point + ": a point model " +
+                  (has_maps ? "without maps, but " : "that needs maps, but ") + o.preset +
+                  (has_maps ? " gives it maps" : " has no mapper"));
+  }
+}
+
+bool agent_needs_images(const AgentOptions& o) {
+  const PresetParts* parts = parts_of(o.preset);
+  if (!parts) return false;
+  const PresetModels models = preset_models(o);
+  return o.nav == "planner" || !models.mapper.empty() || !models.point.empty();
 }
 
 std::unique_ptr<Agent> make_agent(const AgentOptions& o, const GroundTruth& truth,
@@ -73,7 +125,24 @@ std::unique_ptr<Agent> make_agent(const AgentOptions& o, const GroundTruth& trut
   check_agent_options(o);
   if (o.preset == "random") return std::make_unique<RandomAgent>(episode_seed);
   if (o.preset == "shortest-path") return std::make_unique<ShortestPathAgent>(truth);
-  return std::make_unique<PointNavAgent>(truth, truth.aim_position());
+  const PresetParts& parts = *parts_of(o.preset);
+  const PresetModels models = preset_models(o);
+  std::unique_ptr<Mapper> mapper;
+  if (parts.mapper == "gt")
+    mapper = std::make_unique<GroundTruthMapper>(truth);
+  else if (!parts.mapper.empty())
+    mapper = std::make_unique<LearnedMapper>(models.mapper, episode_seed);
+  std::unique_ptr<PointPredictor> point;
+  if (parts.point == "gt")
+    point = std::make_unique<OraclePointPredictor>(truth);
+  else
+    point = std::make_unique<LearnedPointPredictor>(models.point);
+  std::unique_ptr<Navigator> nav;
+  if (o.nav == "oracle")
+    nav = std::make_unique<OracleNavigator>(truth);
+  else
+    nav = std::make_unique<DepthPlanner>();
+  return std::make_unique<RoomNavAgent>(std::move(mapper), std::move(point), std::move(nav));
 }
 
 }  // namespace unscene

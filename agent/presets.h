@@ -1,11 +1,18 @@
-// Agent presets: the rows of the paper's Table 1 that exist so far.
-//  - random: the paper's random baseline (uniform actions, STOP after 60).
+// Agent presets: the rows of the paper's Table 1 (docs/paper.md).
+//  - random: uniform actions, STOP after 60 (the paper's random baseline).
 //  - shortest-path: the oracle geodesic follower towards the aim point, calling STOP as
 //    soon as it stands inside the target region (it knows the room).
-//  - gtpoint+pointnav: the ground-truth point (the episode's aim point) handed to a point
-//    navigator, which stops within its goal radius of it; `nav` picks the navigator.
-//    Only the oracle navigator exists yet (the classical planner and the learned policy
-//    arrive with the paper's agent).
+//  - gtpoint+pointnav: the ground-truth point (the episode's aim point) and a point
+//    navigator (the paper's "GT point selection" oracle).
+//  - pointpred+pointnav: the point predictor without maps (the paper's baseline).
+//  - mapgen+pointpred+pointnav: the paper's model: the learned mapper's belief maps, the
+//    point predictor on them, the point navigator.
+//  - gtmaps+pointpred+pointnav: ground-truth maps for the point predictor (an oracle).
+//  - mapgen-cnn+pointpred+pointnav, mapgen-nomaps+pointpred+pointnav: the paper's model
+//    with the Table 2 mapper ablations in place of its mapper.
+// `nav` picks the point navigator: planner (the classical depth planner, no ground truth;
+// the default) or oracle (the navmesh geodesic follower). The learned policy does not
+// exist yet.
 #pragma once
 
 #include <memory>
@@ -18,14 +25,32 @@
 namespace unscene {
 
 struct AgentOptions {
+  AgentOptions() = default;
+  AgentOptions(std::string preset_name, std::string navigator)
+      : preset(std::move(preset_name)), nav(std::move(navigator)) {}
+
   std::string preset;
-  std::string nav = "oracle";
+  std::string nav = "planner";
+  std::string models_dir;  // the shipped weights (assets/models) unless overridden
+  std::string mapper;      // a mapper model file in place of the preset's
+  std::string point;       // a point model file in place of the preset's
 };
 
 std::vector<std::string> preset_names();
-// Throws Error for an unknown preset or navigator, before any episode runs.
+// The directory of the shipped weights: $UNSCENE_MODELS, else the source tree's assets/models.
+std::string default_models_dir();
+// The model files a preset loads (empty paths where it loads none).
+struct PresetModels {
+  std::string mapper;
+  std::string point;
+};
+PresetModels preset_models(const AgentOptions& options);
+// Throws Error for an unknown preset or navigator, or a model file that does not load,
+// before any episode runs.
 void check_agent_options(const AgentOptions& options);
-// One agent for one episode. `truth` is passed to oracle presets only.
+// Whether the agent reads the observations' images (learned models, the depth planner).
+bool agent_needs_images(const AgentOptions& options);
+// One agent for one episode. `truth` is passed to oracle presets and oracle navigators only.
 std::unique_ptr<Agent> make_agent(const AgentOptions& options, const GroundTruth& truth,
                                   uint64_t episode_seed);
 

@@ -4,7 +4,7 @@ unscene_module(render
     room_palette.h plan_image.h plan_image.cpp
     camera.h camera.cpp shading.h shading.cpp renderer.h renderer.cpp
     embree_scene.h embree_scene.cpp embree_renderer.h embree_renderer.cpp
-    gl_renderer.h gl_renderer.cpp topdown.h topdown.cpp fog_of_war.h fog_of_war.cpp
+    gl_renderer.h gl_renderer.cpp fog_of_war.h fog_of_war.cpp
     map_image.h map_image.cpp
   MODULES sim
   PRIVATE_LIBS ${OpenCV_LIBS} embree PkgConfig::OSMESA Threads::Threads)

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "render/camera.h"
-#include "render/topdown.h"
+#include "sim/topdown.h"
 
 namespace unscene {
 

@@ -7,6 +7,6 @@ unscene_module(sim
     scene.h scene.cpp scene_glb.h scene_glb.cpp navmesh.h navmesh.cpp motion.h motion.cpp
     distance_field.h distance_field.cpp house.h house.cpp gzip.h gzip.cpp episode.h episode.cpp
     episode_generator.h episode_generator.cpp observation.h ground_truth.h ground_truth.cpp
-    metrics.h metrics.cpp env.h env.cpp
+    metrics.h metrics.cpp env.h env.cpp topdown.h topdown.cpp episode_frame.h
   PUBLIC_LIBS Eigen3::Eigen spdlog::spdlog
   PRIVATE_LIBS nlohmann_json::nlohmann_json TinyGLTF::TinyGLTF recastnavigation ZLIB::ZLIB)

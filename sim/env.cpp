@@ -2,6 +2,8 @@
 
 #include <cassert>
 
+#include "sim/episode_frame.h"
+
 namespace unscene {
 
 Env::Env(const House& house, Sensors* sensors, EnvSettings settings)
@@ -29,13 +31,9 @@ Observation Env::step(Action action) {
 
 Observation Env::observe(std::optional<Action> previous) const {
   Observation o;
-  // Rotate the displacement into the start frame: forward is -Z at the start's yaw.
-  const Vec3 d = pose_.position - start_.position;
-  const double c = std::cos(start_.yaw), s = std::sin(start_.yaw);
-  const double x = c * d.x() - s * d.z();  // start frame x (right)
-  const double z = s * d.x() + c * d.z();  // start frame z (backwards)
-  o.gps = Eigen::Vector2d(-z, x);
-  o.compass = wrap_angle(pose_.yaw - start_.yaw);
+  const EpisodeFrame frame(start_);
+  o.gps = frame.from_world(pose_.position);
+  o.compass = frame.compass(pose_.yaw);
   o.target = episode_.target;
   o.previous_action = previous;
   o.step = static_cast<int>(trajectory_.size()) - 1;

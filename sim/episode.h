@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "sim/geometry.h"
+#include "sim/motion.h"
 #include "sim/room_types.h"
 
 namespace unscene {
@@ -34,6 +35,7 @@ struct Episode {
   Vec3 aim_position = Vec3::Zero();  // where point-goal navigators are sent (docs/metrics.md)
 
   const Vec3& goal_position() const { return goals.front().position; }
+  Pose start_pose() const { return {start_position, start_yaw}; }
 };
 
 std::string episodes_to_json(const std::vector<Episode>& episodes);

@@ -33,4 +33,9 @@ double GroundTruth::distance_to_target(const Vec3& p) const {
   return target_field_.at(p);
 }
 
+std::array<std::vector<uint8_t>, kNumTargetTypes> GroundTruth::ego_crops(
+    const Pose& pose, const EgoCropSettings& settings) const {
+  return unscene::ego_crops(house_->topdown, pose, settings);
+}
+
 }  // namespace unscene

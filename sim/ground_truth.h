@@ -4,6 +4,8 @@
 // classical agents are never given one.
 #pragma once
 
+#include <array>
+
 #include "sim/distance_field.h"
 #include "sim/episode.h"
 #include "sim/house.h"
@@ -32,6 +34,10 @@ class GroundTruth {
   ShortestPath shortest_path(const Vec3& a, const Vec3& b) const {
     return house_->navmesh.shortest_path(a, b);
   }
+  // The ground-truth egocentric crops of the five types' 3-class maps at `pose`
+  // (sim/topdown.h).
+  std::array<std::vector<uint8_t>, kNumTargetTypes> ego_crops(
+      const Pose& pose, const EgoCropSettings& settings = {}) const;
 
  private:
   friend class Env;

@@ -10,7 +10,9 @@ std::unique_ptr<House> House::build(const HousePlan& plan) {
   Scene scene = build_scene(plan);
   NavMesh navmesh = NavMesh::build(scene);
   NavigableGrid grid = NavigableGrid::from_navmesh(navmesh);
-  return std::unique_ptr<House>(new House{std::move(scene), std::move(navmesh), std::move(grid)});
+  TopDownMaps topdown = build_topdown(scene, navmesh);
+  return std::unique_ptr<House>(
+      new House{std::move(scene), std::move(navmesh), std::move(grid), std::move(topdown)});
 }
 
 HouseSet::HouseSet(std::filesystem::path dir) : dir_(std::move(dir)) {

@@ -1,5 +1,5 @@
-// A house ready for episodes: its plan, scene, navmesh and navigable grid, built once and
-// shared read-only by every episode and thread. HouseSet loads them by id from a
+// A house ready for episodes: its plan, scene, navmesh, navigable grid and top-down maps,
+// built once and shared read-only by every episode and thread. HouseSet loads them by id from a
 // directory of plans, on first use.
 #pragma once
 
@@ -12,6 +12,7 @@
 #include "sim/distance_field.h"
 #include "sim/navmesh.h"
 #include "sim/scene.h"
+#include "sim/topdown.h"
 
 namespace unscene {
 
@@ -19,6 +20,7 @@ struct House {
   Scene scene;
   NavMesh navmesh;
   NavigableGrid grid;
+  TopDownMaps topdown;
 
   const HousePlan& plan() const { return scene.plan; }
   static std::unique_ptr<House> build(const HousePlan& plan);

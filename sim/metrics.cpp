@@ -58,4 +58,15 @@ EpisodeMetrics compute_metrics(const std::vector<TrajectoryStep>& trajectory, do
   return m;
 }
 
+double confusion_miou(const std::array<int64_t, 9>& c) {
+  double iou = 0;
+  for (int k = 0; k < 3; ++k) {
+    double row = 0, col = 0;
+    for (int j = 0; j < 3; ++j) row += c[k * 3 + j], col += c[j * 3 + k];
+    const double tp = c[k * 3 + k];
+    if (row + col - tp > 0) iou += tp / (row + col - tp);
+  }
+  return 100 * iou / 3;
+}
+
 }  // namespace unscene

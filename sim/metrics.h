@@ -1,6 +1,8 @@
 // Per-episode RoomNav metrics and the failure categories (docs/metrics.md).
 #pragma once
 
+#include <array>
+#include <cstdint>
 #include <optional>
 #include <string_view>
 #include <vector>
@@ -40,7 +42,14 @@ struct EpisodeMetrics {
   bool called_stop = false;
   std::optional<RoomType> stopped_in;  // room type at the last position
   Outcome outcome = Outcome::timeout;
+  // The agent's own quality, where it has the part (filled by the run driver):
+  std::optional<double> point_error;  // mean |predicted point - P_GT| over steps, metres
+  // Belief-map cells counted by [true class][predicted class], over every type and step.
+  std::optional<std::array<int64_t, 9>> map_confusion;
 };
+
+// Mean IoU of the three classes from a confusion count [truth * 3 + prediction], percent.
+double confusion_miou(const std::array<int64_t, 9>& confusion);
 
 constexpr int kStuckWindow = 20;
 

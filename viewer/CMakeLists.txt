@@ -15,7 +15,7 @@ unscene_module(viewer
     houses_command.h houses_command.cpp demo_command.h demo_command.cpp
     bench_command.h bench_command.cpp
     run_driver.h run_driver.cpp task_commands.h task_commands.cpp
-    snapshot_command.h snapshot_command.cpp
+    snapshot_command.h snapshot_command.cpp train_command.h train_command.cpp
     record.h record.cpp frame.h rasterizer.h rasterizer.cpp composer.h composer.cpp
     video_writer.h video_writer.cpp render_episode.h render_episode.cpp
     web_assets.h web_server.h web_server.cpp view_command.h view_command.cpp

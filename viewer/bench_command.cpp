@@ -4,8 +4,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 
+#include <unistd.h>
+
+#include "agent/depth_planner.h"
+#include "agent/learned.h"
 #include "agent/presets.h"
+#include "agent/training.h"
 #include "render/embree_renderer.h"
 #include "render/gl_renderer.h"
 #include "sim/env.h"
@@ -14,6 +20,7 @@
 #include "sim/house_stats.h"
 #include "sim/io.h"
 #include "sim/navmesh.h"
+#include "sim/random.h"
 #include "sim/scene.h"
 #include "viewer/composer.h"
 #include "viewer/rasterizer.h"
@@ -284,6 +291,117 @@ void BM_ViewerFrame(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ViewerFrame)->Unit(benchmark::kMillisecond);
+
+// Synthetic trajectories for the training benchmarks: the cost of a step does not depend on
+// what the images and crops show.
+TrainingData synthetic_trajectories(int episodes, int steps) {
+  Rng rng(5);
+  TrainingData data;
+  for (int e = 0; e < episodes; ++e) {
+    Trajectory t;
+    t.house_id = "bench";
+    t.episode_id = std::to_string(e);
+    t.target = static_cast<RoomType>(e % kNumTargetTypes);
+    t.goal = {rng.uniform(-8, 8), rng.uniform(-8, 8)};
+    for (int k = 0; k < steps; ++k) {
+      TrainingStep s;
+      s.rgb.resize(kModelImageSize * kModelImageSize * 3);
+      for (uint8_t& v : s.rgb) v = static_cast<uint8_t>(rng.next() & 255);
+      s.previous_action = k == 0 ? -1 : rng.uniform_int(1, 3);
+      s.gps = {0.25 * k, 0};
+      for (auto& crop : s.crops) {
+        crop.resize(kCropCells * kCropCells);
+        for (uint8_t& v : crop) v = static_cast<uint8_t>(rng.uniform_int(0, 2));
+      }
+      t.steps.push_back(std::move(s));
+    }
+    data.trajectories.push_back(std::move(t));
+  }
+  return data;
+}
+
+std::string bench_model(const std::string& name) {
+  static const std::string dir = [] {
+    const std::string d = (std::filesystem::temp_directory_path() /
+                           ("unscene-bench-" + std::to_string(::getpid())))
+                              .string();
+    make_directories(d);
+    return d;
+  }();
+  return dir + "/" + name;
+}
+
+// One epoch of mapper training at the default sizes on one core (the paper's LSTM with
+// map input, 8 episodes of 40 steps); items per second = training samples per second.
+void BM_TrainMapper(benchmark::State& state) {
+  const TrainingData data = synthetic_trajectories(8, 40);
+  MapperTrainSettings s;
+  s.out = bench_model("mapper.pt");
+  s.epochs = 1;
+  s.batch = 4;
+  s.threads = 1;
+  for (auto _ : state) benchmark::DoNotOptimize(train_mapper(data, data, s).train_loss);
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(data.step_count()));
+}
+BENCHMARK(BM_TrainMapper)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+// One epoch of point-predictor training (ground-truth maps) on one core.
+void BM_TrainPoint(benchmark::State& state) {
+  const TrainingData data = synthetic_trajectories(8, 40);
+  PointTrainSettings s;
+  s.out = bench_model("point.pt");
+  s.maps = "gt";
+  s.epochs = 1;
+  s.batch = 64;
+  s.threads = 1;
+  for (auto _ : state) benchmark::DoNotOptimize(train_point(data, data, s).train_loss);
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(data.step_count()));
+}
+BENCHMARK(BM_TrainPoint)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+// Per-step inference of the paper's agent at the default sizes on one core: the mapper's
+// update and the point predictor on its maps (run after the training benchmarks, whose
+// models it loads), from a 256 x 256 observation. Counters split the two.
+void BM_LearnedStep(benchmark::State& state) {
+  if (!std::filesystem::exists(bench_model("mapper.pt")) ||
+      !std::filesystem::exists(bench_model("point.pt"))) {
+    state.SkipWithError("run with BM_TrainMapper and BM_TrainPoint, which write the models");
+    return;
+  }
+  LearnedMapper mapper(bench_model("mapper.pt"), 1);
+  LearnedPointPredictor point(bench_model("point.pt"));
+  mapper.reset();
+  Observation o;
+  o.width = o.height = 256;
+  o.rgb.resize(256 * 256 * 3);
+  Rng rng(2);
+  for (uint8_t& v : o.rgb) v = static_cast<uint8_t>(rng.next() & 255);
+  o.previous_action = Action::move_forward;
+  double map_ms = 0, point_ms = 0;
+  for (auto _ : state) {
+    auto t0 = std::chrono::steady_clock::now();
+    const BeliefMaps maps = mapper.update(o);
+    map_ms += elapsed_ms(t0);
+    t0 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(point.predict(o, &maps));
+    point_ms += elapsed_ms(t0);
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["mapper_ms"] = map_ms / n;
+  state.counters["point_ms"] = point_ms / n;
+}
+BENCHMARK(BM_LearnedStep)->Unit(benchmark::kMillisecond);
+
+// One step of the classical depth planner (projection, mapping, A*) on a 256 x 256 depth
+// image of a wall 3 m ahead, with the goal 8 m beyond it.
+void BM_DepthPlannerStep(benchmark::State& state) {
+  Observation o;
+  o.width = o.height = 256;
+  o.depth.assign(256 * 256, 0.3f);
+  DepthPlanner planner;
+  for (auto _ : state) benchmark::DoNotOptimize(planner.act(o, {8, 0.5}));
+}
+BENCHMARK(BM_DepthPlannerStep)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

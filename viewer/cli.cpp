@@ -10,6 +10,7 @@
 #include "viewer/houses_command.h"
 #include "viewer/snapshot_command.h"
 #include "viewer/task_commands.h"
+#include "viewer/train_command.h"
 #include "viewer/view_command.h"
 
 namespace unscene {
@@ -24,6 +25,7 @@ int run_cli(int argc, char** argv) {
   add_houses_command(app);
   add_episodes_command(app);
   add_run_command(app, command_line);
+  add_train_command(app, command_line);
   add_snapshot_command(app);
   add_render_command(app);
   add_view_command(app);
@@ -49,7 +51,9 @@ int run_cli(int argc, char** argv) {
     std::cerr << "unscene: error: " << e.what() << "\n";
     return 1;
   } catch (const std::exception& e) {
-    std::cerr << "unscene: error: " << e.what() << "\n";
+    // Library errors (LibTorch's carry a backtrace) are cut to their first line.
+    const std::string what = e.what();
+    std::cerr << "unscene: error: " << what.substr(0, what.find('\n')) << "\n";
     return 1;
   }
   return 0;

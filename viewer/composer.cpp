@@ -50,7 +50,7 @@ Composer::Composer(const House& house, const EpisodeRecord& record,
       record_(record),
       settings_(settings),
       layout_(new Layout),
-      maps_(build_topdown(house.scene, house.navmesh)),
+      maps_(house.topdown),
       embree_(house.scene),
       fog_(embree_, maps_.grid) {
   Layout& L = *layout_;

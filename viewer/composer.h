@@ -14,7 +14,7 @@
 #include "render/embree_scene.h"
 #include "render/fog_of_war.h"
 #include "render/renderer.h"
-#include "render/topdown.h"
+#include "sim/topdown.h"
 #include "sim/house.h"
 #include "viewer/frame.h"
 #include "viewer/record.h"
@@ -47,7 +47,7 @@ class Composer {
   ComposerSettings settings_;
   int width_ = 0, height_ = 0;
   std::unique_ptr<Layout> layout_;
-  TopDownMaps maps_;
+  const TopDownMaps& maps_;
   Image base_map_;  // rooms tinted, obstacles dark; one pixel per map cell
   EmbreeScene embree_;
   FogOfWar fog_;

@@ -67,7 +67,10 @@ std::string metrics_to_json_line(const std::string& episode_id, const std::strin
       {"collisions", m.collisions},
       {"called_stop", m.called_stop},
       {"stopped_in", m.stopped_in ? json(std::string(name_of(*m.stopped_in))) : json(nullptr)},
-      {"outcome", std::string(name_of(m.outcome))}};
+      {"outcome", std::string(name_of(m.outcome))},
+      {"point_error", m.point_error ? json(round_to(*m.point_error, 4)) : json(nullptr)},
+      {"map_miou", m.map_confusion ? json(round_to(confusion_miou(*m.map_confusion), 3)) : json(nullptr)},
+      {"map_confusion", m.map_confusion ? json(*m.map_confusion) : json(nullptr)}};
   return j.dump();
 }
 
@@ -88,6 +91,10 @@ EpisodeMetrics metrics_from_json_line(const std::string& line) {
   const std::string outcome = j.at("outcome").get<std::string>();
   for (int o = 0; o < kNumOutcomes; ++o)
     if (name_of(static_cast<Outcome>(o)) == outcome) m.outcome = static_cast<Outcome>(o);
+  if (j.contains("point_error") && j.at("point_error").is_number())
+    m.point_error = j.at("point_error").get<double>();
+  if (j.contains("map_confusion") && j.at("map_confusion").is_array())
+    m.map_confusion = j.at("map_confusion").get<std::array<int64_t, 9>>();
   return m;
 }
 
@@ -105,7 +112,8 @@ std::string steps_to_jsonl(const std::vector<StepRecord>& steps) {
                                   : json(nullptr)},
         {"room_type", s.room_type ? json(std::string(name_of(*s.room_type))) : json(nullptr)},
         {"predicted_point", optional_vec3(s.predicted_point)},
-        {"waypoint", optional_vec3(s.waypoint)}};
+        {"waypoint", optional_vec3(s.waypoint)},
+        {"map_iou", s.map_iou ? json(round_to(*s.map_iou, 2)) : json(nullptr)}};
     out += line.dump() + "\n";
   }
   return out;
@@ -237,6 +245,7 @@ EpisodeRecord load_record(const fs::path& dir) {
         step.room_type = parse_room_type(s.at("room_type").get<std::string>());
       step.predicted_point = read_optional_vec3(s.at("predicted_point"));
       step.waypoint = read_optional_vec3(s.at("waypoint"));
+      if (s.contains("map_iou") && s.at("map_iou").is_number()) step.map_iou = s.at("map_iou").get<double>();
       r.steps.push_back(step);
     } catch (const json::exception& e) {
       throw Error(steps_path.string() + ": line " + std::to_string(line_number) + ": " + e.what());

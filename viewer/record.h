@@ -26,6 +26,7 @@ struct StepRecord {
   std::optional<RoomType> room_type;
   std::optional<Vec3> predicted_point;
   std::optional<Vec3> waypoint;
+  std::optional<double> map_iou;  // the belief maps' mIoU against the true crops, percent
 };
 
 struct EpisodeRecord {

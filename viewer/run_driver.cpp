@@ -12,6 +12,7 @@
 
 #include "render/renderer.h"
 #include "sim/env.h"
+#include "sim/episode_frame.h"
 #include "sim/error.h"
 #include "sim/house.h"
 #include "sim/io.h"
@@ -125,6 +126,22 @@ std::optional<std::string> finished_line(const fs::path& dir) {
   }
 }
 
+// Belief-map cells by [true class][most probable class], over the five types.
+std::array<int64_t, 9> belief_confusion(const BeliefMaps& beliefs,
+                                        const std::array<std::vector<uint8_t>, kNumTargetTypes>& truth) {
+  std::array<int64_t, 9> c{};
+  const int n = beliefs.size;
+  for (int t = 0; t < kNumTargetTypes; ++t)
+    for (int row = 0; row < n; ++row)
+      for (int col = 0; col < n; ++col) {
+        int best = 0;
+        for (int k = 1; k < 3; ++k)
+          if (beliefs.at(t, k, row, col) > beliefs.at(t, best, row, col)) best = k;
+        ++c[truth[t][static_cast<size_t>(row) * n + col] * 3 + best];
+      }
+  return c;
+}
+
 }  // namespace
 
 EpisodeRecord run_episode(const House& house, const Episode& e, const AgentOptions& options,
@@ -136,6 +153,14 @@ EpisodeRecord run_episode(const House& house, const Episode& e, const AgentOptio
   EpisodeRecord record;
   record.episode = e;
   bool has_beliefs = false;
+  double point_error_sum = 0;
+  int point_errors = 0;
+  std::array<int64_t, 9> confusion{};
+  const EpisodeFrame frame(e.start_pose());
+  auto to_world = [&](const std::optional<Eigen::Vector2d>& p) -> std::optional<Vec3> {
+    if (!p) return std::nullopt;
+    return frame.to_world(*p);
+  };
   auto note = [&](const AgentDebug& debug) {
     const TrajectoryStep& last = env.trajectory().back();
     StepRecord step{last.t,
@@ -144,10 +169,21 @@ EpisodeRecord run_episode(const House& house, const Episode& e, const AgentOptio
                     last.collided,
                     env.ground_truth().distance_to_target(last.pose.position),
                     std::nullopt,
-                    debug.predicted_point,
-                    debug.waypoint};
+                    to_world(debug.predicted_point),
+                    to_world(debug.waypoint),
+                    std::nullopt};
     if (const auto room = house.scene.room_at(last.pose.position))
       step.room_type = house.plan().rooms[*room].type;
+    if (step.predicted_point) {
+      const Vec3 d = *step.predicted_point - e.goal_position();
+      point_error_sum += std::hypot(d.x(), d.z());
+      ++point_errors;
+    }
+    if (debug.beliefs) {
+      const auto step_confusion = belief_confusion(*debug.beliefs, env.ground_truth().ego_crops(last.pose));
+      step.map_iou = confusion_miou(step_confusion);
+      for (int k = 0; k < 9; ++k) confusion[k] += step_confusion[k];
+    }
     record.steps.push_back(step);
     record.beliefs.push_back(debug.beliefs);
     has_beliefs |= debug.beliefs.has_value();
@@ -161,14 +197,27 @@ EpisodeRecord run_episode(const House& house, const Episode& e, const AgentOptio
   }
   if (!has_beliefs) record.beliefs.clear();
   record.metrics = env.metrics();
+  if (point_errors) record.metrics.point_error = point_error_sum / point_errors;
+  if (has_beliefs) record.metrics.map_confusion = confusion;
   return record;
 }
 
-RunSummary run_episodes(const RunConfig& c) {
-  check_agent_options(c.agent);
-  if (c.threads < 1) throw UsageError("--threads must be at least 1");
-  if (c.renderer != "none" && c.renderer != "gl" && c.renderer != "embree")
-    throw UsageError("--renderer must be none, gl or embree, not '" + c.renderer + "'");
+std::string resolve_renderer(const std::string& renderer, const AgentOptions& agent) {
+  if (renderer != "auto" && renderer != "none" && renderer != "gl" && renderer != "embree")
+    throw UsageError("--renderer must be auto, none, gl or embree, not '" + renderer + "'");
+  const bool sees = agent_needs_images(agent);
+  if (renderer == "auto") return sees ? "gl" : "none";
+  if (renderer == "none" && sees)
+    throw UsageError("--agent " + agent.preset + (agent.nav == "planner" ? " --nav planner" : "") +
+                     " sees images: use --renderer gl or embree");
+  return renderer;
+}
+
+RunSummary run_episodes(const RunConfig& config) {
+  check_agent_options(config.agent);
+  if (config.threads < 1) throw UsageError("--threads must be at least 1");
+  RunConfig c = config;
+  c.renderer = resolve_renderer(config.renderer, config.agent);
   if (c.renderer != "none") {
     CameraSettings camera;
     camera.width = camera.height = c.resolution;
@@ -189,6 +238,7 @@ RunSummary run_episodes(const RunConfig& c) {
                 {"episodes", c.episodes.string()},
                 {"agent", c.agent.preset},
                 {"nav", c.agent.nav},
+                {"models", {{"mapper", preset_models(c.agent).mapper}, {"point", preset_models(c.agent).point}}},
                 {"renderer", c.renderer},
                 {"resolution", c.resolution},
                 {"max_episodes", c.max_episodes},

@@ -25,7 +25,9 @@ struct RunConfig {
   std::filesystem::path episodes;
   std::filesystem::path out;
   AgentOptions agent;
-  std::string renderer = "none";  // none, gl or embree: what fills the observations' images
+  // What fills the observations' images: none, gl or embree; auto picks gl for agents that
+  // see images and none for the others.
+  std::string renderer = "auto";
   int resolution = 256;
   int max_episodes = -1;  // all
   int threads = 1;
@@ -54,6 +56,9 @@ struct RunSummary {
 };
 
 RunSummary run_episodes(const RunConfig& config);
+// The renderer a run uses; throws UsageError for an unknown one, or none for an agent that
+// sees images.
+std::string resolve_renderer(const std::string& renderer, const AgentOptions& agent);
 
 // One episode of an agent preset, recorded step by step (the agent's debug state included).
 // The record's renderer is left at its default.

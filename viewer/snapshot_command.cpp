@@ -6,7 +6,7 @@
 
 #include "render/map_image.h"
 #include "render/renderer.h"
-#include "render/topdown.h"
+#include "sim/topdown.h"
 #include "sim/error.h"
 #include "sim/house.h"
 #include "sim/io.h"
@@ -55,7 +55,7 @@ void snapshot(const SnapshotOptions& o) {
   auto renderer = make_renderer(o.renderer, house->scene, camera);
   Frame frame;
   renderer->render(pose, frame);
-  const TopDownMaps maps = build_topdown(house->scene, house->navmesh);
+  const TopDownMaps& maps = house->topdown;
   const EgoCropSettings crop;
   make_directories(o.out);
   const std::filesystem::path out(o.out);

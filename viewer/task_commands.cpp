@@ -13,6 +13,12 @@
 namespace unscene {
 namespace {
 
+std::string preset_list() {
+  std::string list;
+  for (const auto& name : preset_names()) list += (list.empty() ? "" : ", ") + name;
+  return list;
+}
+
 struct EpisodesOptions {
   std::string houses;
   std::string split;
@@ -68,17 +74,21 @@ void add_run_command(CLI::App& app, const std::string& command_line) {
       app.add_subcommand("run", "Run an agent preset on episodes: records, metrics, summary");
   cmd->add_option("--houses", *houses, "directory of *.house.json plans")->required();
   cmd->add_option("--episodes", *episodes, "episode file, FILE.json.gz")->required();
-  cmd->add_option("--agent", c->agent.preset,
-                  "agent preset: random, shortest-path, gtpoint+pointnav")
+  cmd->add_option("--agent", c->agent.preset, "agent preset (docs/paper.md): " + preset_list())
       ->required();
-  cmd->add_option("--nav", c->agent.nav, "point navigator: oracle (planner and policy to come)")
+  cmd->add_option("--nav", c->agent.nav,
+                  "point navigator: planner (depth, no ground truth) or oracle (navmesh)")
       ->capture_default_str();
+  cmd->add_option("--models", c->agent.models_dir, "directory of model files (default: the shipped assets/models)");
+  cmd->add_option("--mapper", c->agent.mapper, "mapper model file in place of the preset's");
+  cmd->add_option("--point", c->agent.point, "point model file in place of the preset's");
   cmd->add_option("--out", *out, "run directory")->required();
   cmd->add_option("--max-episodes", c->max_episodes, "run only the first N episodes of the file");
   cmd->add_option("--threads", c->threads, "episodes run in parallel")->capture_default_str();
   cmd->add_option("--seed", c->seed, "seed for stochastic agents")->capture_default_str();
   cmd->add_flag("--resume", c->resume, "skip episodes a previous run of this directory completed");
-  cmd->add_option("--renderer", c->renderer, "sensors: none, gl (OSMesa) or embree")
+  cmd->add_option("--renderer", c->renderer,
+                  "sensors: auto (gl for agents that see images), none, gl (OSMesa) or embree")
       ->capture_default_str();
   cmd->add_option("--resolution", c->resolution, "sensor width and height in pixels")
       ->capture_default_str();

@@ -181,7 +181,7 @@ struct WebServer::Impl {
                        {"geodesic_distance", std::isfinite(s.geodesic_distance) ? json(s.geodesic_distance) : json(nullptr)},
                        {"point_error", point_error},
                        {"room_type", s.room_type ? json(std::string(name_of(*s.room_type))) : json(nullptr)},
-                       {"map_iou", nullptr}});
+                       {"map_iou", s.map_iou ? json(*s.map_iou) : json(nullptr)}});
     }
     std::error_code ec;
     const json metrics = json::parse(metrics_to_json_line(record.episode.episode_id, record.episode.scene_id,

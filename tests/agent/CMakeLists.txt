@@ -1,3 +1,3 @@
 unscene_test(test_agent
-  SOURCES test_agents.cpp ../sim/fixtures.cpp
-  LIBS agent sim)
+  SOURCES test_agents.cpp test_planner.cpp test_learned.cpp ../sim/fixtures.cpp
+  LIBS agent sim render ${TORCH_LIBRARIES})

@@ -90,8 +90,9 @@ TEST(GeodesicFollower, ReachesAPointAroundACornerAndStopsWithinItsRadius) {
 TEST(Presets, UnknownNamesAreUsageErrors) {
   EXPECT_THROW(check_agent_options({"teleport", "oracle"}), UsageError);
   EXPECT_THROW(check_agent_options({"random", "warp"}), UsageError);
-  EXPECT_THROW(check_agent_options({"gtpoint+pointnav", "planner"}), Error);
+  EXPECT_THROW(check_agent_options({"gtpoint+pointnav", "policy"}), Error);
   EXPECT_NO_THROW(check_agent_options({"gtpoint+pointnav", "oracle"}));
+  EXPECT_NO_THROW(check_agent_options({"gtpoint+pointnav", "planner"}));
 }
 
 }  // namespace

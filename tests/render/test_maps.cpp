@@ -2,7 +2,7 @@
 
 #include "render/embree_scene.h"
 #include "render/fog_of_war.h"
-#include "render/topdown.h"
+#include "sim/topdown.h"
 #include "sim/house.h"
 #include "sim/house_generator.h"
 #include "tests/sim/fixtures.h"

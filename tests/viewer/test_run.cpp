@@ -38,6 +38,7 @@ class RunTest : public ::testing::Test {
     c.episodes = *episodes_;
     c.out = fs::path(*runs_) / out;
     c.agent.preset = agent;
+    c.agent.nav = "oracle";
     c.threads = threads;
     c.max_episodes = max_episodes;
     c.seed = 3;

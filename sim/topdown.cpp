@@ -1,4 +1,4 @@
-#include "render/topdown.h"
+#include "sim/topdown.h"
 
 #include <cmath>
 

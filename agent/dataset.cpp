@@ -1,0 +1,176 @@
+#include "agent/dataset.h"
+
+#include <cstring>
+
+#include "sim/error.h"
+#include "sim/gzip.h"
+#include "sim/io.h"
+
+namespace unscene {
+namespace {
+
+constexpr char kMagic[] = "USTRAJ1\n";
+constexpr size_t kCropBytes = kCropCells * kCropCells / 4;
+
+class Writer {
+ public:
+  template <typename T>
+  void put(T value) {
+    bytes_.append(reinterpret_cast<const char*>(&value), sizeof value);
+  }
+  void put(const std::string& s) {
+    put<uint32_t>(static_cast<uint32_t>(s.size()));
+    bytes_ += s;
+  }
+  void put(const uint8_t* data, size_t n) { bytes_.append(reinterpret_cast<const char*>(data), n); }
+  std::string& bytes() { return bytes_; }
+
+ private:
+  std::string bytes_;
+};
+
+class Reader {
+ public:
+  Reader(const std::string& bytes, std::string source) : bytes_(bytes), source_(std::move(source)) {}
+  template <typename T>
+  T get() {
+    T value;
+    std::memcpy(&value, take(sizeof value), sizeof value);
+    return value;
+  }
+  std::string get_string() {
+    const uint32_t n = get<uint32_t>();
+    if (n > 4096) fail("a name longer than 4096 bytes");
+    return std::string(take(n), n);
+  }
+  const char* take(size_t n) {
+    if (at_ + n > bytes_.size()) fail("truncated");
+    const char* p = bytes_.data() + at_;
+    at_ += n;
+    return p;
+  }
+  bool done() const { return at_ == bytes_.size(); }
+  [[noreturn]] void fail(const std::string& what) const {
+    throw Error(source_ + ": " + what + " at byte " + std::to_string(at_));
+  }
+
+ private:
+  const std::string& bytes_;
+  std::string source_;
+  size_t at_ = 0;
+};
+
+void pack_crop(const std::vector<uint8_t>& crop, Writer& w) {
+  uint8_t packed[kCropBytes] = {};
+  for (size_t i = 0; i < crop.size(); ++i) packed[i / 4] |= (crop[i] & 3) << (2 * (i % 4));
+  w.put(packed, kCropBytes);
+}
+
+std::vector<uint8_t> unpack_crop(const char* packed, Reader& r) {
+  std::vector<uint8_t> crop(kCropCells * kCropCells);
+  for (size_t i = 0; i < crop.size(); ++i) {
+    crop[i] = (static_cast<uint8_t>(packed[i / 4]) >> (2 * (i % 4))) & 3;
+    if (crop[i] > 2) r.fail("a crop cell of class 3");
+  }
+  return crop;
+}
+
+}  // namespace
+
+size_t TrainingData::step_count() const {
+  size_t n = 0;
+  for (const Trajectory& t : trajectories) n += t.steps.size();
+  return n;
+}
+
+std::vector<uint8_t> model_image(const Observation& o) {
+  const int n = kModelImageSize;
+  require(o.width >= n && o.height >= n && !o.rgb.empty(),
+          "the models need an RGB view of at least 64 x 64 pixels");
+  std::vector<uint8_t> out(static_cast<size_t>(n) * n * 3);
+  for (int y = 0; y < n; ++y) {
+    const int y0 = y * o.height / n, y1 = (y + 1) * o.height / n;
+    for (int x = 0; x < n; ++x) {
+      const int x0 = x * o.width / n, x1 = (x + 1) * o.width / n;
+      int sum[3] = {0, 0, 0};
+      for (int yy = y0; yy < y1; ++yy)
+        for (int xx = x0; xx < x1; ++xx)
+          for (int c = 0; c < 3; ++c) sum[c] += o.rgb[(static_cast<size_t>(yy) * o.width + xx) * 3 + c];
+      const int area = (y1 - y0) * (x1 - x0);
+      for (int c = 0; c < 3; ++c)
+        out[(static_cast<size_t>(y) * n + x) * 3 + c] = static_cast<uint8_t>((sum[c] + area / 2) / area);
+    }
+  }
+  return out;
+}
+
+void write_training_data(const std::filesystem::path& dir, const TrainingData& data,
+                         const std::string& manifest_json) {
+  Writer w;
+  w.bytes() = kMagic;
+  w.put<uint32_t>(static_cast<uint32_t>(data.trajectories.size()));
+  for (const Trajectory& t : data.trajectories) {
+    w.put(t.house_id);
+    w.put(t.episode_id);
+    w.put<int32_t>(index_of(t.target));
+    w.put<float>(static_cast<float>(t.goal.x()));
+    w.put<float>(static_cast<float>(t.goal.y()));
+    w.put<uint32_t>(static_cast<uint32_t>(t.steps.size()));
+    for (const TrainingStep& s : t.steps) {
+      require(s.rgb.size() == kModelImageSize * kModelImageSize * 3, "a step's image has the wrong size");
+      w.put<int8_t>(static_cast<int8_t>(s.previous_action));
+      w.put<float>(static_cast<float>(s.gps.x()));
+      w.put<float>(static_cast<float>(s.gps.y()));
+      w.put<float>(static_cast<float>(s.compass));
+      w.put(s.rgb.data(), s.rgb.size());
+      for (const auto& crop : s.crops) pack_crop(crop, w);
+    }
+  }
+  make_directories(dir);
+  write_file_atomic(dir / "trajectories.bin.gz", gzip_compress(w.bytes()));
+  // The manifest last: a directory with one is complete.
+  write_file_atomic(dir / "manifest.json", manifest_json);
+}
+
+TrainingData read_training_data(const std::filesystem::path& dir) {
+  const auto manifest = dir / "manifest.json";
+  const auto file = dir / "trajectories.bin.gz";
+  std::error_code ec;
+  if (!std::filesystem::exists(manifest, ec))
+    throw Error(manifest.string() + ": missing (not a finished `unscene train collect` directory)");
+  const std::string bytes = gzip_decompress(read_file(file), file.string());
+  Reader r(bytes, file.string());
+  if (bytes.compare(0, sizeof kMagic - 1, kMagic) != 0) r.fail("not an unscene trajectory file");
+  r.take(sizeof kMagic - 1);
+  TrainingData data;
+  const uint32_t count = r.get<uint32_t>();
+  for (uint32_t i = 0; i < count; ++i) {
+    Trajectory t;
+    t.house_id = r.get_string();
+    t.episode_id = r.get_string();
+    const int target = r.get<int32_t>();
+    if (target < 0 || target >= kNumTargetTypes) r.fail("a target type out of range");
+    t.target = static_cast<RoomType>(target);
+    t.goal.x() = r.get<float>();
+    t.goal.y() = r.get<float>();
+    const uint32_t steps = r.get<uint32_t>();
+    if (steps > 100000) r.fail("an episode of over 100000 steps");
+    t.steps.resize(steps);
+    for (TrainingStep& s : t.steps) {
+      s.previous_action = r.get<int8_t>();
+      if (s.previous_action < -1 || s.previous_action > 3) r.fail("an action out of range");
+      s.gps.x() = r.get<float>();
+      s.gps.y() = r.get<float>();
+      s.compass = r.get<float>();
+      const size_t n = kModelImageSize * kModelImageSize * 3;
+      const char* rgb = r.take(n);
+      s.rgb.assign(rgb, rgb + n);
+      for (auto& crop : s.crops) crop = unpack_crop(r.take(kCropBytes), r);
+    }
+    data.trajectories.push_back(std::move(t));
+  }
+  if (!r.done()) r.fail("trailing bytes");
+  return data;
+}
+
+}  // namespace unscene

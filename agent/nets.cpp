@@ -1,0 +1,324 @@
+#include "agent/nets.h"
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <sstream>
+
+#include "sim/error.h"
+
+namespace unscene::nets {
+namespace {
+
+namespace nn = torch::nn;
+
+constexpr int kClasses = 3;
+constexpr int kMapChannels = kNumTargetTypes * kClasses;
+
+nn::Conv2d down(int in, int out) { return nn::Conv2d(nn::Conv2dOptions(in, out, 4).stride(2).padding(1)); }
+// A stride-2 transposed convolution, computed as a sub-pixel convolution: a 3 x 3
+// convolution to 4 x `out` channels, then a pixel shuffle to twice the resolution. It can
+// express any 4 x 4, stride-2 transposed convolution (each output phase sees a 2 x 2
+// neighbourhood of the input) and runs about ten times faster than ConvTranspose2d on
+// Debian's CPU LibTorch (docs/paper.md).
+void push_up(nn::Sequential& layers, int in, int out) {
+  layers->push_back(nn::Conv2d(nn::Conv2dOptions(in, 4 * out, 3).padding(1)));
+  layers->push_back(nn::PixelShuffle(2));
+}
+
+}  // namespace
+
+EncoderImpl::EncoderImpl(int in_channels, int width, int features) {
+  convs = register_module("convs", nn::Sequential());
+  int channels = in_channels;
+  for (int i = 0; i < 5; ++i) {  // 64 -> 32 -> 16 -> 8 -> 4 -> 2, width x 1, 2, 4, 4, 4
+    const int out = width << std::min(i, 2);
+    convs->push_back(down(channels, out));
+    convs->push_back(nn::ReLU());
+    channels = out;
+  }
+  linear = register_module("linear", nn::Linear(channels * 2 * 2, features));
+}
+
+torch::Tensor EncoderImpl::forward(torch::Tensor x) {
+  return torch::relu(linear->forward(convs->forward(x).flatten(1)));
+}
+
+DecoderImpl::DecoderImpl(int in_features, int out_channels) {
+  const int channels[] = {128, 64, 64, 32, 16};
+  linear = register_module("linear", nn::Linear(in_features, channels[0] * 2 * 2));
+  deconvs = register_module("deconvs", nn::Sequential());
+  for (int i = 0; i < 5; ++i) {  // 2 -> 4 -> 8 -> 16 -> 32 -> 64
+    const bool last = i == 4;
+    push_up(deconvs, channels[i], last ? out_channels : channels[i + 1]);
+    if (!last) {
+      deconvs->push_back(nn::BatchNorm2d(channels[i + 1]));
+      deconvs->push_back(nn::ReLU());
+    }
+  }
+}
+
+torch::Tensor DecoderImpl::forward(torch::Tensor x) {
+  return deconvs->forward(torch::relu(linear->forward(x)).view({x.size(0), 128, 2, 2}));
+}
+
+MapperNetImpl::MapperNetImpl(const MapperConfig& c) : config(c) {
+  require(c.variant == "lstm" || c.variant == "lstm-nomaps" || c.variant == "cnn",
+          "mapper variant must be lstm, lstm-nomaps or cnn, not '" + c.variant + "'");
+  image_encoder = register_module("image_encoder", Encoder(3, c.width, c.feature));
+  int fused = c.feature;
+  if (c.recurrent()) fused += kActionOneHot;
+  if (c.uses_maps()) {
+    map_encoder = register_module("map_encoder", Encoder(kMapChannels, c.width, c.feature));
+    fused += c.feature;
+  }
+  fuse = register_module("fuse", nn::Linear(fused, c.recurrent() ? c.fuse : c.hidden));
+  if (c.recurrent())
+    lstm = register_module("lstm", nn::LSTM(nn::LSTMOptions(c.fuse, c.hidden).num_layers(2)));
+  decoder = register_module("decoder", Decoder(c.hidden, kMapChannels));
+  cell_prior = register_parameter("cell_prior", torch::zeros({kMapChannels, 64, 64}));
+}
+
+torch::Tensor MapperNetImpl::encode_images(torch::Tensor rgb) { return image_encoder->forward(rgb); }
+
+torch::Tensor MapperNetImpl::step(torch::Tensor image_features, torch::Tensor previous_actions,
+                                  torch::Tensor input_maps, LstmState& state) {
+  std::vector<torch::Tensor> parts{image_features};
+  if (config.recurrent()) parts.push_back(action_one_hot(previous_actions));
+  if (config.uses_maps()) parts.push_back(map_encoder->forward(input_maps));
+  torch::Tensor x = torch::relu(fuse->forward(torch::cat(parts, 1)));
+  if (config.recurrent()) {
+    const int64_t batch = x.size(0);
+    if (!state.h.defined()) {
+      state.h = torch::zeros({2, batch, config.hidden});
+      state.c = torch::zeros({2, batch, config.hidden});
+    }
+    auto [out, hc] = lstm->forward(x.unsqueeze(0), std::make_tuple(state.h, state.c));
+    state.h = std::get<0>(hc);
+    state.c = std::get<1>(hc);
+    x = out.squeeze(0);
+  }
+  return (decoder->forward(x) + cell_prior).view({x.size(0), kNumTargetTypes, kClasses, 64, 64});
+}
+
+PointNetImpl::PointNetImpl(const PointConfig& c) : config(c) {
+  require(c.variant == "maps" || c.variant == "nomaps",
+          "point predictor variant must be maps or nomaps, not '" + c.variant + "'");
+  image_encoder = register_module("image_encoder", Encoder(3, c.width, c.feature));
+  target_embedding = register_module("target_embedding", nn::Embedding(kNumTargetTypes, c.map_feature));
+  int inputs = c.feature + kNumTargetTypes;
+  if (c.uses_maps()) {
+    map_encoder = register_module("map_encoder", Encoder(kClasses, c.width, c.map_feature));
+    inputs += kNumTargetTypes * c.map_feature;
+  } else {
+    inputs += c.map_feature;  // the target embedding itself
+  }
+  mlp = register_module("mlp", nn::Sequential(nn::Linear(inputs, c.hidden), nn::ReLU(),
+                                              nn::Linear(c.hidden, c.hidden), nn::ReLU(),
+                                              nn::Linear(c.hidden, 2)));
+}
+
+torch::Tensor PointNetImpl::forward(torch::Tensor rgb, torch::Tensor maps, torch::Tensor targets) {
+  const int64_t batch = rgb.size(0);
+  const torch::Tensor embedding = target_embedding->forward(targets);  // [B, 32]
+  std::vector<torch::Tensor> parts;
+  if (config.uses_maps()) {
+    // f_m on each type's 3-class map, then g_M = f_m(M_r) * f_emb(tr), for all r.
+    const torch::Tensor per_type = maps.reshape({batch * kNumTargetTypes, kClasses, 64, 64});
+    const torch::Tensor features =
+        map_encoder->forward(per_type).view({batch, kNumTargetTypes, config.map_feature});
+    parts.push_back((features * embedding.unsqueeze(1)).flatten(1));
+  } else {
+    parts.push_back(embedding);
+  }
+  parts.push_back(image_encoder->forward(rgb));
+  parts.push_back(torch::one_hot(targets, kNumTargetTypes).to(torch::kFloat));
+  return mlp->forward(torch::cat(parts, 1));
+}
+
+torch::Tensor action_one_hot(torch::Tensor previous_actions) {
+  const torch::Tensor valid = previous_actions.ge(0);
+  const torch::Tensor hot = torch::one_hot(previous_actions.clamp_min(0), kActionOneHot).to(torch::kFloat);
+  return hot * valid.unsqueeze(1).to(torch::kFloat);
+}
+
+torch::Tensor one_hot_maps(torch::Tensor classes) {
+  const int64_t batch = classes.size(0);
+  // [B, 5, 64, 64] -> [B, 5, 64, 64, 3] -> [B, 5, 3, 64, 64]
+  return torch::one_hot(classes, kClasses)
+      .permute({0, 1, 4, 2, 3})
+      .reshape({batch, kMapChannels, 64, 64})
+      .to(torch::kFloat);
+}
+
+torch::Tensor random_maps(int batch, torch::Generator& generator) {
+  torch::Tensor r = torch::rand({batch, kNumTargetTypes, kClasses, 64, 64}, generator);
+  r = r / r.sum(2, true);
+  return r.view({batch, kMapChannels, 64, 64});
+}
+
+int64_t parameter_count(torch::nn::Module& module) {
+  int64_t n = 0;
+  for (const auto& p : module.parameters()) n += p.numel();
+  return n;
+}
+
+namespace {
+
+std::string key_of(std::string name) {
+  for (char& ch : name)
+    if (ch == '.') ch = '~';
+  return name;
+}
+
+void save(torch::nn::Module& net, const std::string& kind, const nlohmann::json& config,
+          const std::string& path) {
+  torch::serialize::OutputArchive archive;
+  archive.write("kind", c10::IValue(kind));
+  archive.write("config", c10::IValue(config.dump()));
+  torch::NoGradGuard no_grad;
+  // The live model is rounded to the stored precision too, so that it and its file give
+  // identical outputs.
+  for (auto& p : net.named_parameters()) {
+    const torch::Tensor half = p.value().detach().to(torch::kHalf);
+    p.value().copy_(half);
+    archive.write(key_of(p.key()), half);
+  }
+  for (auto& b : net.named_buffers()) {
+    torch::Tensor t = b.value();
+    if (t.is_floating_point()) {
+      t = t.to(torch::kHalf);
+      b.value().copy_(t);
+    }
+    archive.write(key_of(b.key()), t, /*is_buffer=*/true);
+  }
+  const std::string temp = path + ".tmp";
+  archive.save_to(temp);
+  std::error_code ec;
+  std::filesystem::rename(temp, path, ec);
+  if (ec) throw Error(path + ": cannot write: " + ec.message());
+}
+
+std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
+
+// Opens a model file and checks its kind; returns its config.
+nlohmann::json open(const std::string& path, const std::string& kind,
+                    torch::serialize::InputArchive& archive) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw Error(path + ": no such model file");
+  try {
+    archive.load_from(path);
+  } catch (const c10::Error& e) {
+    throw Error(path + ": not an unscene model file (" + first_line(e.what()) + ")");
+  }
+  c10::IValue stored_kind, config;
+  if (!archive.try_read("kind", stored_kind) || !stored_kind.isString() ||
+      !archive.try_read("config", config) || !config.isString())
+    throw Error(path + ": not an unscene model file (no kind and config)");
+  if (!kind.empty() && stored_kind.toStringRef() != kind)
+    throw Error(path + ": is a " + stored_kind.toStringRef() + " model, not a " + kind + " model");
+  try {
+    nlohmann::json j = nlohmann::json::parse(config.toStringRef());
+    j["kind"] = stored_kind.toStringRef();
+    return j;
+  } catch (const std::exception& e) {
+    throw Error(path + ": unreadable model config (" + first_line(e.what()) + ")");
+  }
+}
+
+void load_into(torch::nn::Module& net, torch::serialize::InputArchive& archive,
+               const std::string& path) {
+  torch::NoGradGuard no_grad;
+  auto fill = [&](const std::string& name, torch::Tensor& target, bool buffer) {
+    torch::Tensor stored;
+    if (!archive.try_read(key_of(name), stored, buffer))
+      throw Error(path + ": has no " + (buffer ? "buffer " : "parameter ") + name +
+                  " (weights of another architecture)");
+    if (stored.sizes() != target.sizes()) {
+      std::ostringstream msg;
+      msg << path << ": " << name << " has shape " << stored.sizes() << ", the model expects "
+          << target.sizes();
+      throw Error(msg.str());
+    }
+    target.copy_(stored.to(target.dtype()));
+  };
+  for (auto& p : net.named_parameters()) fill(p.key(), p.value(), false);
+  for (auto& b : net.named_buffers()) fill(b.key(), b.value(), true);
+}
+
+template <typename T>
+T field(const nlohmann::json& j, const char* name, const T& fallback, const std::string& path) {
+  if (!j.contains(name)) return fallback;
+  try {
+    return j.at(name).get<T>();
+  } catch (const std::exception&) {
+    throw Error(path + ": model config field '" + name + "' has the wrong type");
+  }
+}
+
+}  // namespace
+
+void save_mapper(MapperNet& net, const std::string& path) {
+  const MapperConfig& c = net->config;
+  save(*net, "mapper",
+       {{"variant", c.variant}, {"width", c.width}, {"feature", c.feature}, {"fuse", c.fuse},
+        {"hidden", c.hidden}},
+       path);
+}
+
+void save_point(PointNet& net, const std::string& path) {
+  const PointConfig& c = net->config;
+  save(*net, "point",
+       {{"variant", c.variant}, {"width", c.width}, {"feature", c.feature},
+        {"map_feature", c.map_feature}, {"hidden", c.hidden}},
+       path);
+}
+
+MapperNet load_mapper(const std::string& path) {
+  torch::serialize::InputArchive archive;
+  const nlohmann::json j = open(path, "mapper", archive);
+  MapperConfig c;
+  c.variant = field(j, "variant", c.variant, path);
+  c.width = field(j, "width", c.width, path);
+  c.feature = field(j, "feature", c.feature, path);
+  c.fuse = field(j, "fuse", c.fuse, path);
+  c.hidden = field(j, "hidden", c.hidden, path);
+  MapperNet net = [&] {
+    try {
+      return MapperNet(c);
+    } catch (const Error& e) {
+      throw Error(path + ": " + e.what());
+    }
+  }();
+  load_into(*net, archive, path);
+  net->eval();
+  return net;
+}
+
+PointNet load_point(const std::string& path) {
+  torch::serialize::InputArchive archive;
+  const nlohmann::json j = open(path, "point", archive);
+  PointConfig c;
+  c.variant = field(j, "variant", c.variant, path);
+  c.width = field(j, "width", c.width, path);
+  c.feature = field(j, "feature", c.feature, path);
+  c.map_feature = field(j, "map_feature", c.map_feature, path);
+  c.hidden = field(j, "hidden", c.hidden, path);
+  PointNet net = [&] {
+    try {
+      return PointNet(c);
+    } catch (const Error& e) {
+      throw Error(path + ": " + e.what());
+    }
+  }();
+  load_into(*net, archive, path);
+  net->eval();
+  return net;
+}
+
+std::string model_kind(const std::string& path) {
+  torch::serialize::InputArchive archive;
+  return open(path, "", archive).at("kind").get<std::string>();
+}
+
+}  // namespace unscene::nets

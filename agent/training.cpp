@@ -1,0 +1,445 @@
+#include "agent/training.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <numeric>
+
+#include "agent/nets.h"
+#include "sim/episode_frame.h"
+#include "sim/error.h"
+#include "sim/random.h"
+
+namespace unscene {
+namespace {
+
+constexpr int kCells = kCropCells;
+constexpr int kImage = kModelImageSize;
+
+// The data as tensors: every step of every trajectory, in order.
+struct Tensors {
+  torch::Tensor rgb;      // [N, 3, 64, 64] uint8
+  torch::Tensor crops;    // [N, 5, 64, 64] uint8
+  torch::Tensor actions;  // [N] long, -1 for none
+  torch::Tensor targets;  // [N] long
+  torch::Tensor points;   // [N, 2] float: P_GT in the agent's frame / kPointScale
+  torch::Tensor reach;    // [N] float: distance to P_GT, metres
+  std::vector<int64_t> first;   // per trajectory, its first step's index
+  std::vector<int64_t> length;  // per trajectory, its step count
+};
+
+Tensors to_tensors(const TrainingData& data) {
+  const int64_t n = static_cast<int64_t>(data.step_count());
+  Tensors t;
+  t.rgb = torch::empty({n, kImage, kImage, 3}, torch::kUInt8);
+  t.crops = torch::empty({n, kNumTargetTypes, kCells, kCells}, torch::kUInt8);
+  t.actions = torch::empty({n}, torch::kLong);
+  t.targets = torch::empty({n}, torch::kLong);
+  t.points = torch::empty({n, 2}, torch::kFloat);
+  t.reach = torch::empty({n}, torch::kFloat);
+  uint8_t* rgb = t.rgb.data_ptr<uint8_t>();
+  uint8_t* crops = t.crops.data_ptr<uint8_t>();
+  int64_t i = 0;
+  for (const Trajectory& traj : data.trajectories) {
+    t.first.push_back(i);
+    t.length.push_back(static_cast<int64_t>(traj.steps.size()));
+    for (const TrainingStep& s : traj.steps) {
+      std::copy(s.rgb.begin(), s.rgb.end(), rgb + i * kImage * kImage * 3);
+      for (int r = 0; r < kNumTargetTypes; ++r)
+        std::copy(s.crops[r].begin(), s.crops[r].end(), crops + (i * kNumTargetTypes + r) * kCells * kCells);
+      t.actions[i] = s.previous_action;
+      t.targets[i] = index_of(traj.target);
+      const Eigen::Vector2d local = to_agent_frame(s.gps, s.compass, traj.goal);
+      t.points[i][0] = static_cast<float>(local.x() / nets::kPointScale);
+      t.points[i][1] = static_cast<float>(local.y() / nets::kPointScale);
+      t.reach[i] = static_cast<float>(local.norm());
+      ++i;
+    }
+  }
+  t.rgb = t.rgb.permute({0, 3, 1, 2}).contiguous();
+  return t;
+}
+
+torch::Tensor as_input(const torch::Tensor& rgb) { return rgb.to(torch::kFloat).div(255); }
+
+// Accumulates the confusion of predicted and true classes.
+struct Confusion {
+  std::array<std::array<double, 3>, 3> count{};  // [truth][prediction]
+  void add(const torch::Tensor& predicted, const torch::Tensor& truth) {
+    const torch::Tensor index = (truth.to(torch::kLong) * 3 + predicted.to(torch::kLong)).flatten();
+    const torch::Tensor bins = torch::bincount(index, {}, 9);
+    for (int i = 0; i < 9; ++i) count[i / 3][i % 3] += static_cast<double>(bins[i].item<int64_t>());
+  }
+  MapMetrics metrics() const {
+    MapMetrics m;
+    double iou = 0;
+    for (int c = 0; c < 3; ++c) {
+      double row = 0, col = 0;
+      for (int k = 0; k < 3; ++k) row += count[c][k], col += count[k][c];
+      const double tp = count[c][c];
+      iou += row + col - tp > 0 ? tp / (row + col - tp) : 0;
+      m.class_accuracy[c] = row > 0 ? 100 * tp / row : 0;
+      m.cells += static_cast<size_t>(row);
+    }
+    m.miou = 100 * iou / 3;
+    m.mean_accuracy = (m.class_accuracy[0] + m.class_accuracy[1] + m.class_accuracy[2]) / 3;
+    return m;
+  }
+};
+
+// Batches of trajectory indices: shuffled, then sorted by length within groups of 8
+// batches so that a batch's episodes are of similar length.
+std::vector<std::vector<int>> episode_batches(const Tensors& t, int batch, Rng& rng) {
+  std::vector<int> order(t.length.size());
+  std::iota(order.begin(), order.end(), 0);
+  for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.uniform_int(0, static_cast<int>(i) - 1)]);
+  const size_t group = static_cast<size_t>(batch) * 8;
+  for (size_t g = 0; g < order.size(); g += group) {
+    const auto end = order.begin() + std::min(order.size(), g + group);
+    std::sort(order.begin() + g, end, [&](int a, int b) { return t.length[a] < t.length[b]; });
+  }
+  std::vector<std::vector<int>> batches;
+  for (size_t i = 0; i < order.size(); i += batch)
+    batches.emplace_back(order.begin() + i, order.begin() + std::min(order.size(), i + batch));
+  for (size_t i = batches.size(); i > 1; --i) std::swap(batches[i - 1], batches[rng.uniform_int(0, static_cast<int>(i) - 1)]);
+  return batches;
+}
+
+// One batch of episodes, padded to the longest: per time step, the step indices (the last
+// step repeated past an episode's end) and whether the step is real.
+struct EpisodeBatch {
+  int64_t steps = 0;
+  torch::Tensor index;  // [T, B] long
+  torch::Tensor valid;  // [T, B] float
+};
+
+EpisodeBatch make_batch(const Tensors& t, const std::vector<int>& episodes) {
+  EpisodeBatch b;
+  for (int e : episodes) b.steps = std::max(b.steps, t.length[e]);
+  const int64_t n = static_cast<int64_t>(episodes.size());
+  b.index = torch::empty({b.steps, n}, torch::kLong);
+  b.valid = torch::empty({b.steps, n}, torch::kFloat);
+  for (int64_t s = 0; s < b.steps; ++s)
+    for (int64_t j = 0; j < n; ++j) {
+      const int e = episodes[j];
+      b.index[s][j] = t.first[e] + std::min(s, t.length[e] - 1);
+      b.valid[s][j] = s < t.length[e] ? 1.0f : 0.0f;
+    }
+  return b;
+}
+
+// Runs the mapper over a batch of episodes. With `teacher` > 0 the previous-map input is
+// the ground truth with that probability (scheduled sampling); the first step gets a
+// random map. Returns the summed masked loss and, if `confusion`, accumulates it.
+torch::Tensor run_mapper(nets::MapperNet& net, const Tensors& t, const EpisodeBatch& b,
+                         double teacher, torch::Generator& generator, Confusion* confusion) {
+  const int64_t n = b.index.size(1);
+  const torch::Tensor flat = b.index.flatten();
+  const torch::Tensor features =
+      net->encode_images(as_input(t.rgb.index_select(0, flat))).view({b.steps, n, -1});
+  const torch::Tensor crops = t.crops.index_select(0, flat).to(torch::kLong).view({b.steps, n, kNumTargetTypes, kCells, kCells});
+  const torch::Tensor actions = t.actions.index_select(0, flat).view({b.steps, n});
+  nets::LstmState state;
+  torch::Tensor input = nets::random_maps(static_cast<int>(n), generator);
+  torch::Tensor loss = torch::zeros({});
+  for (int64_t s = 0; s < b.steps; ++s) {
+    const torch::Tensor logits = net->step(features[s], actions[s], input, state);  // [B,5,3,64,64]
+    const torch::Tensor ce = torch::nn::functional::cross_entropy(
+        logits.transpose(1, 2), crops[s],
+        torch::nn::functional::CrossEntropyFuncOptions().reduction(torch::kNone));  // [B,5,64,64]
+    // Summed over room types, averaged over cells.
+    loss = loss + (ce.sum(1).mean({1, 2}) * b.valid[s]).sum();
+    if (confusion) {
+      const torch::Tensor real = b.valid[s].gt(0);
+      confusion->add(logits.argmax(2).index({real}), crops[s].index({real}));
+    }
+    if (!net->config.uses_maps()) continue;
+    const torch::Tensor predicted =
+        torch::softmax(logits, 2).detach().view({n, kNumTargetTypes * 3, kCells, kCells});
+    if (teacher > 0) {
+      const torch::Tensor truth = nets::one_hot_maps(crops[s]);
+      const torch::Tensor use_truth =
+          torch::rand({n, 1, 1, 1}, generator).lt(teacher).to(torch::kFloat);
+      input = use_truth * truth + (1 - use_truth) * predicted;
+    } else {
+      input = predicted;
+    }
+  }
+  return loss;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+std::string checkpoint_path(const TrainSettings& s) { return s.out + ".ckpt"; }
+
+void check_settings(const TrainSettings& s, const TrainingData& train, const TrainingData& val) {
+  require(!s.out.empty(), "--out is required");
+  require(s.epochs >= 1 && s.epochs <= 10000, "--epochs must be in [1, 10000]");
+  require(s.batch >= 1 && s.batch <= 4096, "--batch must be in [1, 4096]");
+  require(s.learning_rate > 0 && s.learning_rate < 1, "--lr must be in (0, 1)");
+  require(!train.trajectories.empty(), "the training data holds no trajectories");
+  require(!val.trajectories.empty(), "the validation data holds no trajectories");
+}
+
+// The checkpoint: the model's weights (full precision), the optimizer and the epochs
+// done, written atomically.
+template <typename Net>
+void save_checkpoint(Net& net, torch::optim::Adam& optimizer, int epoch, const std::string& path) {
+  torch::serialize::OutputArchive archive;
+  net->save(archive);
+  torch::serialize::OutputArchive optimizer_archive;
+  optimizer.save(optimizer_archive);
+  archive.write("optimizer", optimizer_archive);
+  archive.write("epoch", c10::IValue(static_cast<int64_t>(epoch)));
+  archive.save_to(path + ".tmp");
+  std::filesystem::rename(path + ".tmp", path);
+}
+
+template <typename Net>
+int load_checkpoint(Net& net, torch::optim::Adam& optimizer, const std::string& path) {
+  torch::serialize::InputArchive archive;
+  try {
+    archive.load_from(path);
+    net->load(archive);
+    torch::serialize::InputArchive optimizer_archive;
+    archive.read("optimizer", optimizer_archive);
+    optimizer.load(optimizer_archive);
+    c10::IValue epoch;
+    archive.read("epoch", epoch);
+    return static_cast<int>(epoch.toInt());
+  } catch (const c10::Error& e) {
+    const std::string what = e.what();
+    throw Error(path + ": cannot resume from this checkpoint (" + what.substr(0, what.find('\n')) + ")");
+  }
+}
+
+}  // namespace
+
+EpochReport train_mapper(const TrainingData& train_data, const TrainingData& val_data,
+                         const MapperTrainSettings& s, const TrainHooks& hooks) {
+  check_settings(s, train_data, val_data);
+  require(s.teacher_forcing >= 0 && s.teacher_forcing <= 1, "--teacher-forcing must be in [0, 1]");
+  torch::set_num_threads(s.threads);
+  torch::manual_seed(s.seed);
+  nets::MapperConfig config;
+  config.variant = s.variant;
+  config.width = s.width;
+  config.feature = s.feature;
+  config.fuse = s.fuse;
+  config.hidden = s.hidden;
+  nets::MapperNet net(config);
+  const Tensors train = to_tensors(train_data), val = to_tensors(val_data);
+  if (s.prior_init) {
+    // The cell prior starts at the log class frequencies (add-one smoothed) of the crops.
+    torch::NoGradGuard no_grad;
+    const torch::Tensor counts = torch::one_hot(train.crops.to(torch::kLong), 3)
+                                     .sum(0)
+                                     .permute({0, 3, 1, 2})
+                                     .to(torch::kFloat) + 1;  // [5, 3, 64, 64]
+    net->cell_prior.copy_((counts / counts.sum(1, true)).log().reshape({kNumTargetTypes * 3, kCells, kCells}));
+  }
+  torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(s.learning_rate));
+  int done = 0;
+  if (s.resume && std::filesystem::exists(checkpoint_path(s)))
+    done = load_checkpoint(net, optimizer, checkpoint_path(s));
+  EpochReport report;
+  for (int epoch = done + 1; epoch <= s.epochs; ++epoch) {
+    const auto start = std::chrono::steady_clock::now();
+    Rng rng(mix64(s.seed * 1000003 + static_cast<uint64_t>(epoch)));
+    torch::Generator generator = at::detail::createCPUGenerator(rng.next());
+    net->train();
+    double loss_sum = 0, steps = 0, samples = 0;
+    const auto batches = episode_batches(train, s.batch, rng);
+    for (const auto& episodes : batches) {
+      const EpisodeBatch b = make_batch(train, episodes);
+      const torch::Tensor loss = run_mapper(net, train, b, s.teacher_forcing, generator, nullptr);
+      const double count = b.valid.sum().item<double>();
+      optimizer.zero_grad();
+      (loss / count).backward();
+      optimizer.step();
+      loss_sum += loss.item<double>();
+      steps += count;
+      samples += count;
+      if (hooks.progress) hooks.progress(static_cast<size_t>(samples), train_data.step_count());
+    }
+    report = {};
+    report.epoch = epoch;
+    report.epochs = s.epochs;
+    report.train_loss = loss_sum / steps;
+    report.samples_per_second = samples / seconds_since(start);
+    // Validation as at inference: no ground truth fed back.
+    {
+      torch::NoGradGuard no_grad;
+      net->eval();
+      Confusion confusion;
+      double val_loss = 0, val_steps = 0;
+      Rng val_rng(s.seed);
+      torch::Generator val_generator = at::detail::createCPUGenerator(s.seed);
+      std::vector<int> all(val.length.size());
+      std::iota(all.begin(), all.end(), 0);
+      for (size_t i = 0; i < all.size(); i += 16) {
+        const std::vector<int> episodes(all.begin() + i, all.begin() + std::min(all.size(), i + 16));
+        const EpisodeBatch b = make_batch(val, episodes);
+        val_loss += run_mapper(net, val, b, 0, val_generator, &confusion).item<double>();
+        val_steps += b.valid.sum().item<double>();
+      }
+      report.val_loss = val_loss / val_steps;
+      report.map = confusion.metrics();
+    }
+    report.seconds = seconds_since(start);
+    nets::save_mapper(net, s.out);
+    save_checkpoint(net, optimizer, epoch, checkpoint_path(s));
+    if (hooks.epoch_done) hooks.epoch_done(report);
+  }
+  if (done >= s.epochs) report.epoch = done;
+  return report;
+}
+
+MapMetrics evaluate_mapper(const std::string& model, const TrainingData& data, uint64_t seed) {
+  nets::MapperNet net = nets::load_mapper(model);
+  torch::NoGradGuard no_grad;
+  const Tensors t = to_tensors(data);
+  Confusion confusion;
+  torch::Generator generator = at::detail::createCPUGenerator(seed);
+  std::vector<int> all(t.length.size());
+  std::iota(all.begin(), all.end(), 0);
+  for (size_t i = 0; i < all.size(); i += 16) {
+    const std::vector<int> episodes(all.begin() + i, all.begin() + std::min(all.size(), i + 16));
+    run_mapper(net, t, make_batch(t, episodes), 0, generator, &confusion);
+  }
+  return confusion.metrics();
+}
+
+MapMetrics evaluate_frequency_prior(const TrainingData& train_data, const TrainingData& val_data) {
+  require(!train_data.trajectories.empty() && !val_data.trajectories.empty(),
+          "the frequency prior needs training and validation data");
+  const Tensors train = to_tensors(train_data), val = to_tensors(val_data);
+  // Counts per type, cell and class -> the most frequent class per type and cell.
+  const torch::Tensor counts =
+      torch::one_hot(train.crops.to(torch::kLong), 3).sum(0);  // [5, 64, 64, 3]
+  const torch::Tensor prior = counts.argmax(3);                // [5, 64, 64]
+  Confusion confusion;
+  const int64_t n = val.crops.size(0);
+  for (int64_t i = 0; i < n; i += 512) {
+    const torch::Tensor truth = val.crops.slice(0, i, std::min(n, i + 512));
+    confusion.add(prior.unsqueeze(0).expand(truth.sizes()), truth);
+  }
+  return confusion.metrics();
+}
+
+namespace {
+
+// The maps a point predictor learns from, per step: [N, 15, 64, 64] uint8 probabilities
+// scaled to 255 (predicted) or one-hot (ground truth).
+torch::Tensor point_input_maps(const PointTrainSettings& s, const Tensors& t) {
+  const int64_t n = t.crops.size(0);
+  if (s.maps == "none") return {};
+  if (s.maps == "gt") return torch::Tensor();  // built per batch from the crops
+  nets::MapperNet mapper = nets::load_mapper(s.mapper);
+  torch::NoGradGuard no_grad;
+  torch::Tensor out = torch::empty({n, kNumTargetTypes * 3, kCells, kCells}, torch::kUInt8);
+  torch::Generator generator = at::detail::createCPUGenerator(s.seed);
+  for (size_t e = 0; e < t.length.size(); ++e) {
+    nets::LstmState state;
+    torch::Tensor input = nets::random_maps(1, generator);
+    const torch::Tensor rgb = as_input(t.rgb.slice(0, t.first[e], t.first[e] + t.length[e]));
+    const torch::Tensor features = mapper->encode_images(rgb);
+    for (int64_t k = 0; k < t.length[e]; ++k) {
+      const int64_t i = t.first[e] + k;
+      const torch::Tensor logits = mapper->step(features.slice(0, k, k + 1), t.actions.slice(0, i, i + 1), input, state);
+      input = torch::softmax(logits, 2).view({1, kNumTargetTypes * 3, kCells, kCells});
+      out[i] = input[0].mul(255).round().to(torch::kUInt8);
+    }
+  }
+  return out;
+}
+
+torch::Tensor batch_maps(const PointTrainSettings& s, const Tensors& t, const torch::Tensor& stored,
+                         const torch::Tensor& index) {
+  if (s.maps == "none") return {};
+  if (s.maps == "gt") return nets::one_hot_maps(t.crops.index_select(0, index).to(torch::kLong));
+  return stored.index_select(0, index).to(torch::kFloat).div(255);
+}
+
+}  // namespace
+
+EpochReport train_point(const TrainingData& train_data, const TrainingData& val_data,
+                        const PointTrainSettings& s, const TrainHooks& hooks) {
+  check_settings(s, train_data, val_data);
+  require(s.maps == "predicted" || s.maps == "gt" || s.maps == "none",
+          "--maps must be predicted, gt or none, not '" + s.maps + "'");
+  require(s.maps != "predicted" || !s.mapper.empty(), "--maps predicted needs --mapper MODEL");
+  torch::set_num_threads(s.threads);
+  torch::manual_seed(s.seed);
+  nets::PointConfig config;
+  config.variant = s.maps == "none" ? "nomaps" : "maps";
+  config.width = s.width;
+  config.feature = s.feature;
+  config.hidden = s.hidden;
+  nets::PointNet net(config);
+  torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(s.learning_rate));
+  int done = 0;
+  if (s.resume && std::filesystem::exists(checkpoint_path(s)))
+    done = load_checkpoint(net, optimizer, checkpoint_path(s));
+  const Tensors train = to_tensors(train_data), val = to_tensors(val_data);
+  const torch::Tensor train_maps = point_input_maps(s, train), val_maps = point_input_maps(s, val);
+  const int64_t n = train.rgb.size(0);
+  EpochReport report;
+  for (int epoch = done + 1; epoch <= s.epochs; ++epoch) {
+    const auto start = std::chrono::steady_clock::now();
+    torch::Generator generator =
+        at::detail::createCPUGenerator(mix64(s.seed * 1000003 + static_cast<uint64_t>(epoch)));
+    const torch::Tensor order = torch::randperm(n, generator);
+    net->train();
+    double loss_sum = 0;
+    for (int64_t i = 0; i < n; i += s.batch) {
+      const torch::Tensor index = order.slice(0, i, std::min(n, i + s.batch));
+      const torch::Tensor out = net->forward(as_input(train.rgb.index_select(0, index)),
+                                             batch_maps(s, train, train_maps, index),
+                                             train.targets.index_select(0, index));
+      const torch::Tensor loss = torch::mse_loss(out, train.points.index_select(0, index));
+      optimizer.zero_grad();
+      loss.backward();
+      optimizer.step();
+      loss_sum += loss.item<double>() * static_cast<double>(index.size(0));
+      if (hooks.progress) hooks.progress(static_cast<size_t>(std::min(n, i + s.batch)), static_cast<size_t>(n));
+    }
+    report = {};
+    report.epoch = epoch;
+    report.epochs = s.epochs;
+    report.train_loss = loss_sum / static_cast<double>(n);
+    report.samples_per_second = static_cast<double>(n) / seconds_since(start);
+    {
+      torch::NoGradGuard no_grad;
+      net->eval();
+      const int64_t m = val.rgb.size(0);
+      double loss = 0, error = 0, relative = 0;
+      for (int64_t i = 0; i < m; i += 256) {
+        const torch::Tensor index = torch::arange(i, std::min(m, i + 256));
+        const torch::Tensor out = net->forward(as_input(val.rgb.index_select(0, index)),
+                                               batch_maps(s, val, val_maps, index),
+                                               val.targets.index_select(0, index));
+        const torch::Tensor truth = val.points.index_select(0, index);
+        loss += torch::mse_loss(out, truth, at::Reduction::Sum).item<double>() / 2;
+        const torch::Tensor metres = (out - truth).norm(2, 1) * nets::kPointScale;
+        error += metres.sum().item<double>();
+        relative += (metres / val.reach.index_select(0, index).clamp_min(1)).sum().item<double>();
+      }
+      report.val_loss = loss / static_cast<double>(m);
+      report.point.error_m = error / static_cast<double>(m);
+      report.point.relative_error = 100 * relative / static_cast<double>(m);
+      report.point.samples = static_cast<size_t>(m);
+    }
+    report.seconds = seconds_since(start);
+    nets::save_point(net, s.out);
+    save_checkpoint(net, optimizer, epoch, checkpoint_path(s));
+    if (hooks.epoch_done) hooks.epoch_done(report);
+  }
+  if (done >= s.epochs) report.epoch = done;
+  return report;
+}
+
+}  // namespace unscene

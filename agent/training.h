@@ -1,0 +1,88 @@
+// Training the mapper and the point predictor on shortest-path trajectories
+// (agent/dataset.h): Adam, seeded, a checkpoint after every epoch that a rerun with
+// `resume` continues from, and per-epoch loss and validation metrics handed to the caller.
+#pragma once
+
+#include <array>
+#include <functional>
+#include <string>
+
+#include "agent/dataset.h"
+
+namespace unscene {
+
+// The paper's map metrics (Table 2): mean IoU over the three classes and per-class pixel
+// accuracy (recall), over every cell of every type's crop at every step; percentages.
+struct MapMetrics {
+  double miou = 0;
+  std::array<double, 3> class_accuracy{};
+  double mean_accuracy = 0;
+  size_t cells = 0;
+};
+
+// Point error: mean distance between predicted and true P_GT, metres, and the same
+// relative to the distance from the agent to P_GT (at least 1 m), percent.
+struct PointMetrics {
+  double error_m = 0;
+  double relative_error = 0;
+  size_t samples = 0;
+};
+
+struct EpochReport {
+  int epoch = 0;  // 1-based
+  int epochs = 0;
+  double train_loss = 0;
+  double val_loss = 0;
+  double samples_per_second = 0;
+  double seconds = 0;
+  MapMetrics map;      // mapper training
+  PointMetrics point;  // point training
+};
+
+struct TrainHooks {
+  std::function<void(size_t done, size_t total)> progress;  // samples within the epoch
+  std::function<void(const EpochReport&)> epoch_done;
+};
+
+struct TrainSettings {
+  std::string out;  // the model file; OUT.ckpt is its checkpoint
+  int epochs = 10;
+  uint64_t seed = 1;
+  double learning_rate = 5e-4;
+  int batch = 8;  // episodes (mapper) or steps (point)
+  bool resume = false;
+  int threads = 2;
+};
+
+struct MapperTrainSettings : TrainSettings {
+  std::string variant = "lstm";  // lstm, lstm-nomaps, cnn
+  int width = 16;
+  int feature = 256;
+  int fuse = 512;
+  int hidden = 256;
+  double teacher_forcing = 0.5;  // probability of the ground-truth previous map
+  bool prior_init = true;        // start the cell prior at the crops' log class frequencies
+};
+
+struct PointTrainSettings : TrainSettings {
+  std::string maps = "predicted";  // the maps it learns from: predicted, gt or none
+  std::string mapper;              // the mapper model that predicts them, for "predicted"
+  int width = 16;
+  int feature = 256;
+  int hidden = 256;
+};
+
+// Returns the last epoch's report. Throws Error for bad settings or data.
+EpochReport train_mapper(const TrainingData& train, const TrainingData& val,
+                         const MapperTrainSettings& settings, const TrainHooks& hooks = {});
+EpochReport train_point(const TrainingData& train, const TrainingData& val,
+                        const PointTrainSettings& settings, const TrainHooks& hooks = {});
+
+// A mapper model's metrics on `data`, running it as at inference (random map at t = 0,
+// then its own predictions); `seed` draws the random maps.
+MapMetrics evaluate_mapper(const std::string& model, const TrainingData& data, uint64_t seed = 1);
+// The per-class frequency prior: at every crop cell and type, the class most frequent there
+// in `train`, scored on `val`.
+MapMetrics evaluate_frequency_prior(const TrainingData& train, const TrainingData& val);
+
+}  // namespace unscene

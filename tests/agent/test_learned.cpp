@@ -1,0 +1,316 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "agent/learned.h"
+#include "agent/nets.h"
+#include "agent/presets.h"
+#include "agent/training.h"
+#include "render/renderer.h"
+#include "sim/env.h"
+#include "sim/episode_frame.h"
+#include "sim/episode_generator.h"
+#include "sim/error.h"
+#include "tests/sim/fixtures.h"
+
+namespace unscene {
+namespace {
+
+namespace fs = std::filesystem;
+
+nets::MapperConfig small_mapper(const std::string& variant) {
+  nets::MapperConfig c;
+  c.variant = variant;
+  c.width = 8;
+  c.feature = 32;
+  c.fuse = 32;
+  c.hidden = 32;
+  return c;
+}
+
+TEST(Nets, MapperAndPointShapes) {
+  torch::manual_seed(0);
+  torch::Generator generator = at::detail::createCPUGenerator(1);
+  for (const char* variant : {"lstm", "lstm-nomaps", "cnn"}) {
+    SCOPED_TRACE(variant);
+    nets::MapperNet net(small_mapper(variant));
+    net->eval();
+    const torch::Tensor features = net->encode_images(torch::rand({3, 3, 64, 64}));
+    EXPECT_EQ(features.sizes(), (std::vector<int64_t>{3, 32}));
+    nets::LstmState state;
+    const torch::Tensor actions = torch::tensor({-1, 0, 3}, torch::kLong);
+    const torch::Tensor logits = net->step(features, actions, nets::random_maps(3, generator), state);
+    EXPECT_EQ(logits.sizes(), (std::vector<int64_t>{3, 5, 3, 64, 64}));
+    EXPECT_EQ(state.h.defined(), std::string(variant) != "cnn");
+  }
+  for (const char* variant : {"maps", "nomaps"}) {
+    nets::PointConfig c;
+    c.variant = variant;
+    c.width = 8;
+    c.feature = 32;
+    c.hidden = 32;
+    nets::PointNet net(c);
+    const torch::Tensor maps = c.uses_maps() ? nets::random_maps(4, generator) : torch::Tensor();
+    const torch::Tensor out = net->forward(torch::rand({4, 3, 64, 64}), maps,
+                                           torch::tensor({0, 1, 2, 4}, torch::kLong));
+    EXPECT_EQ(out.sizes(), (std::vector<int64_t>{4, 2}));
+  }
+  const torch::Tensor hot = nets::action_one_hot(torch::tensor({-1, 2}, torch::kLong));
+  EXPECT_EQ(hot.sizes(), (std::vector<int64_t>{2, 32}));
+  EXPECT_EQ(hot[0].sum().item<float>(), 0);
+  EXPECT_EQ(hot[1][2].item<float>(), 1);
+  const torch::Tensor random = nets::random_maps(2, generator).view({2, 5, 3, 64, 64});
+  EXPECT_NEAR(random.sum(2).min().item<float>(), 1, 1e-5);
+  EXPECT_NEAR(random.sum(2).max().item<float>(), 1, 1e-5);
+}
+
+// A few shortest-path trajectories in the two small test houses, as `train collect`
+// records them (64 x 64 sensors, so the model image is the view itself).
+const TrainingData& two_house_data() {
+  static const TrainingData data = [] {
+    const std::string dir = testing::write_plans(
+        "learned-houses", {testing::two_room_plan(), testing::three_room_plan()});
+    const HouseSet houses(dir);
+    EpisodeSettings settings;
+    settings.min_geodesic = 2;
+    const auto episodes = generate_episodes(houses, houses.ids(), 6, 3, settings);
+    TrainingData d;
+    for (const Episode& e : episodes) {
+      const House& house = houses.get(e.scene_id);
+      CameraSettings camera;
+      camera.width = camera.height = 64;
+      RendererSensors sensors(make_renderer("embree", house.scene, camera));
+      Env env(house, &sensors);
+      Observation o = env.reset(e);
+      auto agent = make_agent({"shortest-path", "oracle"}, env.ground_truth(), 0);
+      Trajectory t;
+      t.house_id = e.scene_id;
+      t.episode_id = e.episode_id;
+      t.target = e.target;
+      t.goal = EpisodeFrame(e.start_pose()).from_world(e.goal_position());
+      while (!env.done()) {
+        TrainingStep s;
+        s.rgb = model_image(o);
+        s.previous_action = o.previous_action ? static_cast<int>(*o.previous_action) : -1;
+        s.gps = o.gps;
+        s.compass = o.compass;
+        s.crops = env.ground_truth().ego_crops(env.pose());
+        t.steps.push_back(std::move(s));
+        o = env.step(agent->act(o));
+      }
+      d.trajectories.push_back(std::move(t));
+    }
+    return d;
+  }();
+  return data;
+}
+
+std::string scratch_model(const std::string& name) {
+  return testing::scratch_dir("learned-" + name) + "/" + name + ".pt";
+}
+
+TEST(Dataset, RoundTripsAndRejectsATruncatedFile) {
+  const TrainingData& data = two_house_data();
+  ASSERT_EQ(data.trajectories.size(), 6u);
+  const std::string dir = testing::scratch_dir("dataset");
+  write_training_data(dir, data, "{}\n");
+  const TrainingData back = read_training_data(dir);
+  ASSERT_EQ(back.step_count(), data.step_count());
+  const TrainingStep& a = data.trajectories[2].steps[3];
+  const TrainingStep& b = back.trajectories[2].steps[3];
+  EXPECT_EQ(a.rgb, b.rgb);
+  EXPECT_EQ(a.crops, b.crops);
+  EXPECT_EQ(a.previous_action, b.previous_action);
+  EXPECT_NEAR(a.gps.x(), b.gps.x(), 1e-5);
+  // Cut the file short: the error names it.
+  const fs::path file = fs::path(dir) / "trajectories.bin.gz";
+  fs::resize_file(file, fs::file_size(file) / 2);
+  try {
+    read_training_data(dir);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(read_training_data(testing::scratch_dir("dataset-empty")), Error);
+}
+
+TEST(Training, ATinyMapperRunOnTwoHousesHalvesItsLoss) {
+  const TrainingData& data = two_house_data();
+  MapperTrainSettings s;
+  s.out = scratch_model("tiny-mapper");
+  s.epochs = 12;
+  s.batch = 2;
+  s.learning_rate = 3e-3;
+  s.width = 8;
+  s.feature = 32;
+  s.fuse = 32;
+  s.hidden = 32;
+  s.threads = 1;
+  s.prior_init = false;  // from chance, so that the loss shows what the network learns
+  std::vector<double> losses;
+  TrainHooks hooks;
+  hooks.epoch_done = [&](const EpochReport& r) { losses.push_back(r.train_loss); };
+  const EpochReport last = train_mapper(data, data, s, hooks);
+  ASSERT_EQ(losses.size(), 12u);
+  // The first epoch starts from chance, 5 ln 3 = 5.49 summed over the five types.
+  EXPECT_GT(losses.front(), 3.5);
+  EXPECT_LT(losses.back(), 0.5 * losses.front());
+  EXPECT_GT(last.map.cells, 0u);
+  EXPECT_TRUE(fs::exists(s.out));
+  EXPECT_TRUE(fs::exists(s.out + ".ckpt"));
+
+  // Resuming a finished run trains no more epochs; resuming after 12 to 13 trains one.
+  s.resume = true;
+  losses.clear();
+  train_mapper(data, data, s, hooks);
+  EXPECT_TRUE(losses.empty());
+  s.epochs = 13;
+  train_mapper(data, data, s, hooks);
+  EXPECT_EQ(losses.size(), 1u);
+}
+
+TEST(Training, ATinyPointRunHalvesItsLoss) {
+  const TrainingData& data = two_house_data();
+  PointTrainSettings s;
+  s.out = scratch_model("tiny-point");
+  s.maps = "gt";
+  s.epochs = 10;
+  s.batch = 16;
+  s.learning_rate = 2e-3;
+  s.width = 8;
+  s.feature = 32;
+  s.hidden = 32;
+  s.threads = 1;
+  std::vector<double> losses;
+  TrainHooks hooks;
+  hooks.epoch_done = [&](const EpochReport& r) { losses.push_back(r.train_loss); };
+  const EpochReport last = train_point(data, data, s, hooks);
+  ASSERT_EQ(losses.size(), 10u);
+  EXPECT_LT(losses.back(), 0.5 * losses.front());
+  EXPECT_GT(last.point.samples, 0u);
+}
+
+// Observations of one episode in the two-room house.
+std::vector<Observation> observations(int steps) {
+  const auto house = House::build(testing::two_room_plan());
+  CameraSettings camera;
+  camera.width = camera.height = 96;
+  RendererSensors sensors(make_renderer("embree", house->scene, camera));
+  Env env(*house, &sensors);
+  Episode e;
+  e.episode_id = "0";
+  e.scene_id = house->plan().id;
+  e.start_position = Vec3(1.5, 0, 3);
+  e.target = RoomType::bedroom;
+  e.goals = {{Vec3(6.5, 0, 2.5), kSuccessMargin, 0, RoomType::bedroom}};
+  e.aim_position = e.goals[0].position;
+  std::vector<Observation> out{env.reset(e)};
+  const Action turns[] = {Action::turn_left, Action::move_forward, Action::turn_right};
+  for (int i = 0; i < steps - 1; ++i) out.push_back(env.step(turns[i % 3]));
+  return out;
+}
+
+std::string saved_mapper(const std::string& name, nets::MapperNet& net) {
+  const std::string path = scratch_model(name);
+  nets::save_mapper(net, path);
+  return path;
+}
+
+TEST(LearnedModels, SaveAndLoadGiveIdenticalOutputs) {
+  torch::manual_seed(3);
+  nets::MapperNet net(small_mapper("lstm"));
+  net->eval();
+  const std::string path = saved_mapper("identical", net);
+  nets::MapperNet loaded = nets::load_mapper(path);
+  torch::NoGradGuard no_grad;
+  const torch::Tensor rgb = torch::rand({2, 3, 64, 64});
+  torch::Generator g1 = at::detail::createCPUGenerator(9), g2 = at::detail::createCPUGenerator(9);
+  nets::LstmState s1, s2;
+  const torch::Tensor actions = torch::tensor({-1, 1}, torch::kLong);
+  const torch::Tensor a = net->step(net->encode_images(rgb), actions, nets::random_maps(2, g1), s1);
+  const torch::Tensor b =
+      loaded->step(loaded->encode_images(rgb), actions, nets::random_maps(2, g2), s2);
+  EXPECT_TRUE(torch::equal(a, b));
+}
+
+TEST(LearnedModels, SeededInferenceIsDeterministic) {
+  torch::manual_seed(4);
+  nets::MapperNet net(small_mapper("lstm"));
+  net->eval();
+  const std::string path = saved_mapper("deterministic", net);
+  const auto obs = observations(8);
+  auto run = [&](uint64_t seed) {
+    LearnedMapper mapper(path, seed);
+    mapper.reset();
+    std::vector<std::vector<float>> maps;
+    for (const Observation& o : obs) maps.push_back(mapper.update(o).probability);
+    return maps;
+  };
+  const auto first = run(5), again = run(5), other = run(6);
+  EXPECT_EQ(first, again);
+  EXPECT_NE(first[0], other[0]);  // the random input map of t = 0 differs
+  ASSERT_EQ(first[0].size(), 5u * 3 * 64 * 64);
+  double sum = 0;
+  for (int c = 0; c < 3; ++c) sum += first[3][c * 64 * 64 + 100];
+  EXPECT_NEAR(sum, 1, 1e-5);  // probabilities over the three classes
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(LearnedModels, BadWeightFilesAreOneLineErrorsNamingTheFile) {
+  const std::string dir = testing::scratch_dir("bad-models");
+  const std::string missing = dir + "/missing.pt";
+  std::string e = error_of([&] { LearnedMapper(missing, 1); });
+  EXPECT_EQ(e, missing + ": no such model file");
+
+  const std::string garbage = dir + "/garbage.pt";
+  std::ofstream(garbage) << "not a model";
+  e = error_of([&] { LearnedMapper(garbage, 1); });
+  EXPECT_EQ(e.rfind(garbage + ": not an unscene model file", 0), 0u) << e;
+  EXPECT_EQ(e.find('\n'), std::string::npos);
+
+  nets::PointConfig pc;
+  pc.width = 8;
+  pc.feature = 32;
+  pc.hidden = 32;
+  nets::PointNet point(pc);
+  const std::string point_path = dir + "/point.pt";
+  nets::save_point(point, point_path);
+  e = error_of([&] { LearnedMapper(point_path, 1); });
+  EXPECT_EQ(e, point_path + ": is a point model, not a mapper model");
+
+  // A file whose config and weights disagree.
+  nets::MapperNet small(small_mapper("lstm"));
+  torch::serialize::OutputArchive archive;
+  archive.write("kind", c10::IValue(std::string("mapper")));
+  archive.write("config", c10::IValue(std::string(
+                              R"({"variant":"lstm","width":8,"feature":32,"fuse":32,"hidden":64})")));
+  for (const auto& p : small->named_parameters()) {
+    std::string key = p.key();
+    for (char& ch : key)
+      if (ch == '.') ch = '~';
+    archive.write(key, p.value().detach());
+  }
+  const std::string mismatched = dir + "/mismatched.pt";
+  archive.save_to(mismatched);
+  e = error_of([&] { nets::load_mapper(mismatched); });
+  EXPECT_EQ(e.rfind(mismatched + ": ", 0), 0u) << e;
+  EXPECT_NE(e.find("has shape"), std::string::npos) << e;
+
+  // A preset whose models directory lacks its files fails before any episode.
+  AgentOptions options("mapgen+pointpred+pointnav", "planner");
+  options.models_dir = dir;
+  e = error_of([&] { check_agent_options(options); });
+  EXPECT_EQ(e, dir + "/mapper-lstm.pt: no such model file");
+}
+
+}  // namespace
+}  // namespace unscene

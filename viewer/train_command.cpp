@@ -1,0 +1,373 @@
+#include "viewer/train_command.h"
+
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "agent/presets.h"
+#include "agent/training.h"
+#include "render/renderer.h"
+#include "sim/env.h"
+#include "sim/episode_frame.h"
+#include "sim/episode_generator.h"
+#include "sim/error.h"
+#include "sim/house_plan.h"
+#include "sim/io.h"
+#include "viewer/progress.h"
+
+namespace unscene {
+namespace {
+
+using json = nlohmann::json;
+namespace fs = std::filesystem;
+
+struct CollectOptions {
+  std::string houses;
+  std::string split = "train";
+  int episodes = 100;
+  uint64_t seed = 1;
+  std::string out;
+  std::string renderer = "gl";
+  int resolution = 256;
+  int threads = 1;
+};
+
+// One shortest-path episode, recorded as the models see it.
+Trajectory collect_episode(const House& house, const Episode& e, Sensors& sensors) {
+  Env env(house, &sensors);
+  Observation o = env.reset(e);
+  auto agent = make_agent({"shortest-path", "oracle"}, env.ground_truth(), 0);
+  agent->reset(o);
+  Trajectory t;
+  t.house_id = e.scene_id;
+  t.episode_id = e.episode_id;
+  t.target = e.target;
+  t.goal = EpisodeFrame(e.start_pose()).from_world(e.goal_position());
+  while (!env.done()) {
+    TrainingStep s;
+    s.rgb = model_image(o);
+    s.previous_action = o.previous_action ? static_cast<int>(*o.previous_action) : -1;
+    s.gps = o.gps;
+    s.compass = o.compass;
+    s.crops = env.ground_truth().ego_crops(env.pose());
+    t.steps.push_back(std::move(s));
+    o = env.step(agent->act(o));
+  }
+  return t;
+}
+
+void collect(const CollectOptions& o, const std::string& command_line) {
+  const auto split = parse_split(o.split);
+  if (!split) throw UsageError("--split must be train, val or test, not '" + o.split + "'");
+  if (o.episodes < 1) throw UsageError("--episodes must be at least 1");
+  if (o.threads < 1) throw UsageError("--threads must be at least 1");
+  if (o.renderer != "gl" && o.renderer != "embree")
+    throw UsageError("--renderer must be gl or embree, not '" + o.renderer + "'");
+  CameraSettings camera;
+  camera.width = camera.height = o.resolution;
+  check_camera(camera);
+  const HouseSet houses(o.houses);
+  std::vector<std::string> ids;
+  for (const std::string& id : houses.ids())
+    if (load_house_plan(houses.dir() / (id + ".house.json")).split == *split) ids.push_back(id);
+  if (ids.empty()) throw Error(o.houses + ": no " + o.split + " houses");
+  const std::vector<Episode> episodes = generate_episodes(houses, ids, o.episodes, o.seed);
+
+  TrainingData data;
+  data.trajectories.resize(episodes.size());
+  Progress progress("collect", static_cast<long>(episodes.size()));
+  std::atomic<size_t> next{0};
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
+  auto worker = [&] {
+    try {
+      for (size_t i = next++; i < episodes.size(); i = next++) {
+        const House& house = houses.get(episodes[i].scene_id);
+        RendererSensors sensors(make_renderer(o.renderer, house.scene, camera));
+        data.trajectories[i] = collect_episode(house, episodes[i], sensors);
+        progress.advance();
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(failure_mutex);
+      if (!failure) failure = std::current_exception();
+      next = episodes.size();
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int i = 0; i < o.threads; ++i) threads.emplace_back(worker);
+  for (auto& t : threads) t.join();
+  if (failure) std::rethrow_exception(failure);
+  progress.finish();
+
+  const json manifest = {{"format", "unscene-trajectories/1"},
+                         {"command", command_line},
+                         {"houses", fs::absolute(o.houses).string()},
+                         {"house_ids", ids},
+                         {"split", o.split},
+                         {"episodes", episodes.size()},
+                         {"steps", data.step_count()},
+                         {"seed", o.seed},
+                         {"renderer", o.renderer},
+                         {"resolution", o.resolution},
+                         {"image_size", kModelImageSize},
+                         {"crop_cells", kCropCells}};
+  write_training_data(o.out, data, manifest.dump(2) + "\n");
+  std::printf("wrote %zu trajectories, %zu steps, from %zu %s houses to %s\n",
+              data.trajectories.size(), data.step_count(), ids.size(), o.split.c_str(),
+              o.out.c_str());
+}
+
+json manifest_of(const std::string& dir) {
+  const fs::path path = fs::path(dir) / "manifest.json";
+  try {
+    return json::parse(read_file(path));
+  } catch (const json::exception& e) {
+    throw Error(path.string() + ": not JSON (" + e.what() + ")");
+  }
+}
+
+std::string percent(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2f", v);
+  return buf;
+}
+
+json map_json(const MapMetrics& m) {
+  return {{"miou", m.miou},
+          {"pixel_accuracy", {m.class_accuracy[0], m.class_accuracy[1], m.class_accuracy[2]}},
+          {"mean_pixel_accuracy", m.mean_accuracy}};
+}
+
+std::string map_line(const MapMetrics& m) {
+  return "mIoU " + percent(m.miou) + "  pixel accuracy " + percent(m.class_accuracy[0]) + " / " +
+         percent(m.class_accuracy[1]) + " / " + percent(m.class_accuracy[2]) + " (avg " +
+         percent(m.mean_accuracy) + ")";
+}
+
+// The per-epoch log beside the model (MODEL.log.jsonl) and a line on stdout.
+class EpochLog {
+ public:
+  EpochLog(std::string model, bool resume) : path_(model + ".log.jsonl") {
+    std::error_code ec;
+    if (resume && fs::exists(path_, ec)) text_ = read_file(path_);
+  }
+  void add(const json& line) {
+    text_ += line.dump() + "\n";
+    write_file_atomic(path_, text_);
+  }
+
+ private:
+  std::string path_;
+  std::string text_;
+};
+
+// A progress bar per epoch, fed the samples done so far.
+class EpochBar {
+ public:
+  std::function<void(size_t, size_t)> hook() {
+    return [this](size_t done, size_t total) {
+      if (!bar_) bar_ = std::make_unique<Progress>("epoch", static_cast<long>(total));
+      bar_->advance(static_cast<long>(done - seen_));
+      seen_ = done;
+    };
+  }
+  void finish() {
+    if (bar_) bar_->finish();
+    bar_.reset();
+    seen_ = 0;
+  }
+
+ private:
+  std::unique_ptr<Progress> bar_;
+  size_t seen_ = 0;
+};
+
+struct TrainCommon {
+  std::string data;
+  std::string val;
+  std::string out;
+};
+
+void add_common(CLI::App* cmd, TrainCommon& c, TrainSettings& s) {
+  cmd->add_option("--data", c.data, "training data from `unscene train collect`")->required();
+  cmd->add_option("--val", c.val, "validation data, collected in other (held-out) houses")->required();
+  cmd->add_option("--out", c.out, "the model file to write, MODEL.pt")->required();
+  cmd->add_option("--epochs", s.epochs, "passes over the data")->capture_default_str();
+  cmd->add_option("--seed", s.seed, "seed of weights, shuffling and sampling")->capture_default_str();
+  cmd->add_option("--lr", s.learning_rate, "Adam learning rate")->capture_default_str();
+  cmd->add_option("--batch", s.batch, "episodes (mapper) or steps (point) per batch")
+      ->capture_default_str();
+  cmd->add_option("--threads", s.threads, "LibTorch threads")->capture_default_str();
+  cmd->add_flag("--resume", s.resume, "continue from MODEL.pt.ckpt if it exists");
+}
+
+// The model card, MODEL.md: written by the command that trained the model.
+void write_model_card(const std::string& model, const std::string& title,
+                      const std::string& command, const json& settings, const json& data,
+                      const json& val, double seconds, const std::string& metrics_md) {
+  std::ostringstream md;
+  md << "# " << title << "\n\n"
+     << "Written by `unscene train` when it finished; do not edit by hand.\n\n"
+     << "- Command: `" << command << "`\n"
+     << "- Settings: `" << settings.dump() << "`\n"
+     << "- Training data: " << data.value("episodes", 0) << " shortest-path episodes, "
+     << data.value("steps", 0) << " steps, in " << data["house_ids"].size() << " "
+     << data.value("split", "") << " houses (`" << data.value("command", "") << "`)\n"
+     << "- Validation data: " << val.value("episodes", 0) << " episodes, " << val.value("steps", 0)
+     << " steps, in " << val["house_ids"].size() << " " << val.value("split", "")
+     << " houses (`" << val.value("command", "") << "`)\n"
+     << "- Training time: " << static_cast<int>(seconds + 0.5) << " s on this machine ("
+     << std::thread::hardware_concurrency() << " hardware threads)\n"
+     << "- File: " << fs::file_size(model) << " bytes (half-precision weights)\n\n"
+     << "## Metrics (last epoch, validation)\n\n"
+     << metrics_md << "\n";
+  write_file_atomic(fs::path(model).replace_extension(".md"), md.str());
+}
+
+void train_mapper_command(const TrainCommon& c, MapperTrainSettings s, const std::string& command) {
+  s.out = c.out;
+  const json data_manifest = manifest_of(c.data), val_manifest = manifest_of(c.val);
+  const TrainingData train = read_training_data(c.data), val = read_training_data(c.val);
+  const auto start = std::chrono::steady_clock::now();
+  const MapMetrics prior = evaluate_frequency_prior(train, val);
+  std::printf("frequency prior on validation: %s\n", map_line(prior).c_str());
+  EpochLog log(c.out, s.resume);
+  EpochBar bar;
+  TrainHooks hooks;
+  hooks.progress = bar.hook();
+  hooks.epoch_done = [&](const EpochReport& r) {
+    bar.finish();
+    std::printf("epoch %d/%d  loss %.4f  val loss %.4f  val %s  %.0f samples/s  %.0f s\n",
+                r.epoch, r.epochs, r.train_loss, r.val_loss, map_line(r.map).c_str(),
+                r.samples_per_second, r.seconds);
+    std::fflush(stdout);
+    log.add({{"epoch", r.epoch}, {"train_loss", r.train_loss}, {"val_loss", r.val_loss},
+             {"val", map_json(r.map)}, {"samples_per_second", r.samples_per_second},
+             {"seconds", r.seconds}});
+  };
+  const EpochReport last = train_mapper(train, val, s, hooks);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::ostringstream md;
+  md << "| | mIoU | class 1 (outside) | class 2 (inside, other) | class 3 (in room) | avg |\n"
+     << "|---|---|---|---|---|---|\n"
+     << "| this mapper (" << s.variant << ") | " << percent(last.map.miou) << " | "
+     << percent(last.map.class_accuracy[0]) << " | " << percent(last.map.class_accuracy[1])
+     << " | " << percent(last.map.class_accuracy[2]) << " | " << percent(last.map.mean_accuracy)
+     << " |\n"
+     << "| per-class frequency prior | " << percent(prior.miou) << " | "
+     << percent(prior.class_accuracy[0]) << " | " << percent(prior.class_accuracy[1]) << " | "
+     << percent(prior.class_accuracy[2]) << " | " << percent(prior.mean_accuracy) << " |\n\n"
+     << "Percentages over " << last.map.cells << " crop cells; epochs " << last.epochs
+     << ", final training loss " << last.train_loss << ", validation loss " << last.val_loss
+     << ".\n";
+  write_model_card(c.out, "Mapper `" + s.variant + "`: " + fs::path(c.out).filename().string(),
+                   command,
+                   {{"variant", s.variant}, {"width", s.width}, {"feature", s.feature},
+                    {"fuse", s.fuse}, {"hidden", s.hidden}, {"epochs", s.epochs},
+                    {"seed", s.seed}, {"lr", s.learning_rate}, {"batch", s.batch},
+                    {"teacher_forcing", s.teacher_forcing}, {"prior_init", s.prior_init}},
+                   data_manifest, val_manifest, seconds, md.str());
+}
+
+void train_point_command(const TrainCommon& c, PointTrainSettings s, const std::string& command) {
+  s.out = c.out;
+  const json data_manifest = manifest_of(c.data), val_manifest = manifest_of(c.val);
+  const TrainingData train = read_training_data(c.data), val = read_training_data(c.val);
+  const auto start = std::chrono::steady_clock::now();
+  EpochLog log(c.out, s.resume);
+  EpochBar bar;
+  TrainHooks hooks;
+  hooks.progress = bar.hook();
+  hooks.epoch_done = [&](const EpochReport& r) {
+    bar.finish();
+    std::printf("epoch %d/%d  loss %.4f  val loss %.4f  val point error %.2f m (%.1f%%)  %.0f samples/s  %.0f s\n",
+                r.epoch, r.epochs, r.train_loss, r.val_loss, r.point.error_m,
+                r.point.relative_error, r.samples_per_second, r.seconds);
+    std::fflush(stdout);
+    log.add({{"epoch", r.epoch}, {"train_loss", r.train_loss}, {"val_loss", r.val_loss},
+             {"val", {{"point_error_m", r.point.error_m}, {"relative_error", r.point.relative_error}}},
+             {"samples_per_second", r.samples_per_second}, {"seconds", r.seconds}});
+  };
+  const EpochReport last = train_point(train, val, s, hooks);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::ostringstream md;
+  md << "| maps | point error (m) | relative error (%) | validation steps |\n|---|---|---|---|\n"
+     << "| " << s.maps << " | " << percent(last.point.error_m) << " | "
+     << percent(last.point.relative_error) << " | " << last.point.samples << " |\n\n"
+     << "Relative error: the distance from the predicted to the true P_GT over the distance from "
+        "the agent to P_GT (at least 1 m). Epochs "
+     << last.epochs << ", final training loss " << last.train_loss << ".\n";
+  write_model_card(c.out, "Point predictor (maps: " + s.maps + "): " + fs::path(c.out).filename().string(),
+                   command,
+                   {{"maps", s.maps}, {"mapper", s.mapper}, {"width", s.width}, {"feature", s.feature},
+                    {"hidden", s.hidden}, {"epochs", s.epochs}, {"seed", s.seed},
+                    {"lr", s.learning_rate}, {"batch", s.batch}},
+                   data_manifest, val_manifest, seconds, md.str());
+}
+
+}  // namespace
+
+void add_train_command(CLI::App& app, const std::string& command_line) {
+  CLI::App* train = app.add_subcommand(
+      "train", "Collect training data and train the mapper and the point predictor");
+  train->require_subcommand(1);
+
+  auto co = std::make_shared<CollectOptions>();
+  CLI::App* collect_cmd = train->add_subcommand(
+      "collect", "Record shortest-path trajectories (RGB, actions, GT crops, P_GT)");
+  collect_cmd->add_option("--houses", co->houses, "directory of *.house.json plans")->required();
+  collect_cmd->add_option("--split", co->split, "use the houses of this split: train, val or test")
+      ->capture_default_str();
+  collect_cmd->add_option("--episodes", co->episodes, "episodes to generate and record")
+      ->capture_default_str();
+  collect_cmd->add_option("--seed", co->seed, "episode generation seed")->capture_default_str();
+  collect_cmd->add_option("--out", co->out, "data directory")->required();
+  collect_cmd->add_option("--renderer", co->renderer, "gl or embree")->capture_default_str();
+  collect_cmd->add_option("--resolution", co->resolution, "sensor width and height")
+      ->capture_default_str();
+  collect_cmd->add_option("--threads", co->threads, "episodes recorded in parallel")
+      ->capture_default_str();
+  collect_cmd->callback([co, command_line] { collect(*co, command_line); });
+
+  auto mc = std::make_shared<TrainCommon>();
+  auto ms = std::make_shared<MapperTrainSettings>();
+  ms->epochs = 6;
+  ms->batch = 4;
+  ms->learning_rate = 1e-3;
+  CLI::App* mapper_cmd = train->add_subcommand("mapper", "Train the map generator f_map");
+  add_common(mapper_cmd, *mc, *ms);
+  mapper_cmd->add_option("--variant", ms->variant, "lstm (the paper's), lstm-nomaps or cnn")
+      ->capture_default_str();
+  mapper_cmd->add_option("--width", ms->width, "encoders' first-layer channels")->capture_default_str();
+  mapper_cmd->add_option("--feature", ms->feature, "image and map feature size")->capture_default_str();
+  mapper_cmd->add_option("--fuse", ms->fuse, "LSTM input size")->capture_default_str();
+  mapper_cmd->add_option("--hidden", ms->hidden, "LSTM hidden units")->capture_default_str();
+  mapper_cmd->add_option("--teacher-forcing", ms->teacher_forcing,
+                         "probability of the ground-truth previous map in training")
+      ->capture_default_str();
+  mapper_cmd->add_flag("--no-prior-init{false}", ms->prior_init,
+                       "start the cell prior at zero, not at the crops' log class frequencies");
+  mapper_cmd->callback([mc, ms, command_line] { train_mapper_command(*mc, *ms, command_line); });
+
+  auto pc = std::make_shared<TrainCommon>();
+  auto ps = std::make_shared<PointTrainSettings>();
+  ps->epochs = 6;
+  ps->batch = 64;
+  ps->learning_rate = 1e-3;
+  CLI::App* point_cmd = train->add_subcommand("point", "Train the point predictor f_point");
+  add_common(point_cmd, *pc, *ps);
+  point_cmd->add_option("--maps", ps->maps, "maps it learns from: predicted, gt or none")
+      ->capture_default_str();
+  point_cmd->add_option("--mapper", ps->mapper, "the mapper model that predicts them");
+  point_cmd->add_option("--width", ps->width, "encoders' first-layer channels")->capture_default_str();
+  point_cmd->add_option("--hidden", ps->hidden, "MLP hidden units")->capture_default_str();
+  point_cmd->callback([pc, ps, command_line] { train_point_command(*pc, *ps, command_line); });
+}
+
+}  // namespace unscene
