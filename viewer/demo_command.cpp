@@ -11,9 +11,9 @@
 namespace unscene {
 namespace {
 
-// The embedded default job: a few validation houses, RoomNav episodes in them, the best
-// agent preset whose parts exist (the oracle shortest-path follower until the paper's model
-// is trained), with records, metrics, a summary and a video per episode.
+// The embedded default job: a few validation houses, RoomNav episodes in them, the paper's
+// model (the shipped mapper and point predictor, the depth planner) with records, metrics,
+// a summary and a video per episode whose bottom row shows its belief maps.
 void run_demo(const std::string& out, int houses, int episodes, int threads) {
   const std::filesystem::path root(out);
   const std::filesystem::path house_dir = root / "houses";
@@ -31,16 +31,17 @@ void run_demo(const std::string& out, int houses, int episodes, int threads) {
   RunConfig config;
   config.houses = house_dir;
   config.episodes = episode_file;
-  config.out = root / "run-shortest-path";
-  config.agent.preset = "shortest-path";
+  config.out = root / "run-mapgen";
+  config.agent = {"mapgen+pointpred+pointnav", "planner"};
   config.threads = threads;
   config.video = true;
   config.renderer = "gl";
   config.command = "unscene demo --out " + out;
   std::fflush(stdout);  // before the progress bar on stderr
   const RunSummary s = run_episodes(config);
-  std::printf("\nshortest-path (oracle): %d episodes  success %.3f  SPL %.3f\n", s.episodes,
-              s.success, s.spl);
+  std::printf("\nmapgen+pointpred+pointnav (the paper's model, --nav planner): %d episodes  "
+              "success %.3f  SPL %.3f\n",
+              s.episodes, s.success, s.spl);
   std::printf("\nsummary: %s\n", (config.out / "summary.md").c_str());
   std::printf("videos:\n");
   for (const auto& e : load_episodes(episode_file))

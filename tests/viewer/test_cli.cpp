@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -79,6 +80,46 @@ TEST(Cli, UnwritableOutputIsAnError) {
   const Outcome outcome = run("houses --split val --count 1 --out /proc/unscene-cannot-write");
   EXPECT_EQ(outcome.status, 1);
   EXPECT_NE(outcome.output.find("/proc/unscene-cannot-write"), std::string::npos);
+}
+
+TEST(Cli, EvalWritesTablesAndARerunReusesItsRuns) {
+  const fs::path dir = scratch("eval");
+  const fs::path houses = dir / "houses";
+  ASSERT_EQ(run("houses --split val --count 2 --seed 5 --out " + houses.string()).status, 0);
+  const fs::path episodes = dir / "val.json.gz";
+  ASSERT_EQ(run("episodes --houses " + houses.string() + " --split val --count 10 --seed 2 --out " +
+                episodes.string())
+                .status,
+            0);
+  const std::string eval = "eval --houses " + houses.string() + " --episodes " +
+                           episodes.string() + " --presets random,shortest-path --nav oracle --out " +
+                           (dir / "out").string();
+  const Outcome first = run(eval);
+  ASSERT_EQ(first.status, 0) << first.output;
+  const std::string csv = read_file(dir / "out" / "table1.csv");
+  const std::string tex = read_file(dir / "out" / "table1.tex");
+  EXPECT_EQ(csv.rfind("Model,Episodes,SPL,Success\n", 0), 0u) << csv;
+  EXPECT_NE(csv.find("Oracle: shortest path,10,\"0.9"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",\"1.00 [1.00, 1.00]\"\n"), std::string::npos) << csv;
+  EXPECT_NE(tex.find("\\toprule"), std::string::npos);
+  EXPECT_NE(tex.find("Baseline: Random & 10 & 0.00"), std::string::npos) << tex;
+  // Every CSV row of the long table has its nine fields: 2 presets x (all + 5 types).
+  const std::string long_csv = read_file(dir / "out" / "table1_long.csv");
+  int rows = 0;
+  for (size_t at = 0, next; (next = long_csv.find('\n', at)) != std::string::npos; at = next + 1, ++rows)
+    EXPECT_EQ(std::count(long_csv.begin() + at, long_csv.begin() + next, ','), 8);
+  EXPECT_EQ(rows, 1 + 2 * 6);
+  EXPECT_TRUE(fs::exists(dir / "out" / "runs" / "shortest-path" / "summary.md"));
+  // Rerun: the finished runs are reused and the tables are the same bytes.
+  const Outcome second = run(eval);
+  ASSERT_EQ(second.status, 0) << second.output;
+  EXPECT_EQ(read_file(dir / "out" / "table1.csv"), csv);
+  EXPECT_EQ(read_file(dir / "out" / "table1.tex"), tex);
+  const Outcome bad = run("eval --houses " + houses.string() + " --episodes " + episodes.string() +
+                          " --presets random,teleport --out " + (dir / "bad").string());
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_NE(bad.output.find("unknown agent preset 'teleport'"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(dir / "bad" / "runs"));
 }
 
 }  // namespace
