@@ -17,6 +17,7 @@ unscene_module(viewer
     run_driver.h run_driver.cpp task_commands.h task_commands.cpp
     snapshot_command.h snapshot_command.cpp train_command.h train_command.cpp
     eval_command.h eval_command.cpp tables.h tables.cpp
+    figure_command.h figure_command.cpp room_priors.h room_priors.cpp
     record.h record.cpp frame.h rasterizer.h rasterizer.cpp composer.h composer.cpp
     video_writer.h video_writer.cpp render_episode.h render_episode.cpp
     web_assets.h web_server.h web_server.cpp view_command.h view_command.cpp
@@ -24,7 +25,7 @@ unscene_module(viewer
   MODULES sim render agent
   PUBLIC_LIBS CLI11::CLI11
   PRIVATE_LIBS benchmark::benchmark nlohmann_json::nlohmann_json Threads::Threads ${OpenCV_LIBS}
-    PkgConfig::LIBAV PkgConfig::HTTPLIB)
+    PkgConfig::LIBAV PkgConfig::HTTPLIB PkgConfig::CAIRO)
 target_include_directories(viewer SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 add_executable(unscene main.cpp)

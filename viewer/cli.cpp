@@ -8,6 +8,7 @@
 #include "viewer/bench_command.h"
 #include "viewer/demo_command.h"
 #include "viewer/eval_command.h"
+#include "viewer/figure_command.h"
 #include "viewer/houses_command.h"
 #include "viewer/snapshot_command.h"
 #include "viewer/task_commands.h"
@@ -28,6 +29,7 @@ int run_cli(int argc, char** argv) {
   add_run_command(app, command_line);
   add_train_command(app, command_line);
   add_eval_command(app, command_line);
+  add_figure_command(app);
   add_snapshot_command(app);
   add_render_command(app);
   add_view_command(app);

@@ -312,5 +312,21 @@ TEST(LearnedModels, BadWeightFilesAreOneLineErrorsNamingTheFile) {
   EXPECT_EQ(e, dir + "/mapper-lstm.pt: no such model file");
 }
 
+// The weights in assets/models load for every preset, and stay small, each with its card.
+TEST(ShippedWeights, EveryPresetLoadsThemAndTheyStayUnderTwentyMegabytes) {
+  for (const std::string& preset : preset_names()) {
+    SCOPED_TRACE(preset);
+    EXPECT_NO_THROW(check_agent_options({preset, "planner"}));
+  }
+  uintmax_t bytes = 0;
+  for (const auto& entry : fs::directory_iterator(default_models_dir())) {
+    if (entry.path().extension() != ".pt") continue;
+    bytes += entry.file_size();
+    EXPECT_TRUE(fs::exists(fs::path(entry.path()).replace_extension(".md"))) << entry.path();
+  }
+  EXPECT_GT(bytes, 0u);
+  EXPECT_LT(bytes, 20u * 1000 * 1000);
+}
+
 }  // namespace
 }  // namespace unscene

@@ -82,6 +82,25 @@ TEST(Cli, UnwritableOutputIsAnError) {
   EXPECT_NE(outcome.output.find("/proc/unscene-cannot-write"), std::string::npos);
 }
 
+TEST(Cli, FigurePriorsWritesVectorAndRasterDeterministically) {
+  const fs::path dir = scratch("figure");
+  ASSERT_EQ(run("houses --split val --count 12 --seed 4 --out " + (dir / "houses").string()).status, 0);
+  const std::string cmd = "figure priors --houses " + (dir / "houses").string() + " --out ";
+  ASSERT_EQ(run(cmd + (dir / "a").string()).status, 0);
+  ASSERT_EQ(run(cmd + (dir / "b").string()).status, 0);
+  for (const char* ext : {".pdf", ".svg", ".png"}) {
+    const std::string a = read_file(dir / "a" / (std::string("priors") + ext));
+    EXPECT_GT(a.size(), 1000u) << ext;
+    EXPECT_EQ(a, read_file(dir / "b" / (std::string("priors") + ext))) << ext;
+  }
+  EXPECT_EQ(read_file(dir / "a" / "priors.pdf").rfind("%PDF", 0), 0u);
+  const Outcome missing = run("figure priors --houses " + (dir / "none").string() + " --out " +
+                              (dir / "c").string());
+  EXPECT_EQ(missing.status, 1);
+  EXPECT_NE(missing.output.find("none: not a directory"), std::string::npos) << missing.output;
+  EXPECT_EQ(std::count(missing.output.begin(), missing.output.end(), '\n'), 1);
+}
+
 TEST(Cli, EvalWritesTablesAndARerunReusesItsRuns) {
   const fs::path dir = scratch("eval");
   const fs::path houses = dir / "houses";
