@@ -2,6 +2,9 @@
 
 #include <cstring>
 
+#include "agent/presets.h"
+#include "sim/env.h"
+#include "sim/episode_frame.h"
 #include "sim/error.h"
 #include "sim/gzip.h"
 #include "sim/io.h"
@@ -102,6 +105,29 @@ std::vector<uint8_t> model_image(const Observation& o) {
     }
   }
   return out;
+}
+
+Trajectory record_shortest_path(const House& house, const Episode& e, Sensors& sensors) {
+  Env env(house, &sensors);
+  Observation o = env.reset(e);
+  auto agent = make_agent({"shortest-path", "oracle"}, env.ground_truth(), 0);
+  agent->reset(o);
+  Trajectory t;
+  t.house_id = e.scene_id;
+  t.episode_id = e.episode_id;
+  t.target = e.target;
+  t.goal = EpisodeFrame(e.start_pose()).from_world(e.goal_position());
+  while (!env.done()) {
+    TrainingStep s;
+    s.rgb = model_image(o);
+    s.previous_action = o.previous_action ? static_cast<int>(*o.previous_action) : -1;
+    s.gps = o.gps;
+    s.compass = o.compass;
+    s.crops = env.ground_truth().ego_crops(env.pose());
+    t.steps.push_back(std::move(s));
+    o = env.step(agent->act(o));
+  }
+  return t;
 }
 
 void write_training_data(const std::filesystem::path& dir, const TrainingData& data,

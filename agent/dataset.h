@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "sim/episode.h"
+#include "sim/house.h"
 #include "sim/observation.h"
 
 namespace unscene {
@@ -45,6 +47,9 @@ struct TrainingData {
 
 // The models' RGB input: a box-filtered downsample of an observation's image.
 std::vector<uint8_t> model_image(const Observation& observation);
+
+// One episode walked by the shortest-path oracle, recorded as the models see it.
+Trajectory record_shortest_path(const House& house, const Episode& episode, Sensors& sensors);
 
 // Writes DIR/trajectories.bin.gz and DIR/manifest.json (with `manifest` merged in) atomically.
 void write_training_data(const std::filesystem::path& dir, const TrainingData& data,

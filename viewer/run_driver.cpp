@@ -180,7 +180,11 @@ EpisodeRecord run_episode(const House& house, const Episode& e, const AgentOptio
       ++point_errors;
     }
     if (debug.beliefs) {
-      const auto step_confusion = belief_confusion(*debug.beliefs, env.ground_truth().ego_crops(last.pose));
+      // The maps describe the pose the agent stood at when it made them: the one before
+      // this step's action (the start for t = 0).
+      const auto& trajectory = env.trajectory();
+      const Pose& seen = trajectory.size() >= 2 ? trajectory[trajectory.size() - 2].pose : last.pose;
+      const auto step_confusion = belief_confusion(*debug.beliefs, env.ground_truth().ego_crops(seen));
       step.map_iou = confusion_miou(step_confusion);
       for (int k = 0; k < 9; ++k) confusion[k] += step_confusion[k];
     }

@@ -38,30 +38,6 @@ struct CollectOptions {
   int threads = 1;
 };
 
-// One shortest-path episode, recorded as the models see it.
-Trajectory collect_episode(const House& house, const Episode& e, Sensors& sensors) {
-  Env env(house, &sensors);
-  Observation o = env.reset(e);
-  auto agent = make_agent({"shortest-path", "oracle"}, env.ground_truth(), 0);
-  agent->reset(o);
-  Trajectory t;
-  t.house_id = e.scene_id;
-  t.episode_id = e.episode_id;
-  t.target = e.target;
-  t.goal = EpisodeFrame(e.start_pose()).from_world(e.goal_position());
-  while (!env.done()) {
-    TrainingStep s;
-    s.rgb = model_image(o);
-    s.previous_action = o.previous_action ? static_cast<int>(*o.previous_action) : -1;
-    s.gps = o.gps;
-    s.compass = o.compass;
-    s.crops = env.ground_truth().ego_crops(env.pose());
-    t.steps.push_back(std::move(s));
-    o = env.step(agent->act(o));
-  }
-  return t;
-}
-
 void collect(const CollectOptions& o, const std::string& command_line) {
   const auto split = parse_split(o.split);
   if (!split) throw UsageError("--split must be train, val or test, not '" + o.split + "'");
@@ -90,7 +66,7 @@ void collect(const CollectOptions& o, const std::string& command_line) {
       for (size_t i = next++; i < episodes.size(); i = next++) {
         const House& house = houses.get(episodes[i].scene_id);
         RendererSensors sensors(make_renderer(o.renderer, house.scene, camera));
-        data.trajectories[i] = collect_episode(house, episodes[i], sensors);
+        data.trajectories[i] = record_shortest_path(house, episodes[i], sensors);
         progress.advance();
       }
     } catch (...) {

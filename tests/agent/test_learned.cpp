@@ -81,25 +81,7 @@ const TrainingData& two_house_data() {
       CameraSettings camera;
       camera.width = camera.height = 64;
       RendererSensors sensors(make_renderer("embree", house.scene, camera));
-      Env env(house, &sensors);
-      Observation o = env.reset(e);
-      auto agent = make_agent({"shortest-path", "oracle"}, env.ground_truth(), 0);
-      Trajectory t;
-      t.house_id = e.scene_id;
-      t.episode_id = e.episode_id;
-      t.target = e.target;
-      t.goal = EpisodeFrame(e.start_pose()).from_world(e.goal_position());
-      while (!env.done()) {
-        TrainingStep s;
-        s.rgb = model_image(o);
-        s.previous_action = o.previous_action ? static_cast<int>(*o.previous_action) : -1;
-        s.gps = o.gps;
-        s.compass = o.compass;
-        s.crops = env.ground_truth().ego_crops(env.pose());
-        t.steps.push_back(std::move(s));
-        o = env.step(agent->act(o));
-      }
-      d.trajectories.push_back(std::move(t));
+      d.trajectories.push_back(record_shortest_path(house, e, sensors));
     }
     return d;
   }();
