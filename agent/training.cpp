@@ -276,7 +276,6 @@ EpochReport train_mapper(const TrainingData& train_data, const TrainingData& val
       net->eval();
       Confusion confusion;
       double val_loss = 0, val_steps = 0;
-      Rng val_rng(s.seed);
       torch::Generator val_generator = at::detail::createCPUGenerator(s.seed);
       std::vector<int> all(val.length.size());
       std::iota(all.begin(), all.end(), 0);

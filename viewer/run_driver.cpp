@@ -236,13 +236,14 @@ RunSummary run_episodes(const RunConfig& config) {
 
   make_directories(c.out / "episodes");
   const auto started = std::chrono::steady_clock::now();
+  const PresetModels models = preset_models(c.agent);
   json run = {{"command", c.command},
               {"config",
                {{"houses", fs::absolute(c.houses).string()},
                 {"episodes", c.episodes.string()},
                 {"agent", c.agent.preset},
                 {"nav", c.agent.nav},
-                {"models", {{"mapper", preset_models(c.agent).mapper}, {"point", preset_models(c.agent).point}}},
+                {"models", {{"mapper", models.mapper}, {"point", models.point}}},
                 {"renderer", c.renderer},
                 {"resolution", c.resolution},
                 {"max_episodes", c.max_episodes},
