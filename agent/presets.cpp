@@ -28,7 +28,8 @@ class ShortestPathAgent : public Agent {
   }
   AgentDebug debug() const override {
     AgentDebug d;
-    d.predicted_point = EpisodeFrame(truth_.episode().start_pose()).from_world(truth_.aim_position());
+    d.predicted_point =
+        EpisodeFrame(truth_.episode().start_pose()).from_world(truth_.aim_position());
     return d;
   }
 
@@ -99,7 +100,8 @@ void check_agent_options(const AgentOptions& o) {
   if (o.nav != "oracle" && o.nav != "planner" && o.nav != "policy")
     throw UsageError("--nav must be planner, policy or oracle, not '" + o.nav + "'");
   if (o.nav == "policy")
-    throw Error("--nav policy is not available yet: the learned point-navigation policy is not trained");
+    throw Error(
+        "--nav policy is not available yet: the learned point-navigation policy is not trained");
   const PresetModels models = preset_models(o);
   if (!models.mapper.empty()) check_model_file(models.mapper, "mapper");
   if (!models.point.empty()) {
@@ -143,6 +145,22 @@ std::unique_ptr<Agent> make_agent(const AgentOptions& o, const GroundTruth& trut
   else
     nav = std::make_unique<DepthPlanner>();
   return std::make_unique<RoomNavAgent>(std::move(mapper), std::move(point), std::move(nav));
+}
+
+std::string paper_label(const std::string& preset) {
+  static const std::vector<std::pair<std::string, std::string>> labels = {
+      {"random", "Baseline: Random"},
+      {"pointpred+pointnav", "Baseline: Point prediction + PointNav"},
+      {"mapgen+pointpred+pointnav", "Ours: Map generation + Point prediction + PointNav"},
+      {"mapgen-cnn+pointpred+pointnav", "Ablation: CNN mapper + Point prediction + PointNav"},
+      {"mapgen-nomaps+pointpred+pointnav",
+       "Ablation: LSTM (no maps) mapper + Point prediction + PointNav"},
+      {"gtmaps+pointpred+pointnav", "Oracle: GT maps + Point prediction + PointNav"},
+      {"gtpoint+pointnav", "Oracle: GT point selection + PointNav"},
+      {"shortest-path", "Oracle: shortest path"}};
+  for (const auto& [name, label] : labels)
+    if (name == preset) return label;
+  return preset;
 }
 
 }  // namespace unscene

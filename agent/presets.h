@@ -37,6 +37,8 @@ struct AgentOptions {
 };
 
 std::vector<std::string> preset_names();
+// The paper's name for a preset (its Table 1 row), or the preset itself if it has none.
+std::string paper_label(const std::string& preset);
 // The directory of the shipped weights: $UNSCENE_MODELS, else the source tree's assets/models.
 std::string default_models_dir();
 // The model files a preset loads (empty paths where it loads none).

@@ -38,7 +38,8 @@ void draw_agent(cv::Mat& m, cv::Point2d centre, double heading_x, double heading
   std::vector<cv::Point> arrow = {centre + size * f, centre - 0.6 * size * f + 0.6 * size * r,
                                   centre - 0.3 * size * f,
                                   centre - 0.6 * size * f - 0.6 * size * r};
-  cv::fillPoly(m, std::vector<std::vector<cv::Point>>{arrow}, cv::Scalar(0, 60, 220), cv::LINE_AA);  // concave: a notch at the back
+  cv::fillPoly(m, std::vector<std::vector<cv::Point>>{arrow}, cv::Scalar(0, 60, 220),
+               cv::LINE_AA);  // concave: a notch at the back
   cv::polylines(m, std::vector<std::vector<cv::Point>>{arrow}, true, cv::Scalar(255, 255, 255), 1,
                 cv::LINE_AA);
 }
@@ -51,11 +52,14 @@ std::string encode_png(const Image& image) {
   cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
   std::vector<uchar> bytes;
   // Fast deflate: frames are served on demand, and maps compress well even so.
-  if (!cv::imencode(".png", bgr, bytes, {cv::IMWRITE_PNG_COMPRESSION, 1})) throw Error("cannot encode a PNG");
+  if (!cv::imencode(".png", bgr, bytes, {cv::IMWRITE_PNG_COMPRESSION, 1}))
+    throw Error("cannot encode a PNG");
   return std::string(bytes.begin(), bytes.end());
 }
 
-void write_png(const Image& image, const std::filesystem::path& path) { write_file_atomic(path, encode_png(image)); }
+void write_png(const Image& image, const std::filesystem::path& path) {
+  write_file_atomic(path, encode_png(image));
+}
 
 Image rgb_image(const Frame& frame) { return Image{frame.width, frame.height, frame.rgb}; }
 
@@ -97,6 +101,16 @@ Image topdown_image(const TopDownMaps& maps, const Pose& pose, const std::vector
   const double py = (pose.position.z() - g.origin_z) / g.metres_per_cell * ppc;
   const Vec3 f = pose.forward();
   draw_agent(m, {px, py}, f.x(), f.z(), 0.6 / g.metres_per_cell * ppc, true);
+  return image;
+}
+
+Image crop_image(const std::vector<uint8_t>& crop, int cells, RoomType type) {
+  const Rgb8 colors[3] = {{250, 250, 250}, {150, 150, 150}, room_color(type)};
+  Image image = blank(cells, cells, 255);
+  for (int i = 0; i < cells * cells; ++i) {
+    const Rgb8 c = colors[crop[i]];
+    image.rgb[3 * i] = c.r, image.rgb[3 * i + 1] = c.g, image.rgb[3 * i + 2] = c.b;
+  }
   return image;
 }
 

@@ -32,6 +32,10 @@ Image depth_image(const Frame& frame);
 Image topdown_image(const TopDownMaps& maps, const Pose& pose,
                     const std::vector<uint8_t>* seen = nullptr, int pixels_per_cell = 2);
 
+// One crop of a 3-class map, a pixel a cell: near-white outside the house, grey inside it,
+// the colour of `type` in rooms of that type (the frame's and figures' crop colours).
+Image crop_image(const std::vector<uint8_t>& crop, int cells, RoomType type);
+
 // The five ego crops side by side with their type names: white outside the house, grey
 // inside it, the type's colour in rooms of that type; the agent at the centre, facing up.
 Image crops_image(const std::array<std::vector<uint8_t>, kNumTargetTypes>& crops, int cells,

@@ -17,7 +17,8 @@ unscene_module(viewer
     run_driver.h run_driver.cpp task_commands.h task_commands.cpp
     snapshot_command.h snapshot_command.cpp train_command.h train_command.cpp
     eval_command.h eval_command.cpp tables.h tables.cpp
-    figure_command.h figure_command.cpp room_priors.h room_priors.cpp
+    figure_command.h figure_command.cpp figures.h figures.cpp figure_canvas.h figure_canvas.cpp
+    room_priors.h room_priors.cpp pose_option.h pose_option.cpp
     record.h record.cpp frame.h rasterizer.h rasterizer.cpp composer.h composer.cpp
     video_writer.h video_writer.cpp render_episode.h render_episode.cpp
     web_assets.h web_server.h web_server.cpp view_command.h view_command.cpp

@@ -280,15 +280,8 @@ FrameDescription Composer::describe(int frame_index) {
   for (int t = 0; t < kNumTargetTypes; ++t) {
     const Color type = from(room_color(static_cast<RoomType>(t)));
     const Color classes[3] = {{250, 250, 250}, {150, 150, 150}, type};
-    Image truth;
-    truth.width = truth.height = cells;
-    truth.rgb.resize(static_cast<size_t>(cells) * cells * 3);
-    for (int i = 0; i < cells * cells; ++i) {
-      const Color c = classes[crops[t][i]];
-      truth.rgb[3 * i] = c.r, truth.rgb[3 * i + 1] = c.g, truth.rgb[3 * i + 2] = c.b;
-    }
-    f.images.push_back(
-        {"truth_" + std::string(name_of(static_cast<RoomType>(t))), truth, L.truth[t], false});
+    f.images.push_back({"truth_" + std::string(name_of(static_cast<RoomType>(t))),
+                        crop_image(crops[t], cells, static_cast<RoomType>(t)), L.truth[t], false});
     if (beliefs) {
       Image belief;
       belief.width = belief.height = beliefs->size;

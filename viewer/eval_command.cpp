@@ -29,23 +29,6 @@ struct EvalOptions {
   uint64_t seed = 0;
 };
 
-// The paper's name for a preset's row.
-std::string row_label(const std::string& preset) {
-  static const std::vector<std::pair<std::string, std::string>> labels = {
-      {"random", "Baseline: Random"},
-      {"pointpred+pointnav", "Baseline: Point prediction + PointNav"},
-      {"mapgen+pointpred+pointnav", "Ours: Map generation + Point prediction + PointNav"},
-      {"mapgen-cnn+pointpred+pointnav", "Ablation: CNN mapper + Point prediction + PointNav"},
-      {"mapgen-nomaps+pointpred+pointnav",
-       "Ablation: LSTM (no maps) mapper + Point prediction + PointNav"},
-      {"gtmaps+pointpred+pointnav", "Oracle: GT maps + Point prediction + PointNav"},
-      {"gtpoint+pointnav", "Oracle: GT point selection + PointNav"},
-      {"shortest-path", "Oracle: shortest path"}};
-  for (const auto& [name, label] : labels)
-    if (name == preset) return label;
-  return preset;
-}
-
 std::string mapper_label(const std::string& preset) {
   if (preset == "mapgen-cnn+pointpred+pointnav") return "CNN";
   if (preset == "mapgen-nomaps+pointpred+pointnav") return "LSTM (no maps)";
@@ -143,8 +126,8 @@ void evaluate(const EvalOptions& o, const std::string& command_line) {
       return std::make_pair(bootstrap_mean(spl, 1), bootstrap_mean(success, 2));
     };
     const auto [spl, success] = estimates(-1);
-    overall.rows.push_back({row_label(preset), std::to_string(spl.n), format_estimate(spl), format_estimate(success)});
-    std::vector<std::string> type_row{row_label(preset)};
+    overall.rows.push_back({paper_label(preset), std::to_string(spl.n), format_estimate(spl), format_estimate(success)});
+    std::vector<std::string> type_row{paper_label(preset)};
     for (int t = -1; t < kNumTargetTypes; ++t) {
       const auto [s, k] = estimates(t);
       if (t >= 0) type_row.push_back(format_estimate(s));
@@ -191,7 +174,7 @@ void evaluate(const EvalOptions& o, const std::string& command_line) {
       maps.rows.push_back(row);
     }
     if (!errors.empty() && preset != "gtpoint+pointnav" && preset != "shortest-path")
-      points.rows.push_back({row_label(preset), format_estimate(bootstrap_mean(errors, 3))});
+      points.rows.push_back({paper_label(preset), format_estimate(bootstrap_mean(errors, 3))});
   }
   if (!maps.rows.empty()) write_table(maps, o.out, "table2");
   if (!points.rows.empty()) write_table(points, o.out, "point_error");

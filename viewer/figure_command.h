@@ -1,5 +1,5 @@
-// `unscene figure`: paper figures drawn with Cairo as PDF and SVG (vector) and PNG,
-// deterministic and sized for a paper page. So far: `priors`, the paper's Figure 2.
+// `unscene figure`: the paper's figures (viewer/figures.h) on the command line: `priors`,
+// `crops`, `trajectories`, `frame` and `target-point`, each as PDF, SVG and PNG.
 #pragma once
 
 #include <CLI/CLI.hpp>

@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -127,8 +128,8 @@ std::optional<std::string> finished_line(const fs::path& dir) {
 }
 
 // Belief-map cells by [true class][most probable class], over the five types.
-std::array<int64_t, 9> belief_confusion(const BeliefMaps& beliefs,
-                                        const std::array<std::vector<uint8_t>, kNumTargetTypes>& truth) {
+std::array<int64_t, 9> belief_confusion(
+    const BeliefMaps& beliefs, const std::array<std::vector<uint8_t>, kNumTargetTypes>& truth) {
   std::array<int64_t, 9> c{};
   const int n = beliefs.size;
   for (int t = 0; t < kNumTargetTypes; ++t)
@@ -183,8 +184,10 @@ EpisodeRecord run_episode(const House& house, const Episode& e, const AgentOptio
       // The maps describe the pose the agent stood at when it made them: the one before
       // this step's action (the start for t = 0).
       const auto& trajectory = env.trajectory();
-      const Pose& seen = trajectory.size() >= 2 ? trajectory[trajectory.size() - 2].pose : last.pose;
-      const auto step_confusion = belief_confusion(*debug.beliefs, env.ground_truth().ego_crops(seen));
+      const Pose& seen =
+          trajectory.size() >= 2 ? trajectory[trajectory.size() - 2].pose : last.pose;
+      const auto step_confusion =
+          belief_confusion(*debug.beliefs, env.ground_truth().ego_crops(seen));
       step.map_iou = confusion_miou(step_confusion);
       for (int k = 0; k < 9; ++k) confusion[k] += step_confusion[k];
     }
@@ -333,13 +336,55 @@ RunSummary run_episodes(const RunConfig& config) {
 
 namespace unscene {
 
-std::string run_houses_dir(const std::filesystem::path& run_dir) {
+namespace {
+
+nlohmann::json run_config(const std::filesystem::path& run_dir) {
   const std::filesystem::path path = run_dir / "run.json";
+  if (!std::filesystem::is_regular_file(path))
+    throw Error(run_dir.string() + ": not a run directory (no run.json)");
   try {
-    return nlohmann::json::parse(read_file(path)).at("config").at("houses").get<std::string>();
+    return nlohmann::json::parse(read_file(path)).at("config");
   } catch (const nlohmann::json::exception&) {
-    throw Error(path.string() + ": no config.houses");
+    throw Error(path.string() + ": no config");
   }
+}
+
+std::string config_string(const std::filesystem::path& run_dir, const char* field) {
+  const nlohmann::json config = run_config(run_dir);
+  if (!config.contains(field) || !config[field].is_string())
+    throw Error((run_dir / "run.json").string() + ": no config." + field);
+  return config[field].get<std::string>();
+}
+
+}  // namespace
+
+std::string run_houses_dir(const std::filesystem::path& run_dir) {
+  return config_string(run_dir, "houses");
+}
+
+std::string run_preset(const std::filesystem::path& run_dir) {
+  return config_string(run_dir, "agent");
+}
+
+EpisodeRecord load_run_record(const std::filesystem::path& run_dir, const std::string& episode_id) {
+  run_config(run_dir);
+  const std::filesystem::path episodes = run_dir / "episodes";
+  if (!episode_id.empty() && episode_id.find('/') == std::string::npos &&
+      std::filesystem::is_regular_file(episodes / episode_id / "episode.json"))
+    return load_record(episodes / episode_id);
+  std::vector<std::string> ids;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(episodes, ec))
+    if (std::filesystem::is_regular_file(entry.path() / "episode.json"))
+      ids.push_back(entry.path().filename().string());
+  std::sort(ids.begin(), ids.end(), [](const std::string& a, const std::string& b) {
+    return a.size() != b.size() ? a.size() < b.size() : a < b;  // numeric ids in order
+  });
+  std::string some;
+  for (size_t i = 0; i < std::min<size_t>(ids.size(), 5); ++i) some += (i ? ", " : "") + ids[i];
+  if (ids.size() > 5) some += ", ...";
+  throw Error(run_dir.string() + ": no episode '" + episode_id + "' (the run has " +
+              std::to_string(ids.size()) + (ids.empty() ? "" : ": " + some) + ")");
 }
 
 }  // namespace unscene

@@ -67,5 +67,11 @@ EpisodeRecord run_episode(const House& house, const Episode& episode, const Agen
 
 // The houses directory a run used, from its run.json; throws Error naming the file.
 std::string run_houses_dir(const std::filesystem::path& run_dir);
+// The run's preset, from its run.json; throws Error naming the file.
+std::string run_preset(const std::filesystem::path& run_dir);
+
+// One episode's record from a run directory. Throws Error in one line when the directory is
+// not a run or the run has no such episode (naming a few it has).
+EpisodeRecord load_run_record(const std::filesystem::path& run_dir, const std::string& episode_id);
 
 }  // namespace unscene

@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <sstream>
 
 #include "render/map_image.h"
 #include "render/renderer.h"
@@ -10,6 +9,7 @@
 #include "sim/error.h"
 #include "sim/house.h"
 #include "sim/io.h"
+#include "viewer/pose_option.h"
 
 namespace unscene {
 namespace {
@@ -24,15 +24,6 @@ struct SnapshotOptions {
   uint64_t seed = 0;
 };
 
-Vec3 parse_position(const std::string& text) {
-  std::stringstream in(text);
-  Vec3 p;
-  char c1 = 0, c2 = 0;
-  if (!(in >> p.x() >> c1 >> p.y() >> c2 >> p.z()) || c1 != ',' || c2 != ',' || !in.eof())
-    throw UsageError("--position must be X,Y,Z (metres), not '" + text + "'");
-  return p;
-}
-
 void snapshot(const SnapshotOptions& o) {
   if (o.renderer != "gl" && o.renderer != "embree")
     throw Error("unknown renderer '" + o.renderer + "' (known: gl, embree)");
@@ -40,18 +31,7 @@ void snapshot(const SnapshotOptions& o) {
   camera.width = camera.height = o.resolution;
   check_camera(camera);
   const auto house = House::build(load_house_plan(o.house));
-  Pose pose;
-  if (o.position.empty()) {
-    Rng rng(o.seed);
-    pose.position = house->navmesh.random_point(rng);
-    pose.yaw = o.yaw_deg * M_PI / 180.0;
-  } else {
-    const Vec3 requested = parse_position(o.position);
-    if (!house->navmesh.is_navigable(requested, 0.1))
-      throw Error(o.house + ": position " + o.position + " is off the navmesh");
-    pose.position = *house->navmesh.snap(requested);
-    pose.yaw = o.yaw_deg * M_PI / 180.0;
-  }
+  const Pose pose = chosen_pose(*house, o.house, o.position, o.yaw_deg, o.seed);
   auto renderer = make_renderer(o.renderer, house->scene, camera);
   Frame frame;
   renderer->render(pose, frame);

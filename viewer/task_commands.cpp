@@ -155,7 +155,7 @@ void add_render_command(CLI::App& app) {
     const std::filesystem::path run(o->run_dir);
     std::string houses = o->houses;
     if (houses.empty()) houses = run_houses_dir(run);
-    const EpisodeRecord record = load_record(run / "episodes" / o->episode);
+    const EpisodeRecord record = load_run_record(run, o->episode);
     const HouseSet set(houses);
     const int frames =
         render_episode(run, o->episode, o->video, set.get(record.episode.scene_id), o->out);

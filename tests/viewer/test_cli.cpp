@@ -7,6 +7,9 @@
 #include <cstdio>
 #include <filesystem>
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "sim/io.h"
 
 namespace unscene {
@@ -84,7 +87,8 @@ TEST(Cli, UnwritableOutputIsAnError) {
 
 TEST(Cli, FigurePriorsWritesVectorAndRasterDeterministically) {
   const fs::path dir = scratch("figure");
-  ASSERT_EQ(run("houses --split val --count 12 --seed 4 --out " + (dir / "houses").string()).status, 0);
+  ASSERT_EQ(run("houses --split val --count 12 --seed 4 --out " + (dir / "houses").string()).status,
+            0);
   const std::string cmd = "figure priors --houses " + (dir / "houses").string() + " --out ";
   ASSERT_EQ(run(cmd + (dir / "a").string()).status, 0);
   ASSERT_EQ(run(cmd + (dir / "b").string()).status, 0);
@@ -94,8 +98,8 @@ TEST(Cli, FigurePriorsWritesVectorAndRasterDeterministically) {
     EXPECT_EQ(a, read_file(dir / "b" / (std::string("priors") + ext))) << ext;
   }
   EXPECT_EQ(read_file(dir / "a" / "priors.pdf").rfind("%PDF", 0), 0u);
-  const Outcome missing = run("figure priors --houses " + (dir / "none").string() + " --out " +
-                              (dir / "c").string());
+  const Outcome missing =
+      run("figure priors --houses " + (dir / "none").string() + " --out " + (dir / "c").string());
   EXPECT_EQ(missing.status, 1);
   EXPECT_NE(missing.output.find("none: not a directory"), std::string::npos) << missing.output;
   EXPECT_EQ(std::count(missing.output.begin(), missing.output.end(), '\n'), 1);
@@ -110,8 +114,8 @@ TEST(Cli, EvalWritesTablesAndARerunReusesItsRuns) {
                 episodes.string())
                 .status,
             0);
-  const std::string eval = "eval --houses " + houses.string() + " --episodes " +
-                           episodes.string() + " --presets random,shortest-path --nav oracle --out " +
+  const std::string eval = "eval --houses " + houses.string() + " --episodes " + episodes.string() +
+                           " --presets random,shortest-path --nav oracle --out " +
                            (dir / "out").string();
   const Outcome first = run(eval);
   ASSERT_EQ(first.status, 0) << first.output;
@@ -125,7 +129,8 @@ TEST(Cli, EvalWritesTablesAndARerunReusesItsRuns) {
   // Every CSV row of the long table has its nine fields: 2 presets x (all + 5 types).
   const std::string long_csv = read_file(dir / "out" / "table1_long.csv");
   int rows = 0;
-  for (size_t at = 0, next; (next = long_csv.find('\n', at)) != std::string::npos; at = next + 1, ++rows)
+  for (size_t at = 0, next; (next = long_csv.find('\n', at)) != std::string::npos;
+       at = next + 1, ++rows)
     EXPECT_EQ(std::count(long_csv.begin() + at, long_csv.begin() + next, ','), 8);
   EXPECT_EQ(rows, 1 + 2 * 6);
   EXPECT_TRUE(fs::exists(dir / "out" / "runs" / "shortest-path" / "summary.md"));
@@ -217,6 +222,137 @@ TEST(Cli, SnapshotWritesFourPicturesAndRefusesBadPoses) {
       run("snapshot --house " + house + " --out " + (dir / "x").string() + " --renderer vulkan");
   EXPECT_EQ(unknown.status, 1);
   EXPECT_NE(unknown.output.find("unknown renderer 'vulkan'"), std::string::npos);
+}
+
+// The width and height a PNG file's header gives.
+std::pair<int, int> png_size(const fs::path& path) {
+  const std::string bytes = read_file(path);
+  auto be32 = [&](size_t at) {
+    return (static_cast<uint8_t>(bytes[at]) << 24) | (static_cast<uint8_t>(bytes[at + 1]) << 16) |
+           (static_cast<uint8_t>(bytes[at + 2]) << 8) | static_cast<uint8_t>(bytes[at + 3]);
+  };
+  return {static_cast<int>(be32(16)), static_cast<int>(be32(20))};
+}
+
+bool one_line_error(const Outcome& o, const std::string& words) {
+  return o.status == 1 && o.output.find(words) != std::string::npos &&
+         std::count(o.output.begin(), o.output.end(), '\n') == 1;
+}
+
+// Two small runs of the same episodes, for the figures drawn from runs.
+class FigureCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(scratch("figures"));
+    const std::string houses = (*dir_ / "houses").string();
+    ASSERT_EQ(run("houses --split val --count 2 --seed 5 --out " + houses).status, 0);
+    const std::string episodes = (*dir_ / "val.json.gz").string();
+    ASSERT_EQ(
+        run("episodes --houses " + houses + " --split val --count 3 --seed 2 --out " + episodes)
+            .status,
+        0);
+    for (const char* agent : {"shortest-path", "gtpoint+pointnav"}) {
+      const Outcome o =
+          run("run --houses " + houses + " --episodes " + episodes + " --agent " + agent +
+              " --nav oracle --max-episodes 2 --out " + (*dir_ / agent).string());
+      ASSERT_EQ(o.status, 0) << o.output;
+    }
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static fs::path path(const std::string& name) { return *dir_ / name; }
+  static std::string arg(const std::string& name) { return path(name).string(); }
+  static fs::path* dir_;
+};
+fs::path* FigureCli::dir_ = nullptr;
+
+TEST_F(FigureCli, TrajectoriesDrawEveryRunAndRefuseUnknownEpisodesAndRuns) {
+  const std::string runs = "figure trajectories --runs " + arg("shortest-path") + "," +
+                           arg("gtpoint+pointnav") + " --episode 0 --out ";
+  ASSERT_EQ(run(runs + arg("t1")).status, 0);
+  ASSERT_EQ(run(runs + arg("t2")).status, 0);
+  for (const char* ext : {".pdf", ".svg", ".png"}) {
+    const std::string a = read_file(path("t1") / (std::string("trajectories_0") + ext));
+    EXPECT_EQ(a, read_file(path("t2") / (std::string("trajectories_0") + ext))) << ext;
+  }
+  EXPECT_EQ(png_size(path("t1") / "trajectories_0.png").first, 990);  // 3.3 in at 300 dpi
+  // Cairo writes glyphs as outlines, so the legend's labels show as a different drawing.
+  const Outcome labelled = run(runs + arg("t3") + " --labels a,bb");
+  EXPECT_EQ(labelled.status, 0) << labelled.output;
+  EXPECT_NE(read_file(path("t3") / "trajectories_0.svg"),
+            read_file(path("t1") / "trajectories_0.svg"));
+
+  EXPECT_TRUE(one_line_error(run("figure trajectories --runs " + arg("shortest-path") +
+                                 " --episode 42 --out " + arg("t4")),
+                             "no episode '42' (the run has 2: 0, 1)"));
+  EXPECT_TRUE(one_line_error(
+      run("figure trajectories --runs " + arg("nowhere") + " --episode 0 --out " + arg("t4")),
+      "nowhere: not a run directory (no run.json)"));
+  EXPECT_EQ(run(runs + arg("t4") + " --labels only-one").status, 2);
+  EXPECT_FALSE(fs::exists(path("t4") / "trajectories_0.png"));
+}
+
+TEST_F(FigureCli, FrameMatchesTheVideoFrameAndRefusesStepsPastTheEnd) {
+  const std::string frame = "figure frame --run " + arg("gtpoint+pointnav") + " --episode 0";
+  const Outcome ok = run(frame + " --step 3 --scale 1 --out " + arg("f"));
+  ASSERT_EQ(ok.status, 0) << ok.output;
+  ASSERT_EQ(
+      run("render " + arg("gtpoint+pointnav") + " --episode 0 --frames --out " + arg("r")).status,
+      0);
+  // The vector still and the video's rasteriser draw the same frame, pixel for pixel but
+  // for anti-aliasing and font hinting.
+  const cv::Mat still = cv::imread((path("f") / "frame_0_3.png").string(), cv::IMREAD_COLOR);
+  const cv::Mat video = cv::imread((path("r") / "frame_0003.png").string(), cv::IMREAD_COLOR);
+  ASSERT_EQ(still.size(), video.size());
+  cv::Mat diff;
+  cv::absdiff(still, video, diff);
+  const cv::Scalar mean = cv::mean(diff);
+  EXPECT_LT((mean[0] + mean[1] + mean[2]) / 3, 2.0);
+  cv::Mat grey, far;
+  cv::cvtColor(diff, grey, cv::COLOR_BGR2GRAY);
+  cv::threshold(grey, far, 80, 1, cv::THRESH_BINARY);
+  EXPECT_LT(cv::countNonZero(far), static_cast<int>(0.01 * still.total()));
+
+  const fs::path record = path("gtpoint+pointnav") / "episodes" / "0" / "steps.jsonl";
+  const std::string steps = read_file(record);
+  const long count = std::count(steps.begin(), steps.end(), '\n');
+  EXPECT_EQ(run(frame + " --step " + std::to_string(count) + " --scale 1 --out " + arg("f")).status,
+            0)
+      << "the final frame";
+  EXPECT_TRUE(
+      one_line_error(run(frame + " --step " + std::to_string(count + 1) + " --out " + arg("f")),
+                     "has frames 0 .. " + std::to_string(count)));
+  EXPECT_TRUE(one_line_error(run("figure frame --run " + arg("gtpoint+pointnav") +
+                                 " --episode x --step 0 --out " + arg("f")),
+                             "no episode 'x'"));
+}
+
+TEST_F(FigureCli, TargetPointAndCropsDrawAHouseAndRefuseOtherHousesEpisodes) {
+  const std::string episodes = arg("val.json.gz");
+  const std::string first = read_file(path("shortest-path") / "episodes" / "0" / "episode.json");
+  const std::string house_id = first.substr(first.find("val-5-"), 10);
+  const std::string house = (path("houses") / (house_id + ".house.json")).string();
+  const std::string other =
+      (path("houses") / (house_id == "val-5-0000" ? "val-5-0001" : "val-5-0000")).string() +
+      ".house.json";
+  const std::string target = "figure target-point --episode 0 --out " + arg("p") + " --house ";
+  const Outcome ok = run(target + house + " --episodes " + episodes);
+  ASSERT_EQ(ok.status, 0) << ok.output;
+  EXPECT_GT(fs::file_size(path("p") / "target_point_0.pdf"), 1000u);
+  EXPECT_EQ(png_size(path("p") / "target_point_0.png").first, 990);
+  EXPECT_EQ(run(target + house + " --run " + arg("shortest-path")).status, 0);
+  EXPECT_TRUE(one_line_error(run(target + other + " --episodes " + episodes),
+                             "but episode '0' is in house '" + house_id + "'"));
+  EXPECT_TRUE(one_line_error(run("figure target-point --episode 7 --out " + arg("p") + " --house " +
+                                 house + " --episodes " + episodes),
+                             "no episode '7' (the file has 3 episodes"));
+  EXPECT_EQ(run(target + house).status, 2);  // neither --episodes nor --run
+
+  const std::string crops = "figure crops --house " + house + " --seed 4 --out ";
+  ASSERT_EQ(run(crops + arg("c1")).status, 0);
+  ASSERT_EQ(run(crops + arg("c2")).status, 0);
+  EXPECT_EQ(read_file(path("c1") / "crops.pdf"), read_file(path("c2") / "crops.pdf"));
+  EXPECT_EQ(png_size(path("c1") / "crops.png").first, 2100);  // 7 in at 300 dpi
+  EXPECT_TRUE(one_line_error(run(crops + arg("c3") + " --position 90,0,90"), "is off the navmesh"));
 }
 
 }  // namespace
