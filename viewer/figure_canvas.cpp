@@ -59,6 +59,16 @@ void polygon(cairo_t* cr, const std::vector<Eigen::Vector2d>& points) {
   cairo_close_path(cr);
 }
 
+// Fills the current path and outlines it in white, one frame pixel wide, as the rasteriser
+// draws its markers.
+void fill_with_white_edge(cairo_t* cr, const Rgb& fill) {
+  set_source(cr, fill);
+  cairo_fill_preserve(cr);
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_set_line_width(cr, 1);
+  cairo_stroke(cr);
+}
+
 }  // namespace
 
 Rgb rgb(Color c) { return {c.r / 255.0, c.g / 255.0, c.b / 255.0}; }
@@ -247,19 +257,11 @@ void draw_frame(cairo_t* cr, const FrameDescription& f) {
       case MarkerShape::circle:
         cairo_new_sub_path(cr);
         cairo_arc(cr, x, y, size, 0, 2 * M_PI);
-        set_source(cr, rgb(m.color));
-        cairo_fill_preserve(cr);
-        cairo_set_source_rgb(cr, 1, 1, 1);
-        cairo_set_line_width(cr, 1);
-        cairo_stroke(cr);
+        fill_with_white_edge(cr, rgb(m.color));
         break;
       case MarkerShape::square:
         cairo_rectangle(cr, x - size, y - size, 2 * size, 2 * size);
-        set_source(cr, rgb(m.color));
-        cairo_fill_preserve(cr);
-        cairo_set_source_rgb(cr, 1, 1, 1);
-        cairo_set_line_width(cr, 1);
-        cairo_stroke(cr);
+        fill_with_white_edge(cr, rgb(m.color));
         break;
       case MarkerShape::cross:
         set_source(cr, rgb(m.color));
@@ -275,11 +277,7 @@ void draw_frame(cairo_t* cr, const FrameDescription& f) {
             n(-d.y(), d.x());
         polygon(cr, {c + 1.4 * m.size * d, c - m.size * d + 0.9 * m.size * n, c - 0.4 * m.size * d,
                      c - m.size * d - 0.9 * m.size * n});
-        set_source(cr, rgb(m.color));
-        cairo_fill_preserve(cr);
-        cairo_set_source_rgb(cr, 1, 1, 1);
-        cairo_set_line_width(cr, 1);
-        cairo_stroke(cr);
+        fill_with_white_edge(cr, rgb(m.color));
         break;
       }
     }

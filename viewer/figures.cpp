@@ -89,6 +89,36 @@ void square(cairo_t* cr, double x, double y, double half, const Rgb& fill) {
   cairo_stroke(cr);
 }
 
+// The page both episode figures share: a title line, then the house across a column.
+struct EpisodeMapPage {
+  static constexpr double margin = 6, title = 12;
+  double width = figure::kColumnWidth, map_width = 0, map_height = 0, top = margin + title;
+
+  explicit EpisodeMapPage(const MapGrid& g)
+      : map_width(figure::kColumnWidth - 2 * margin),
+        map_height(std::min(map_width * 1.1, map_width * g.rows / g.cols)) {}
+  double map_bottom() const { return top + map_height; }
+
+  // Paints the page white, writes the title and clips to the map: returns the map's panel.
+  // Close with end_map.
+  MapPanel begin_map(cairo_t* cr, const Episode& e, const MapGrid& g) const {
+    cairo_set_source_rgb(cr, 1, 1, 1);
+    cairo_paint(cr);
+    title_line(cr, margin, width - margin, margin + 7,
+               "episode " + e.episode_id + ": to the nearest " + words(e.target) +
+                   ", l = " + fixed(e.geodesic_distance, 2) + " m",
+               "house " + e.scene_id);
+    cairo_save(cr);
+    cairo_rectangle(cr, margin, top, map_width, map_height);
+    cairo_clip(cr);
+    return MapPanel::fit(g, margin, top, map_width, map_height);
+  }
+  void end_map(cairo_t* cr) const {
+    cairo_restore(cr);
+    frame_box(cr, margin, top, map_width, map_height);
+  }
+};
+
 // Each room's type written where the room is widest (the cell farthest from its walls).
 void room_names(cairo_t* cr, const MapPanel& panel, const House& house, double size) {
   const TopDownMaps& maps = house.topdown;
@@ -376,23 +406,12 @@ fs::path draw_trajectories_figure(const TrajectoriesFigure& o) {
   const Image plan =
       figure::plan_image(house.topdown, [&](RoomType type) { return type == e.target; });
 
-  const double margin = 6, title = 12, size = 6, row = 9;
-  const double width = figure::kColumnWidth, map_width = width - 2 * margin;
-  const double map_height = std::min(map_width * 1.1, map_width * g.rows / g.cols);
-  const double top = margin + title;
-  const double legend_top = top + map_height + 10;
+  const EpisodeMapPage page(g);
+  const double margin = page.margin, width = page.width, size = 6, row = 9;
+  const double legend_top = page.map_bottom() + 10;
   const double height = legend_top + row * (records.size() + 1) + margin;
   auto draw = [&](cairo_t* cr) {
-    cairo_set_source_rgb(cr, 1, 1, 1);
-    cairo_paint(cr);
-    title_line(cr, margin, width - margin, margin + 7,
-               "episode " + e.episode_id + ": to the nearest " + words(e.target) +
-                   ", l = " + fixed(e.geodesic_distance, 2) + " m",
-               "house " + e.scene_id);
-    cairo_save(cr);
-    cairo_rectangle(cr, margin, top, map_width, map_height);
-    cairo_clip(cr);
-    const MapPanel map = MapPanel::fit(g, margin, top, map_width, map_height);
+    const MapPanel map = page.begin_map(cr, e, g);
     map.paint(cr, plan, g);
     room_names(cr, map, house, 4.5);
     cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
@@ -424,8 +443,7 @@ fs::path draw_trajectories_figure(const TrajectoriesFigure& o) {
     square(cr, map.to_x(e.start_position.x()), map.to_y(e.start_position.z()), 2.2, kInk);
     figure::star(cr, map.to_x(e.goal_position().x()), map.to_y(e.goal_position().z()), 4.2,
                  kGoalStar);
-    cairo_restore(cr);
-    frame_box(cr, margin, top, map_width, map_height);
+    page.end_map(cr);
 
     // One row a run: its line and label, and on the right how the episode ended.
     for (size_t i = 0; i < records.size(); ++i) {
@@ -541,22 +559,12 @@ fs::path draw_target_point_figure(const TargetPointFigure& o) {
   const ShortestPath path = house->navmesh.shortest_path(e.start_position, e.goal_position());
   const Rgb target = room_rgb(e.target);
 
-  const double margin = 6, title = 12, size = 6;
-  const double width = figure::kColumnWidth, map_width = width - 2 * margin;
-  const double map_height = std::min(map_width * 1.1, map_width * g.rows / g.cols);
-  const double top = margin + title, bar_top = top + map_height + 8;
+  const EpisodeMapPage page(g);
+  const double margin = page.margin, width = page.width, size = 6;
+  const double bar_top = page.map_bottom() + 8;
   const double legend_y = bar_top + 5 + 16, height = legend_y + 10 + margin;
   auto draw = [&](cairo_t* cr) {
-    cairo_set_source_rgb(cr, 1, 1, 1);
-    cairo_paint(cr);
-    title_line(cr, margin, width - margin, margin + 7,
-               "episode " + e.episode_id + ": to the nearest " + words(e.target) +
-                   ", l = " + fixed(e.geodesic_distance, 2) + " m",
-               "house " + e.scene_id);
-    cairo_save(cr);
-    cairo_rectangle(cr, margin, top, map_width, map_height);
-    cairo_clip(cr);
-    const MapPanel map = MapPanel::fit(g, margin, top, map_width, map_height);
+    const MapPanel map = page.begin_map(cr, e, g);
     map.paint(cr, field_image, g);
     cairo_new_path(cr);
     cell_boundaries(cr, map, band, true);
@@ -598,8 +606,7 @@ fs::path draw_target_point_figure(const TargetPointFigure& o) {
                         std::atan2(f.z(), f.x()), 2.6, {1, 1, 1}, kInk);
     figure::star(cr, map.to_x(e.goal_position().x()), map.to_y(e.goal_position().z()), 4.2,
                  kGoalStar);
-    cairo_restore(cr);
-    frame_box(cr, margin, top, map_width, map_height);
+    page.end_map(cr);
 
     // The colour bar of geodesic distance from the start.
     const double bar_width = 140;

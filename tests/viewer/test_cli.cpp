@@ -239,31 +239,30 @@ bool one_line_error(const Outcome& o, const std::string& words) {
          std::count(o.output.begin(), o.output.end(), '\n') == 1;
 }
 
-// Two small runs of the same episodes, for the figures drawn from runs.
+// Two small runs of the same episodes, for the figures drawn from runs; each test has its
+// own directory, as ctest runs them in parallel processes.
 class FigureCli : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    dir_ = new fs::path(scratch("figures"));
-    const std::string houses = (*dir_ / "houses").string();
+  void SetUp() override {
+    dir_ = scratch(std::string("figures-") +
+                   ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    const std::string houses = arg("houses");
     ASSERT_EQ(run("houses --split val --count 2 --seed 5 --out " + houses).status, 0);
-    const std::string episodes = (*dir_ / "val.json.gz").string();
+    const std::string episodes = arg("val.json.gz");
     ASSERT_EQ(
         run("episodes --houses " + houses + " --split val --count 3 --seed 2 --out " + episodes)
             .status,
         0);
     for (const char* agent : {"shortest-path", "gtpoint+pointnav"}) {
-      const Outcome o =
-          run("run --houses " + houses + " --episodes " + episodes + " --agent " + agent +
-              " --nav oracle --max-episodes 2 --out " + (*dir_ / agent).string());
+      const Outcome o = run("run --houses " + houses + " --episodes " + episodes + " --agent " +
+                            agent + " --nav oracle --max-episodes 2 --out " + arg(agent));
       ASSERT_EQ(o.status, 0) << o.output;
     }
   }
-  static void TearDownTestSuite() { delete dir_; }
-  static fs::path path(const std::string& name) { return *dir_ / name; }
-  static std::string arg(const std::string& name) { return path(name).string(); }
-  static fs::path* dir_;
+  fs::path path(const std::string& name) const { return dir_ / name; }
+  std::string arg(const std::string& name) const { return path(name).string(); }
+  fs::path dir_;
 };
-fs::path* FigureCli::dir_ = nullptr;
 
 TEST_F(FigureCli, TrajectoriesDrawEveryRunAndRefuseUnknownEpisodesAndRuns) {
   const std::string runs = "figure trajectories --runs " + arg("shortest-path") + "," +
