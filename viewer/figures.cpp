@@ -89,6 +89,17 @@ void square(cairo_t* cr, double x, double y, double half, const Rgb& fill) {
   cairo_stroke(cr);
 }
 
+// Strokes the current path in `color` over a wider white casing, which keeps a line
+// readable over any map and apart from the lines it crosses.
+void cased_stroke(cairo_t* cr, const Rgb& color, double width, double casing) {
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_set_line_width(cr, casing);
+  cairo_stroke_preserve(cr);
+  figure::set_source(cr, color);
+  cairo_set_line_width(cr, width);
+  cairo_stroke(cr);
+}
+
 // The page both episode figures share: a title line, then the house across a column.
 struct EpisodeMapPage {
   static constexpr double margin = 6, title = 12;
@@ -421,12 +432,7 @@ fs::path draw_trajectories_figure(const TrajectoriesFigure& o) {
       for (const StepRecord& s : records[i].steps) path.push_back(s.pose.position);
       cairo_new_path(cr);
       polyline(cr, map, path);
-      cairo_set_source_rgb(cr, 1, 1, 1);  // a white casing keeps crossing paths apart
-      cairo_set_line_width(cr, 2.0);
-      cairo_stroke_preserve(cr);
-      figure::set_source(cr, kRunColors[i]);
-      cairo_set_line_width(cr, 1.1);
-      cairo_stroke(cr);
+      cased_stroke(cr, kRunColors[i], 1.1, 2.0);
     }
     for (size_t i = 0; i < records.size(); ++i) {
       // Each point once: the agent keeps one for k steps.
@@ -582,22 +588,12 @@ fs::path draw_target_point_figure(const TargetPointFigure& o) {
     cairo_set_dash(cr, nullptr, 0, 0);
     cairo_new_path(cr);
     cell_boundaries(cr, map, region_mask, false);
-    cairo_set_source_rgb(cr, 1, 1, 1);
-    cairo_set_line_width(cr, 1.6);
-    cairo_stroke_preserve(cr);
-    figure::set_source(cr, target);
-    cairo_set_line_width(cr, 0.9);
-    cairo_stroke(cr);
+    cased_stroke(cr, target, 0.9, 1.6);
     cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
     cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
     cairo_new_path(cr);
     polyline(cr, map, path.points);
-    cairo_set_source_rgb(cr, 1, 1, 1);
-    cairo_set_line_width(cr, 1.8);
-    cairo_stroke_preserve(cr);
-    figure::set_source(cr, kInk);
-    cairo_set_line_width(cr, 0.7);
-    cairo_stroke(cr);
+    cased_stroke(cr, kInk, 0.7, 1.8);
     for (size_t k = 1; k < e.goals.size(); ++k)
       figure::star(cr, map.to_x(e.goals[k].position.x()), map.to_y(e.goals[k].position.z()), 2.6,
                    {1, 1, 1});
