@@ -15,7 +15,9 @@ namespace nn = torch::nn;
 constexpr int kClasses = 3;
 constexpr int kMapChannels = kNumTargetTypes * kClasses;
 
-nn::Conv2d down(int in, int out) { return nn::Conv2d(nn::Conv2dOptions(in, out, 4).stride(2).padding(1)); }
+nn::Conv2d down(int in, int out) {
+  return nn::Conv2d(nn::Conv2dOptions(in, out, 4).stride(2).padding(1));
+}
 // A stride-2 transposed convolution, computed as a sub-pixel convolution: a 3 x 3
 // convolution to 4 x `out` channels, then a pixel shuffle to twice the resolution. It can
 // express any 4 x 4, stride-2 transposed convolution (each output phase sees a 2 x 2
@@ -79,7 +81,9 @@ MapperNetImpl::MapperNetImpl(const MapperConfig& c) : config(c) {
   cell_prior = register_parameter("cell_prior", torch::zeros({kMapChannels, 64, 64}));
 }
 
-torch::Tensor MapperNetImpl::encode_images(torch::Tensor rgb) { return image_encoder->forward(rgb); }
+torch::Tensor MapperNetImpl::encode_images(torch::Tensor rgb) {
+  return image_encoder->forward(rgb);
+}
 
 torch::Tensor MapperNetImpl::step(torch::Tensor image_features, torch::Tensor previous_actions,
                                   torch::Tensor input_maps, LstmState& state) {
@@ -105,7 +109,8 @@ PointNetImpl::PointNetImpl(const PointConfig& c) : config(c) {
   require(c.variant == "maps" || c.variant == "nomaps",
           "point predictor variant must be maps or nomaps, not '" + c.variant + "'");
   image_encoder = register_module("image_encoder", Encoder(3, c.width, c.feature));
-  target_embedding = register_module("target_embedding", nn::Embedding(kNumTargetTypes, c.map_feature));
+  target_embedding =
+      register_module("target_embedding", nn::Embedding(kNumTargetTypes, c.map_feature));
   int inputs = c.feature + kNumTargetTypes;
   if (c.uses_maps()) {
     map_encoder = register_module("map_encoder", Encoder(kClasses, c.width, c.map_feature));
@@ -113,9 +118,9 @@ PointNetImpl::PointNetImpl(const PointConfig& c) : config(c) {
   } else {
     inputs += c.map_feature;  // the target embedding itself
   }
-  mlp = register_module("mlp", nn::Sequential(nn::Linear(inputs, c.hidden), nn::ReLU(),
-                                              nn::Linear(c.hidden, c.hidden), nn::ReLU(),
-                                              nn::Linear(c.hidden, 2)));
+  mlp = register_module(
+      "mlp", nn::Sequential(nn::Linear(inputs, c.hidden), nn::ReLU(),
+                            nn::Linear(c.hidden, c.hidden), nn::ReLU(), nn::Linear(c.hidden, 2)));
 }
 
 torch::Tensor PointNetImpl::forward(torch::Tensor rgb, torch::Tensor maps, torch::Tensor targets) {
@@ -138,7 +143,8 @@ torch::Tensor PointNetImpl::forward(torch::Tensor rgb, torch::Tensor maps, torch
 
 torch::Tensor action_one_hot(torch::Tensor previous_actions) {
   const torch::Tensor valid = previous_actions.ge(0);
-  const torch::Tensor hot = torch::one_hot(previous_actions.clamp_min(0), kActionOneHot).to(torch::kFloat);
+  const torch::Tensor hot =
+      torch::one_hot(previous_actions.clamp_min(0), kActionOneHot).to(torch::kFloat);
   return hot * valid.unsqueeze(1).to(torch::kFloat);
 }
 
@@ -246,6 +252,23 @@ void load_into(torch::nn::Module& net, torch::serialize::InputArchive& archive,
   for (auto& b : net.named_buffers()) fill(b.key(), b.value(), true);
 }
 
+// The network of `config` with the archive's weights, in eval mode; a config the network
+// refuses is an error naming the file.
+template <typename Net, typename Config>
+Net built_and_loaded(const Config& config, torch::serialize::InputArchive& archive,
+                     const std::string& path) {
+  Net net = [&] {
+    try {
+      return Net(config);
+    } catch (const Error& e) {
+      throw Error(path + ": " + e.what());
+    }
+  }();
+  load_into(*net, archive, path);
+  net->eval();
+  return net;
+}
+
 template <typename T>
 T field(const nlohmann::json& j, const char* name, const T& fallback, const std::string& path) {
   if (!j.contains(name)) return fallback;
@@ -261,7 +284,10 @@ T field(const nlohmann::json& j, const char* name, const T& fallback, const std:
 void save_mapper(MapperNet& net, const std::string& path) {
   const MapperConfig& c = net->config;
   save(*net, "mapper",
-       {{"variant", c.variant}, {"width", c.width}, {"feature", c.feature}, {"fuse", c.fuse},
+       {{"variant", c.variant},
+        {"width", c.width},
+        {"feature", c.feature},
+        {"fuse", c.fuse},
         {"hidden", c.hidden}},
        path);
 }
@@ -269,8 +295,11 @@ void save_mapper(MapperNet& net, const std::string& path) {
 void save_point(PointNet& net, const std::string& path) {
   const PointConfig& c = net->config;
   save(*net, "point",
-       {{"variant", c.variant}, {"width", c.width}, {"feature", c.feature},
-        {"map_feature", c.map_feature}, {"hidden", c.hidden}},
+       {{"variant", c.variant},
+        {"width", c.width},
+        {"feature", c.feature},
+        {"map_feature", c.map_feature},
+        {"hidden", c.hidden}},
        path);
 }
 
@@ -283,16 +312,7 @@ MapperNet load_mapper(const std::string& path) {
   c.feature = field(j, "feature", c.feature, path);
   c.fuse = field(j, "fuse", c.fuse, path);
   c.hidden = field(j, "hidden", c.hidden, path);
-  MapperNet net = [&] {
-    try {
-      return MapperNet(c);
-    } catch (const Error& e) {
-      throw Error(path + ": " + e.what());
-    }
-  }();
-  load_into(*net, archive, path);
-  net->eval();
-  return net;
+  return built_and_loaded<MapperNet>(c, archive, path);
 }
 
 PointNet load_point(const std::string& path) {
@@ -304,16 +324,7 @@ PointNet load_point(const std::string& path) {
   c.feature = field(j, "feature", c.feature, path);
   c.map_feature = field(j, "map_feature", c.map_feature, path);
   c.hidden = field(j, "hidden", c.hidden, path);
-  PointNet net = [&] {
-    try {
-      return PointNet(c);
-    } catch (const Error& e) {
-      throw Error(path + ": " + e.what());
-    }
-  }();
-  load_into(*net, archive, path);
-  net->eval();
-  return net;
+  return built_and_loaded<PointNet>(c, archive, path);
 }
 
 std::string model_kind(const std::string& path) {
