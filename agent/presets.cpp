@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdlib>
 
+#include "agent/anticipation.h"
 #include "agent/depth_planner.h"
 #include "agent/geodesic_follower.h"
 #include "agent/learned.h"
@@ -52,6 +53,7 @@ const std::vector<std::pair<std::string, PresetParts>>& room_nav_presets() {
       {"gtmaps+pointpred+pointnav", {"gt", "point-gtmaps.pt"}},
       {"mapgen-cnn+pointpred+pointnav", {"mapper-cnn.pt", "point-predmaps.pt"}},
       {"mapgen-nomaps+pointpred+pointnav", {"mapper-lstm-nomaps.pt", "point-predmaps.pt"}},
+      {"anticipation+pointpred+pointnav", {"mapper-anticipation.pt", "point-gtmaps.pt"}},
   };
   return presets;
 }
@@ -103,7 +105,12 @@ void check_agent_options(const AgentOptions& o) {
     throw Error(
         "--nav policy is not available yet: the learned point-navigation policy is not trained");
   const PresetModels models = preset_models(o);
-  if (!models.mapper.empty()) check_model_file(models.mapper, "mapper");
+  if (!models.mapper.empty()) {
+    if (is_anticipation_model(models.mapper))
+      check_anticipation_model(models.mapper);
+    else
+      check_model_file(models.mapper, "mapper");
+  }
   if (!models.point.empty()) {
     check_model_file(models.point, "point");
     const PresetParts& parts = *parts_of(o.preset);
@@ -132,6 +139,8 @@ std::unique_ptr<Agent> make_agent(const AgentOptions& o, const GroundTruth& trut
   std::unique_ptr<Mapper> mapper;
   if (parts.mapper == "gt")
     mapper = std::make_unique<GroundTruthMapper>(truth);
+  else if (!parts.mapper.empty() && is_anticipation_model(models.mapper))
+    mapper = std::make_unique<AnticipationMapper>(models.mapper);
   else if (!parts.mapper.empty())
     mapper = std::make_unique<LearnedMapper>(models.mapper, episode_seed);
   std::unique_ptr<PointPredictor> point;
@@ -157,6 +166,7 @@ std::string paper_label(const std::string& preset) {
        "Ablation: LSTM (no maps) mapper + Point prediction + PointNav"},
       {"gtmaps+pointpred+pointnav", "Oracle: GT maps + Point prediction + PointNav"},
       {"gtpoint+pointnav", "Oracle: GT point selection + PointNav"},
+      {"anticipation+pointpred+pointnav", "Ours (beyond the paper): Anticipation mapper + Point prediction + PointNav"},
       {"shortest-path", "Oracle: shortest path"}};
   for (const auto& [name, label] : labels)
     if (name == preset) return label;

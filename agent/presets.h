@@ -10,6 +10,9 @@
 //  - gtmaps+pointpred+pointnav: ground-truth maps for the point predictor (an oracle).
 //  - mapgen-cnn+pointpred+pointnav, mapgen-nomaps+pointpred+pointnav: the paper's model
 //    with the Table 2 mapper ablations in place of its mapper.
+//  - anticipation+pointpred+pointnav: the project's own anticipation mapper
+//    (agent/anticipation.h); its maps are sharp where it has seen, so the point predictor
+//    is the one trained on ground-truth maps.
 // `nav` picks the point navigator: planner (the classical depth planner, no ground truth;
 // the default) or oracle (the navmesh geodesic follower). The learned policy does not
 // exist yet.

@@ -65,27 +65,13 @@ torch::Tensor as_input(const torch::Tensor& rgb) { return rgb.to(torch::kFloat).
 
 // Accumulates the confusion of predicted and true classes.
 struct Confusion {
-  std::array<std::array<double, 3>, 3> count{};  // [truth][prediction]
+  MapConfusion count{};
   void add(const torch::Tensor& predicted, const torch::Tensor& truth) {
     const torch::Tensor index = (truth.to(torch::kLong) * 3 + predicted.to(torch::kLong)).flatten();
     const torch::Tensor bins = torch::bincount(index, {}, 9);
     for (int i = 0; i < 9; ++i) count[i / 3][i % 3] += static_cast<double>(bins[i].item<int64_t>());
   }
-  MapMetrics metrics() const {
-    MapMetrics m;
-    double iou = 0;
-    for (int c = 0; c < 3; ++c) {
-      double row = 0, col = 0;
-      for (int k = 0; k < 3; ++k) row += count[c][k], col += count[k][c];
-      const double tp = count[c][c];
-      iou += row + col - tp > 0 ? tp / (row + col - tp) : 0;
-      m.class_accuracy[c] = row > 0 ? 100 * tp / row : 0;
-      m.cells += static_cast<size_t>(row);
-    }
-    m.miou = 100 * iou / 3;
-    m.mean_accuracy = (m.class_accuracy[0] + m.class_accuracy[1] + m.class_accuracy[2]) / 3;
-    return m;
-  }
+  MapMetrics metrics() const { return map_metrics(count); }
 };
 
 // Batches of trajectory indices: shuffled, then sorted by length within groups of 8
@@ -217,6 +203,23 @@ int load_checkpoint(Net& net, torch::optim::Adam& optimizer, const std::string& 
 }
 
 }  // namespace
+
+MapMetrics map_metrics(const MapConfusion& count) {
+  MapMetrics m;
+  double iou = 0;
+  for (int c = 0; c < 3; ++c) {
+    double row = 0, col = 0;
+    for (int k = 0; k < 3; ++k) row += count[c][k], col += count[k][c];
+    const double tp = count[c][c];
+    m.class_iou[c] = row + col - tp > 0 ? 100 * tp / (row + col - tp) : 0;
+    iou += m.class_iou[c] / 100;
+    m.class_accuracy[c] = row > 0 ? 100 * tp / row : 0;
+    m.cells += static_cast<size_t>(row);
+  }
+  m.miou = 100 * iou / 3;
+  m.mean_accuracy = (m.class_accuracy[0] + m.class_accuracy[1] + m.class_accuracy[2]) / 3;
+  return m;
+}
 
 EpochReport train_mapper(const TrainingData& train_data, const TrainingData& val_data,
                          const MapperTrainSettings& s, const TrainHooks& hooks) {

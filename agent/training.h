@@ -16,9 +16,14 @@ namespace unscene {
 struct MapMetrics {
   double miou = 0;
   std::array<double, 3> class_accuracy{};
+  std::array<double, 3> class_iou{};  // class 2 ("room of type r") is the paper's class 3
   double mean_accuracy = 0;
   size_t cells = 0;
 };
+
+// The metrics of a confusion matrix of counts [truth][prediction].
+using MapConfusion = std::array<std::array<double, 3>, 3>;
+MapMetrics map_metrics(const MapConfusion& confusion);
 
 // Point error: mean distance between predicted and true P_GT, metres, and the same
 // relative to the distance from the agent to P_GT (at least 1 m), percent.

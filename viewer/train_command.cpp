@@ -20,6 +20,8 @@
 #include "sim/house_plan.h"
 #include "sim/io.h"
 #include "viewer/progress.h"
+#include "viewer/train_anticipation_command.h"
+#include "viewer/train_support.h"
 
 namespace unscene {
 namespace {
@@ -107,62 +109,6 @@ json manifest_of(const std::string& dir) {
     throw Error(path.string() + ": not JSON (" + e.what() + ")");
   }
 }
-
-std::string percent(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.2f", v);
-  return buf;
-}
-
-json map_json(const MapMetrics& m) {
-  return {{"miou", m.miou},
-          {"pixel_accuracy", {m.class_accuracy[0], m.class_accuracy[1], m.class_accuracy[2]}},
-          {"mean_pixel_accuracy", m.mean_accuracy}};
-}
-
-std::string map_line(const MapMetrics& m) {
-  return "mIoU " + percent(m.miou) + "  pixel accuracy " + percent(m.class_accuracy[0]) + " / " +
-         percent(m.class_accuracy[1]) + " / " + percent(m.class_accuracy[2]) + " (avg " +
-         percent(m.mean_accuracy) + ")";
-}
-
-// The per-epoch log beside the model (MODEL.log.jsonl) and a line on stdout.
-class EpochLog {
- public:
-  EpochLog(std::string model, bool resume) : path_(model + ".log.jsonl") {
-    std::error_code ec;
-    if (resume && fs::exists(path_, ec)) text_ = read_file(path_);
-  }
-  void add(const json& line) {
-    text_ += line.dump() + "\n";
-    write_file_atomic(path_, text_);
-  }
-
- private:
-  std::string path_;
-  std::string text_;
-};
-
-// A progress bar per epoch, fed the samples done so far.
-class EpochBar {
- public:
-  std::function<void(size_t, size_t)> hook() {
-    return [this](size_t done, size_t total) {
-      if (!bar_) bar_ = std::make_unique<Progress>("epoch", static_cast<long>(total));
-      bar_->advance(static_cast<long>(done - seen_));
-      seen_ = done;
-    };
-  }
-  void finish() {
-    if (bar_) bar_->finish();
-    bar_.reset();
-    seen_ = 0;
-  }
-
- private:
-  std::unique_ptr<Progress> bar_;
-  size_t seen_ = 0;
-};
 
 struct TrainCommon {
   std::string data;
@@ -293,6 +239,7 @@ void add_train_command(CLI::App& app, const std::string& command_line) {
   CLI::App* train = app.add_subcommand(
       "train", "Collect training data and train the mapper and the point predictor");
   train->require_subcommand(1);
+  add_anticipation_train_commands(train, command_line);
 
   auto co = std::make_shared<CollectOptions>();
   CLI::App* collect_cmd = train->add_subcommand(

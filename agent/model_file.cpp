@@ -1,0 +1,102 @@
+#include "agent/model_file.h"
+
+#include <filesystem>
+#include <sstream>
+
+namespace unscene::model_file {
+namespace {
+
+// Archive keys may not hold dots.
+std::string key_of(std::string name) {
+  for (char& ch : name)
+    if (ch == '.') ch = '~';
+  return name;
+}
+
+void write_tensors(torch::nn::Module& net, const std::string& prefix,
+                   torch::serialize::OutputArchive& archive) {
+  torch::NoGradGuard no_grad;
+  for (auto& p : net.named_parameters()) {
+    const torch::Tensor half = p.value().detach().to(torch::kHalf);
+    p.value().copy_(half);
+    archive.write(key_of(prefix + p.key()), half);
+  }
+  for (auto& b : net.named_buffers()) {
+    torch::Tensor t = b.value();
+    if (t.is_floating_point()) {
+      t = t.to(torch::kHalf);
+      b.value().copy_(t);
+    }
+    archive.write(key_of(prefix + b.key()), t, /*is_buffer=*/true);
+  }
+}
+
+}  // namespace
+
+void save(const std::vector<std::pair<std::string, torch::nn::Module*>>& parts,
+          const std::string& kind, const nlohmann::json& config, const std::string& path) {
+  torch::serialize::OutputArchive archive;
+  archive.write("kind", c10::IValue(kind));
+  archive.write("config", c10::IValue(config.dump()));
+  for (const auto& [prefix, module] : parts) write_tensors(*module, prefix, archive);
+  const std::string temp = path + ".tmp";
+  try {
+    archive.save_to(temp);
+  } catch (const c10::Error& e) {
+    throw Error(path + ": cannot write (" + first_line(e.what()) + ")");
+  }
+  std::error_code ec;
+  std::filesystem::rename(temp, path, ec);
+  if (ec) throw Error(path + ": cannot write: " + ec.message());
+}
+
+void save(torch::nn::Module& net, const std::string& kind, const nlohmann::json& config,
+          const std::string& path) {
+  save({{"", &net}}, kind, config, path);
+}
+
+nlohmann::json open(const std::string& path, const std::string& kind,
+                    torch::serialize::InputArchive& archive) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw Error(path + ": no such model file");
+  try {
+    archive.load_from(path);
+  } catch (const c10::Error& e) {
+    throw Error(path + ": not an unscene model file (" + first_line(e.what()) + ")");
+  }
+  c10::IValue stored_kind, config;
+  if (!archive.try_read("kind", stored_kind) || !stored_kind.isString() ||
+      !archive.try_read("config", config) || !config.isString())
+    throw Error(path + ": not an unscene model file (no kind and config)");
+  if (!kind.empty() && stored_kind.toStringRef() != kind)
+    throw Error(path + ": is a " + stored_kind.toStringRef() + " model, not a " + kind + " model");
+  try {
+    nlohmann::json j = nlohmann::json::parse(config.toStringRef());
+    j["kind"] = stored_kind.toStringRef();
+    return j;
+  } catch (const std::exception& e) {
+    throw Error(path + ": unreadable model config (" + first_line(e.what()) + ")");
+  }
+}
+
+void load_into(torch::nn::Module& net, torch::serialize::InputArchive& archive,
+               const std::string& path, const std::string& prefix) {
+  torch::NoGradGuard no_grad;
+  auto fill = [&](const std::string& name, torch::Tensor& target, bool buffer) {
+    torch::Tensor stored;
+    if (!archive.try_read(key_of(prefix + name), stored, buffer))
+      throw Error(path + ": has no " + (buffer ? "buffer " : "parameter ") + prefix + name +
+                  " (weights of another architecture)");
+    if (stored.sizes() != target.sizes()) {
+      std::ostringstream msg;
+      msg << path << ": " << prefix << name << " has shape " << stored.sizes()
+          << ", the model expects " << target.sizes();
+      throw Error(msg.str());
+    }
+    target.copy_(stored.to(target.dtype()));
+  };
+  for (auto& p : net.named_parameters()) fill(p.key(), p.value(), false);
+  for (auto& b : net.named_buffers()) fill(b.key(), b.value(), true);
+}
+
+}  // namespace unscene::model_file

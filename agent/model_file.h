@@ -1,0 +1,48 @@
+// Model files, shared by every network of agent/: a LibTorch archive holding the model's
+// kind, its config as JSON, and its parameters and buffers in half precision (to keep the
+// shipped weights small). Internal to agent/; nothing outside it includes LibTorch.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+
+#include "sim/error.h"
+
+namespace unscene::model_file {
+
+// Writes atomically (a temporary name, then a rename). The live module is rounded to the
+// stored precision too, so that it and its file give identical outputs.
+void save(torch::nn::Module& net, const std::string& kind, const nlohmann::json& config,
+          const std::string& path);
+// Extra named modules stored under a prefix in the same archive (a model made of parts).
+void save(const std::vector<std::pair<std::string, torch::nn::Module*>>& parts,
+          const std::string& kind, const nlohmann::json& config, const std::string& path);
+
+// Opens a model file and checks its kind (any kind if empty); returns its config with
+// "kind" added. Throws Error naming the file: missing, not a model file, another kind.
+nlohmann::json open(const std::string& path, const std::string& kind,
+                    torch::serialize::InputArchive& archive);
+
+// Fills the module's parameters and buffers (under `prefix`) from the archive; a missing
+// or misshapen tensor is an Error naming the file.
+void load_into(torch::nn::Module& net, torch::serialize::InputArchive& archive,
+               const std::string& path, const std::string& prefix = "");
+
+// The first line of a library's message.
+inline std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
+
+// A config field, or `fallback` when absent; a field of the wrong type names the file.
+template <typename T>
+T field(const nlohmann::json& j, const char* name, const T& fallback, const std::string& path) {
+  if (!j.contains(name)) return fallback;
+  try {
+    return j.at(name).get<T>();
+  } catch (const std::exception&) {
+    throw Error(path + ": model config field '" + name + "' has the wrong type");
+  }
+}
+
+}  // namespace unscene::model_file

@@ -1,0 +1,302 @@
+// The anticipation mapper: its memory registers evidence where the ground truth is, the
+// synthetic training views agree with rendered ones, and each learned part learns (it
+// overfits a tiny set, and a small seeded run beats the prior on held-out houses).
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <map>
+#include <memory>
+
+#include "agent/anticipation.h"
+#include "agent/completion_data.h"
+#include "agent/evidence_map.h"
+#include "agent/presets.h"
+#include "render/renderer.h"
+#include "sim/env.h"
+#include "sim/episode_generator.h"
+#include "sim/error.h"
+#include "sim/house_generator.h"
+#include "tests/sim/fixtures.h"
+
+namespace unscene {
+namespace {
+
+constexpr int kCells = 64;
+constexpr size_t kPlane = kCells * kCells;
+
+// A generated house, shared by the tests of this process.
+const House& generated_house(Split split, int index) {
+  static std::map<std::pair<int, int>, std::unique_ptr<House>> houses;
+  auto& h = houses[{static_cast<int>(split), index}];
+  if (!h) h = House::build(generate_house(split, 5, index));
+  return *h;
+}
+
+// Agreement of the evidence's room classes with the true crops: of the cells whose
+// evidence names a room class, the fraction where the truth has that class (a target type
+// k: crop k says "room of type k"; another room: inside the house, no target type).
+struct Agreement {
+  double fraction = 0;
+  size_t cells = 0;
+};
+
+Agreement agreement(const std::vector<float>& input,
+                    const std::array<std::vector<uint8_t>, kNumTargetTypes>& crops) {
+  size_t agree = 0, cells = 0;
+  for (size_t at = 0; at < kPlane; ++at) {
+    int best = -1;
+    float best_value = 0;
+    for (int k = 0; k < kNoRoomEvidence; ++k)
+      if (input[(3 + k) * kPlane + at] > best_value)
+        best = k, best_value = input[(3 + k) * kPlane + at];
+    if (best < 0) continue;
+    ++cells;
+    if (best < kNumTargetTypes) {
+      agree += crops[best][at] == kInsideTarget;
+    } else {
+      bool other = crops[0][at] != kOutsideHouse;
+      for (int t = 0; t < kNumTargetTypes; ++t) other = other && crops[t][at] != kInsideTarget;
+      agree += other;
+    }
+  }
+  return {cells ? static_cast<double>(agree) / cells : 0, cells};
+}
+
+Episode first_episode(const House& house, const std::string& dir_name, uint64_t seed) {
+  const std::string dir = testing::write_plans(dir_name, {house.plan()});
+  const HouseSet set(dir);
+  const auto episodes = generate_episodes(set, set.ids(), 1, seed);
+  EXPECT_EQ(episodes.size(), 1u);
+  return episodes.front();
+}
+
+TEST(EvidenceMap, RenderedViewsWithTrueLabelsLandWhereTheGroundTruthIs) {
+  const House& house = generated_house(Split::val, 1);
+  const Episode episode = first_episode(house, "anticipation-evidence", 3);
+  CameraSettings camera;
+  camera.width = camera.height = 128;
+  RendererSensors sensors(make_renderer("embree", house.scene, camera));
+  Env env(house, &sensors);
+  Observation o = env.reset(episode);
+  auto agent = make_agent({"shortest-path", "oracle"}, env.ground_truth(), 0);
+  agent->reset(o);
+  EvidenceMap evidence;
+  double worst = 1;
+  size_t steps = 0;
+  while (!env.done()) {
+    evidence.add_view(o.depth, o.width, o.height, true_evidence_labels(house, env.pose(), o), 64,
+                      o.gps, o.compass);
+    if (steps % 10 == 0) {
+      const Agreement a =
+          agreement(evidence.ego_input(o.gps, o.compass), env.ground_truth().ego_crops(env.pose()));
+      EXPECT_GT(a.cells, 20u) << "step " << steps;
+      worst = std::min(worst, a.fraction);
+    }
+    o = env.step(agent->act(o));
+    ++steps;
+  }
+  EXPECT_GT(steps, 10u);
+  // Cells straddle walls (26 m / 64 = 0.41 m), so a few disagree at room boundaries.
+  EXPECT_GT(worst, 0.85);
+}
+
+TEST(SyntheticViews, NoiselessEvidenceAgreesWithTheGroundTruthAndCoversTheView) {
+  const House& house = generated_house(Split::train, 2);
+  SyntheticViewSettings s;
+  s.room_mislabel = 0;
+  s.point_noise = 0;
+  s.trajectories_per_house = 3;
+  s.samples_per_trajectory = 4;
+  Rng rng(7);
+  std::vector<CompletionSample> samples;
+  synthesize_completion_samples(house, s, rng, samples);
+  ASSERT_EQ(samples.size(), 12u);
+  double agree = 0, cells = 0;
+  for (const CompletionSample& sample : samples) {
+    std::vector<float> input(sample.input.begin(), sample.input.end());
+    for (float& v : input) v /= 255;
+    const Agreement a = agreement(input, sample.crops);
+    EXPECT_GE(a.cells, 5u);
+    agree += a.fraction * a.cells;
+    cells += a.cells;
+    // Something is seen ahead of the agent (the top half of the crop), at the start too.
+    size_t ahead = 0;
+    for (int row = 0; row < kCells / 2; ++row)
+      for (int col = 0; col < kCells; ++col)
+        ahead += EvidenceMap::observed(input, kCells, row, col);
+    EXPECT_GT(ahead, 5u);
+  }
+  // As for rendered views, only cells that straddle a wall disagree.
+  EXPECT_GT(agree / cells, 0.9);
+  EXPECT_GT(cells, 200);
+}
+
+TEST(SyntheticViews, AStraightWalkTakesQuarterMetreStepsAndTenDegreeTurns) {
+  const std::vector<Vec3> path = {Vec3(0, 0, 0), Vec3(0, 0, -1), Vec3(1, 0, -1)};
+  const std::vector<Pose> poses = walk_along(path, 0);
+  // Ahead 1 m (4 steps), a right turn of 90 degrees (9 turns), 1 m to the right (4 steps).
+  ASSERT_EQ(poses.size(), 1u + 4 + 9 + 4);
+  EXPECT_NEAR(poses[4].position.z(), -1, 1e-9);
+  EXPECT_NEAR(poses[13].yaw, -M_PI / 2, 1e-9);
+  EXPECT_NEAR(poses.back().position.x(), 1, 1e-9);
+}
+
+// A few rendered views of one house with their true labels.
+std::vector<SegmentationSample> rendered_views(const House& house, const std::string& dir,
+                                               int every) {
+  const Episode episode = first_episode(house, dir, 11);
+  CameraSettings camera;
+  camera.width = camera.height = 128;
+  RendererSensors sensors(make_renderer("embree", house.scene, camera));
+  return record_segmentation(house, episode, sensors, every);
+}
+
+// A segmentation model overfitted on a dozen views, trained once per test process.
+struct TinySegmenter {
+  std::string path;
+  SegmentationMetrics train_metrics;
+  SegmentationMetrics prior;
+};
+
+const TinySegmenter& tiny_segmenter() {
+  static const TinySegmenter tiny = [] {
+    std::vector<SegmentationSample> views =
+        rendered_views(generated_house(Split::train, 3), "anticipation-seg-views", 3);
+    views.resize(std::min<size_t>(views.size(), 12));
+    SegmentationTrainSettings s;
+    s.out = testing::scratch_dir("anticipation-seg") + "/seg.pt";
+    s.width = 8;
+    s.epochs = 120;
+    s.batch = 12;
+    s.learning_rate = 1e-2;
+    s.threads = 1;
+    TinySegmenter t{s.out, train_segmentation(views, views, s),
+                    evaluate_segmentation_prior(views, views)};
+    return t;
+  }();
+  return tiny;
+}
+
+TEST(Segmentation, OverfitsADozenViews) {
+  const TinySegmenter& tiny = tiny_segmenter();
+  std::printf("segmentation overfit: pixel accuracy %.1f (majority %.1f)\n",
+              tiny.train_metrics.pixel_accuracy, tiny.prior.pixel_accuracy);
+  EXPECT_GT(tiny.train_metrics.pixel_accuracy, 90)
+      << "majority class: " << tiny.prior.pixel_accuracy;
+  EXPECT_LT(tiny.prior.pixel_accuracy, 80);
+}
+
+std::vector<CompletionSample> synthetic(Split split, int first, int houses, int trajectories,
+                                        int samples) {
+  SyntheticViewSettings s;
+  s.trajectories_per_house = trajectories;
+  s.samples_per_trajectory = samples;
+  std::vector<CompletionSample> out;
+  for (int i = first; i < first + houses; ++i) {
+    Rng rng(static_cast<uint64_t>(100 + i));
+    synthesize_completion_samples(generated_house(split, i), s, rng, out);
+  }
+  return out;
+}
+
+CompletionTrainSettings tiny_completion(const std::string& name) {
+  CompletionTrainSettings s;
+  s.out = testing::scratch_dir("anticipation-" + name) + "/mapper.pt";
+  s.segmenter = tiny_segmenter().path;
+  s.width = 8;
+  s.threads = 1;
+  return s;
+}
+
+TEST(Completion, OverfitsEightSamples) {
+  const std::vector<CompletionSample> samples = synthetic(Split::train, 0, 1, 2, 4);
+  ASSERT_EQ(samples.size(), 8u);
+  CompletionTrainSettings s = tiny_completion("overfit");
+  s.epochs = 150;
+  s.batch = 8;
+  s.learning_rate = 1e-2;
+  const EpochReport r = train_completion(samples, samples, s);
+  std::printf("overfit: mIoU %.1f, room IoU %.1f\n", r.map.miou, r.map.class_iou[2]);
+  EXPECT_GT(r.map.miou, 90);
+  EXPECT_GT(r.map.class_iou[2], 80);
+  EXPECT_NEAR(evaluate_completion(s.out, samples).miou, r.map.miou,
+              0.5);  // the file holds the model
+}
+
+TEST(Completion, ASmallSeededRunBeatsThePriorOnHeldOutHouses) {
+  const std::vector<CompletionSample> train = synthetic(Split::train, 0, 12, 4, 6);
+  const std::vector<CompletionSample> val = synthetic(Split::val, 0, 4, 4, 6);
+  CompletionTrainSettings s = tiny_completion("small");
+  s.epochs = 3;
+  s.batch = 16;
+  s.learning_rate = 3e-3;
+  const EpochReport r = train_completion(train, val, s);
+  const MapMetrics prior = evaluate_completion_prior(train, val);
+  std::printf("small run: val mIoU %.1f (prior %.1f), room IoU %.1f (prior %.1f)\n", r.map.miou,
+              prior.miou, r.map.class_iou[2], prior.class_iou[2]);
+  EXPECT_GT(r.map.miou, prior.miou + 5) << "prior " << prior.miou;
+  EXPECT_GT(r.map.class_iou[2], prior.class_iou[2] + 5) << "prior " << prior.class_iou[2];
+  // The observed-region reference is at least the prior: it is the truth where seen.
+  EXPECT_GE(evaluate_observed_ceiling(train, val).miou, prior.miou);
+}
+
+TEST(AnticipationMapper, RunsAnEpisodeWithNormalisedBeliefsThatFillInAsItSees) {
+  const std::vector<CompletionSample> samples = synthetic(Split::train, 0, 1, 1, 2);
+  CompletionTrainSettings s = tiny_completion("mapper");
+  s.epochs = 1;
+  train_completion(samples, samples, s);
+  EXPECT_TRUE(is_anticipation_model(s.out));
+  const House& house = generated_house(Split::val, 1);
+  const Episode episode = first_episode(house, "anticipation-mapper-episode", 3);
+  CameraSettings camera;
+  camera.width = camera.height = 128;
+  RendererSensors sensors(make_renderer("embree", house.scene, camera));
+  Env env(house, &sensors);
+  Observation o = env.reset(episode);
+  AnticipationMapper mapper(s.out);
+  mapper.reset();
+  size_t first_seen = 0, last_seen = 0;
+  for (int step = 0; step < 12 && !env.done(); ++step) {
+    const BeliefMaps maps = mapper.update(o);
+    for (int t = 0; t < kNumTargetTypes; ++t)
+      for (int cell : {0, 2080, 4095}) {
+        const int row = cell / kCells, col = cell % kCells;
+        EXPECT_NEAR(maps.at(t, 0, row, col) + maps.at(t, 1, row, col) + maps.at(t, 2, row, col), 1,
+                    1e-4);
+      }
+    size_t seen = 0;
+    for (size_t at = 0; at < kPlane; ++at) seen += mapper.last_input()[at] > 0;
+    (step == 0 ? first_seen : last_seen) = seen;
+    o = env.step(step < 9 ? Action::turn_left : Action::move_forward);
+  }
+  EXPECT_GT(first_seen, 10u);
+  EXPECT_GT(last_seen, first_seen);  // turning round shows more of the house
+  mapper.reset();
+  mapper.update(o);
+  size_t after_reset = 0;
+  for (size_t at = 0; at < kPlane; ++at) after_reset += mapper.last_input()[at] > 0;
+  EXPECT_LT(after_reset, last_seen);
+}
+
+TEST(AnticipationMapper, BadModelFilesAreOneLineErrorsNamingTheFile) {
+  const std::string dir = testing::scratch_dir("anticipation-bad");
+  const std::string garbage = dir + "/garbage.pt";
+  std::ofstream(garbage) << "not a model";
+  try {
+    check_anticipation_model(garbage);
+    FAIL() << "accepted a garbage file";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(garbage), std::string::npos);
+    EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos);
+  }
+  try {
+    check_anticipation_model(tiny_segmenter().path);
+    FAIL() << "accepted a segmentation model as an anticipation model";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("is a segmentation model"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(check_anticipation_model(dir + "/missing.pt"), Error);
+}
+
+}  // namespace
+}  // namespace unscene
