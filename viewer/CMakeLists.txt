@@ -17,6 +17,7 @@ unscene_module(viewer
     run_driver.h run_driver.cpp task_commands.h task_commands.cpp
     snapshot_command.h snapshot_command.cpp train_command.h train_command.cpp
     train_support.h train_anticipation_command.h train_anticipation_command.cpp
+    train_all_command.h train_all_command.cpp
     eval_command.h eval_command.cpp tables.h tables.cpp
     figure_command.h figure_command.cpp figures.h figures.cpp figure_canvas.h figure_canvas.cpp
     room_priors.h room_priors.cpp pose_option.h pose_option.cpp

@@ -54,14 +54,16 @@ void parallel_for(size_t count, int threads, Progress& progress, Work work) {
 
 void write_card(const std::string& model, const std::string& title, const std::string& command,
                 const json& settings, const std::string& data_md, double seconds,
-                const std::string& metrics_md) {
+                double epoch_seconds, const std::string& metrics_md) {
   std::ostringstream md;
   md << "# " << title << "\n\n"
      << "Written by `unscene train` when it finished; do not edit by hand.\n\n"
      << "- Command: `" << command << "`\n"
      << "- Settings: `" << settings.dump() << "`\n"
-     << data_md << "- Training time: " << percent(seconds / 60) << " minutes on "
-     << std::thread::hardware_concurrency() << " hardware threads\n\n"
+     << data_md << "- Training time: " << percent(epoch_seconds / 60)
+     << " minutes of epochs (every run in the log); this run, data included: "
+     << percent(seconds / 60) << " minutes; " << std::thread::hardware_concurrency()
+     << " hardware threads\n\n"
      << "## Validation metrics\n\n"
      << metrics_md;
   write_file_atomic(
@@ -162,7 +164,7 @@ void train_segmentation_command(const SegmentationOptions& o, SegmentationTrainS
               {"lr", s.learning_rate},
               {"batch", s.batch},
               {"threads", s.threads}},
-             data.str(), seconds_since(start), md.str());
+             data.str(), seconds_since(start), log.epoch_seconds(), md.str());
 }
 
 // --- train completion -----------------------------------------------------------------
@@ -276,7 +278,7 @@ void train_completion_command(const CompletionOptions& o, CompletionTrainSetting
        {"lr", s.learning_rate},
        {"batch", s.batch},
        {"threads", s.threads}},
-      data.str(), seconds_since(start), md.str());
+      data.str(), seconds_since(start), log.epoch_seconds(), md.str());
 }
 
 void add_settings(CLI::App* cmd, std::string& out, TrainSettings& s) {

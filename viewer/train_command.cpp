@@ -20,6 +20,7 @@
 #include "sim/house_plan.h"
 #include "sim/io.h"
 #include "viewer/progress.h"
+#include "viewer/train_all_command.h"
 #include "viewer/train_anticipation_command.h"
 #include "viewer/train_support.h"
 
@@ -240,6 +241,7 @@ void add_train_command(CLI::App& app, const std::string& command_line) {
       "train", "Collect training data and train the mapper and the point predictor");
   train->require_subcommand(1);
   add_anticipation_train_commands(train, command_line);
+  add_train_all_command(train);
 
   auto co = std::make_shared<CollectOptions>();
   CLI::App* collect_cmd = train->add_subcommand(

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <sstream>
 #include <string>
 
 #include "agent/training.h"
@@ -46,6 +47,17 @@ class EpochLog {
   void add(const nlohmann::json& line) {
     text_ += line.dump() + "\n";
     write_file_atomic(path_, text_);
+  }
+  // The epochs' seconds over every run the log holds (a resumed training's earlier runs too).
+  double epoch_seconds() const {
+    double total = 0;
+    std::istringstream lines(text_);
+    for (std::string line; std::getline(lines, line);) {
+      const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+      if (j.is_object() && j.contains("seconds") && j["seconds"].is_number())
+        total += j["seconds"].get<double>();
+    }
+    return total;
   }
 
  private:

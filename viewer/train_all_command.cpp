@@ -1,0 +1,160 @@
+#include "viewer/train_all_command.h"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "sim/error.h"
+#include "sim/io.h"
+
+namespace unscene {
+namespace {
+
+namespace fs = std::filesystem;
+
+// One stage of `train all`: an `unscene` command line and the file it leaves when done.
+struct Stage {
+  std::string name;
+  std::vector<std::string> args;
+};
+
+// Every shipped model, from nothing, in dependency order. Held-out validation houses use
+// seed 8, so the 20 evaluation houses of docs/results.md (seed 7) stay unseen.
+std::vector<Stage> stages(const std::string& dir) {
+  const std::string houses_train = dir + "/houses-train", houses_val = dir + "/houses-val";
+  const std::string data = dir + "/data-train", val = dir + "/data-val", models = dir + "/models";
+  auto mapper = [&](const std::string& variant, const std::string& file,
+                    const std::string& epochs) {
+    return Stage{
+        file,
+        {"train", "mapper", "--data", data, "--val", val, "--out", models + "/" + file + ".pt",
+         "--variant", variant, "--epochs", epochs, "--threads", "1", "--resume"}};
+  };
+  auto point = [&](const std::string& maps, const std::string& file,
+                   std::vector<std::string> extra) {
+    Stage s{file,
+            {"train", "point", "--data", data, "--val", val, "--out", models + "/" + file + ".pt",
+             "--maps", maps, "--threads", "1", "--resume"}};
+    s.args.insert(s.args.end(), extra.begin(), extra.end());
+    return s;
+  };
+  return {
+      {"houses-train",
+       {"houses", "--split", "train", "--count", "200", "--seed", "3", "--out", houses_train}},
+      {"houses-val",
+       {"houses", "--split", "val", "--count", "20", "--seed", "8", "--out", houses_val}},
+      {"collect-train",
+       {"train", "collect", "--houses", houses_train, "--split", "train", "--episodes", "200",
+        "--seed", "1", "--out", data, "--threads", "2"}},
+      {"collect-val",
+       {"train", "collect", "--houses", houses_val, "--split", "val", "--episodes", "40", "--seed",
+        "2", "--out", val, "--threads", "2"}},
+      mapper("lstm", "mapper-lstm", "6"),
+      mapper("cnn", "mapper-cnn", "3"),
+      mapper("lstm-nomaps", "mapper-lstm-nomaps", "3"),
+      point("gt", "point-gtmaps", {}),
+      point("none", "point-nomaps", {}),
+      point("predicted", "point-predmaps", {"--mapper", models + "/mapper-lstm.pt"}),
+      {"seg-rooms",
+       {"train", "segmentation", "--houses", houses_train, "--val-houses", houses_val, "--episodes",
+        "150", "--val-episodes", "30", "--width", "16", "--epochs", "6", "--out",
+        models + "/seg-rooms.pt", "--resume"}},
+      {"mapper-anticipation",
+       {"train", "completion", "--train-houses", "1200", "--val-houses", "40", "--segmenter",
+        models + "/seg-rooms.pt", "--point-noise", "0.5", "--epochs", "3", "--out",
+        models + "/mapper-anticipation.pt", "--resume"}},
+  };
+}
+
+std::string shell_line(const std::vector<std::string>& args) {
+  std::string line = "unscene";
+  for (const std::string& a : args) line += " " + a;
+  return line;
+}
+
+// Runs this executable with `args`; returns its exit status.
+int run_self(const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  std::string self = "unscene";
+  argv.push_back(self.data());
+  std::vector<std::string> copy = args;
+  for (std::string& a : copy) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  std::fflush(stdout);
+  std::fflush(stderr);
+  const pid_t pid = fork();
+  if (pid < 0) throw Error("train all: cannot start a stage (fork failed)");
+  if (pid == 0) {
+    execv("/proc/self/exe", argv.data());
+    std::perror("unscene: error: train all: cannot run a stage");
+    _exit(127);
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) throw Error("train all: lost a stage (waitpid failed)");
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+struct AllOptions {
+  std::string out;
+  bool dry_run = false;
+};
+
+void train_all(const AllOptions& o) {
+  const std::vector<Stage> list = stages(o.out);
+  const fs::path done_dir = fs::path(o.out) / "stages";
+  if (o.dry_run) {
+    for (const Stage& s : list) std::printf("%s\n", shell_line(s.args).c_str());
+    return;
+  }
+  fs::create_directories(done_dir);
+  fs::create_directories(fs::path(o.out) / "models");
+  const auto start = std::chrono::steady_clock::now();
+  for (size_t i = 0; i < list.size(); ++i) {
+    const Stage& s = list[i];
+    const fs::path marker = done_dir / (s.name + ".done");
+    if (fs::exists(marker)) {
+      std::printf("[%zu/%zu] %s: done already (%s)\n", i + 1, list.size(), s.name.c_str(),
+                  marker.c_str());
+      continue;
+    }
+    std::printf("[%zu/%zu] %s: %s\n", i + 1, list.size(), s.name.c_str(),
+                shell_line(s.args).c_str());
+    const auto stage_start = std::chrono::steady_clock::now();
+    const int status = run_self(s.args);
+    if (status != 0)
+      throw Error("train all: stage " + s.name + " failed (exit " + std::to_string(status) +
+                  "); fix it and rerun: finished stages are kept and unfinished models resume");
+    const double minutes =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - stage_start).count() / 60;
+    write_file_atomic(marker, shell_line(s.args) + "\nminutes " + std::to_string(minutes) + "\n");
+    std::printf("[%zu/%zu] %s: finished in %.1f minutes\n", i + 1, list.size(), s.name.c_str(),
+                minutes);
+  }
+  const double minutes =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / 60;
+  std::printf(
+      "train all: every model is in %s/models (%.1f minutes this run); copy them to "
+      "assets/models\n",
+      o.out.c_str(), minutes);
+}
+
+}  // namespace
+
+void add_train_all_command(CLI::App* train) {
+  auto o = std::make_shared<AllOptions>();
+  CLI::App* all = train->add_subcommand("all",
+                                        "Train every shipped model from nothing: houses, data, the "
+                                        "paper's models, the anticipation mapper");
+  all->add_option("--out", o->out, "working directory: houses, data, models/ and stage markers")
+      ->required();
+  all->add_flag("--dry-run", o->dry_run, "print the stages' commands and stop");
+  all->callback([o] { train_all(*o); });
+}
+
+}  // namespace unscene
