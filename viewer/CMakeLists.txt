@@ -11,7 +11,7 @@ add_custom_command(
 
 unscene_module(viewer
   SOURCES
-    cli.h cli.cpp progress.h progress.cpp
+    cli.h cli.cpp cli_options.h progress.h progress.cpp
     houses_command.h houses_command.cpp demo_command.h demo_command.cpp
     bench_command.h bench_command.cpp
     run_driver.h run_driver.cpp task_commands.h task_commands.cpp

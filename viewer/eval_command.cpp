@@ -8,6 +8,7 @@
 #include "sim/error.h"
 #include "sim/io.h"
 #include "sim/metrics.h"
+#include "viewer/cli_options.h"
 #include "viewer/run_driver.h"
 #include "viewer/tables.h"
 
@@ -81,22 +82,31 @@ std::vector<std::string> split_list(const std::string& list) {
 void evaluate(const EvalOptions& o, const std::string& command_line) {
   const std::vector<std::string> presets = split_list(o.presets);
   if (presets.empty()) throw UsageError("--presets needs at least one preset");
-  // Every preset is checked (names, navigator, model files) before any episode runs.
-  for (const std::string& p : presets) check_agent_options({p, o.nav});
-
-  std::vector<std::pair<std::string, std::vector<EpisodeLine>>> results;
+  // Every preset is checked (names, navigator, model files, options, inputs) and bound to
+  // its configuration before any episode runs. A run directory is named by its preset and
+  // binding, so an eval with other settings (--nav, --seed, other models or episodes)
+  // never reuses these episodes, and a rerun with the same ones reuses every finished one.
+  std::vector<RunConfig> configs;
+  json runs = json::object();
   for (const std::string& preset : presets) {
     RunConfig c;
     c.houses = o.houses;
     c.episodes = o.episodes;
-    c.out = fs::path(o.out) / "runs" / preset;
     c.agent = {preset, o.nav};
     c.renderer = o.renderer;
     c.threads = o.threads;
     c.max_episodes = o.max_episodes;
     c.seed = o.seed;
-    c.resume = true;  // a rerun reuses every finished episode
+    c.resume = true;
     c.command = command_line;
+    c.out = fs::path(o.out) / "runs" / (preset + "-" + bind_run(c).key());
+    runs[preset] = c.out.string();
+    configs.push_back(c);
+  }
+
+  std::vector<std::pair<std::string, std::vector<EpisodeLine>>> results;
+  for (const RunConfig& c : configs) {
+    const std::string& preset = c.agent.preset;
     std::fflush(stdout);
     const RunSummary s = run_episodes(c);
     std::printf("%-36s %d episodes  success %.3f  SPL %.3f\n", preset.c_str(), s.episodes,
@@ -106,14 +116,17 @@ void evaluate(const EvalOptions& o, const std::string& command_line) {
 
   // Table 1: SPL and success, overall and per target type.
   Table overall;
-  overall.caption = "RoomNav SPL and success on `" + o.episodes + "` (mean [95% bootstrap CI] over episodes; `--nav " + o.nav + "`).";
+  overall.caption = "RoomNav SPL and success on `" + o.episodes +
+                    "` (mean [95% bootstrap CI] over episodes; `--nav " + o.nav + "`).";
   overall.header = {"Model", "Episodes", "SPL", "Success"};
   Table types;
   types.caption = "RoomNav SPL per target type (mean [95% bootstrap CI] over episodes).";
   types.header = {"Model"};
-  for (int t = 0; t < kNumTargetTypes; ++t) types.header.push_back(std::string(name_of(static_cast<RoomType>(t))));
+  for (int t = 0; t < kNumTargetTypes; ++t)
+    types.header.push_back(std::string(name_of(static_cast<RoomType>(t))));
   Table csv;  // the long form, every number
-  csv.header = {"preset", "target", "episodes", "spl", "spl_lo", "spl_hi", "success", "success_lo", "success_hi"};
+  csv.header = {"preset", "target",  "episodes",   "spl",       "spl_lo",
+                "spl_hi", "success", "success_lo", "success_hi"};
   json summary = json::object();
   for (const auto& [preset, lines] : results) {
     auto estimates = [&](int type) {
@@ -126,7 +139,8 @@ void evaluate(const EvalOptions& o, const std::string& command_line) {
       return std::make_pair(bootstrap_mean(spl, 1), bootstrap_mean(success, 2));
     };
     const auto [spl, success] = estimates(-1);
-    overall.rows.push_back({paper_label(preset), std::to_string(spl.n), format_estimate(spl), format_estimate(success)});
+    overall.rows.push_back({paper_label(preset), std::to_string(spl.n), format_estimate(spl),
+                            format_estimate(success)});
     std::vector<std::string> type_row{paper_label(preset)};
     for (int t = -1; t < kNumTargetTypes; ++t) {
       const auto [s, k] = estimates(t);
@@ -145,9 +159,12 @@ void evaluate(const EvalOptions& o, const std::string& command_line) {
   // Table 2: the mappers' mIoU and per-class pixel accuracy; and the point error.
   Table maps;
   maps.caption = "Map generation (percent, over every crop cell of every type and step).";
-  maps.header = {"Mapper", "mIoU", "Class-1 (outside)", "Class-2 (house, not room)", "Class-3 (room)", "Avg"};
+  maps.header = {"Mapper",         "mIoU", "Class-1 (outside)", "Class-2 (house, not room)",
+                 "Class-3 (room)", "Avg"};
   Table points;
-  points.caption = "Point prediction error: distance from the predicted point to P_GT, metres (mean [95% bootstrap CI] over episodes of each episode's mean).";
+  points.caption =
+      "Point prediction error: distance from the predicted point to P_GT, metres (mean [95% "
+      "bootstrap CI] over episodes of each episode's mean).";
   points.header = {"Model", "Error (m)"};
   for (const auto& [preset, lines] : results) {
     std::array<int64_t, 9> confusion{};
@@ -178,13 +195,20 @@ void evaluate(const EvalOptions& o, const std::string& command_line) {
   }
   if (!maps.rows.empty()) write_table(maps, o.out, "table2");
   if (!points.rows.empty()) write_table(points, o.out, "point_error");
-  write_file_atomic(fs::path(o.out) / "eval.json",
-                    json({{"command", command_line}, {"houses", o.houses}, {"episodes", o.episodes},
-                          {"nav", o.nav}, {"presets", presets}, {"summary", summary}})
-                            .dump(2) + "\n");
-  std::printf("\n%s\nwrote %s/table1.{md,csv,tex}, table1_types.*, table1_long.csv%s%s, eval.json\n",
-              overall.markdown().c_str(), o.out.c_str(), maps.rows.empty() ? "" : ", table2.*",
-              points.rows.empty() ? "" : ", point_error.*");
+  write_file_atomic(fs::path(o.out) / "eval.json", json({{"command", command_line},
+                                                         {"houses", o.houses},
+                                                         {"episodes", o.episodes},
+                                                         {"nav", o.nav},
+                                                         {"seed", std::to_string(o.seed)},
+                                                         {"presets", presets},
+                                                         {"runs", runs},
+                                                         {"summary", summary}})
+                                                           .dump(2) +
+                                                       "\n");
+  std::printf(
+      "\n%s\nwrote %s/table1.{md,csv,tex}, table1_types.*, table1_long.csv%s%s, eval.json\n",
+      overall.markdown().c_str(), o.out.c_str(), maps.rows.empty() ? "" : ", table2.*",
+      points.rows.empty() ? "" : ", point_error.*");
 }
 
 }  // namespace
@@ -200,9 +224,13 @@ void add_eval_command(CLI::App& app, const std::string& command_line) {
   cmd->add_option("--nav", o->nav, "point navigator for every preset: planner or oracle")
       ->capture_default_str();
   cmd->add_option("--renderer", o->renderer, "sensors: auto, gl or embree")->capture_default_str();
-  cmd->add_option("--threads", o->threads, "episodes run in parallel")->capture_default_str();
-  cmd->add_option("--max-episodes", o->max_episodes, "only the first N episodes");
-  cmd->add_option("--seed", o->seed, "seed for stochastic agents")->capture_default_str();
+  cmd->add_option("--threads", o->threads, "episodes run in parallel, 1 to 256")
+      ->capture_default_str();
+  cmd->add_option("--max-episodes", o->max_episodes, "only the first N episodes")
+      ->check(at_least(1));
+  cmd->add_option("--seed", o->seed, "seed for stochastic agents")
+      ->capture_default_str()
+      ->check(seed_check());
   cmd->callback([o, command_line] { evaluate(*o, command_line); });
 }
 

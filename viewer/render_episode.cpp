@@ -12,13 +12,18 @@
 
 namespace unscene {
 
+void check_video_options(const VideoOptions& o) {
+  if (o.scale < 1 || o.scale > 8)
+    throw UsageError("--scale must lie in [1, 8], not " + std::to_string(o.scale));
+  check_video_settings(VideoSettings{o.fps, o.crf, o.preset, o.threads});
+}
+
 int render_episode(const std::filesystem::path& run_dir, const std::string& episode_id,
                    const VideoOptions& o, const House& house,
                    const std::filesystem::path& out_dir) {
   const std::filesystem::path dir = run_dir / "episodes" / episode_id;
   const std::filesystem::path out = out_dir.empty() ? dir : out_dir;
-  if (o.scale < 1 || o.scale > 8) throw UsageError("--scale must lie in [1, 8]");
-  if (o.fps < 1 || o.fps > 120) throw UsageError("--fps must lie in [1, 120]");
+  check_video_options(o);
   const EpisodeRecord record = load_record(dir);
   make_directories(out);
   Composer composer(house, record, ComposerSettings{o.scale, 1});

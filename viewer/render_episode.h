@@ -19,6 +19,10 @@ struct VideoOptions {
   int threads = 1;      // encoder threads
 };
 
+// Throws UsageError naming the option when one is out of range: --scale in [1, 8], --fps in
+// [1, 120], --crf in [0, 51], a known x264 --preset. Checked before any work starts.
+void check_video_options(const VideoOptions& options);
+
 // Draws run_dir/episodes/<id>/ into out_dir: video.mp4 and, with frames, frame_NNNN.png.
 // Returns the number of frames.
 int render_episode(const std::filesystem::path& run_dir, const std::string& episode_id,

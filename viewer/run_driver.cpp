@@ -2,13 +2,21 @@
 
 #include <nlohmann/json.hpp>
 
+extern "C" {
+#include <libavutil/mem.h>
+#include <libavutil/sha.h>
+}
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <exception>
 #include <mutex>
+#include <set>
 #include <sstream>
+#include <system_error>
 #include <thread>
 
 #include "render/renderer.h"
@@ -22,12 +30,176 @@
 #include "viewer/progress.h"
 #include "viewer/record.h"
 #include "viewer/render_episode.h"
+#include "viewer/video_writer.h"
 
 namespace unscene {
 namespace {
 
 namespace fs = std::filesystem;
 using json = nlohmann::ordered_json;
+
+// More threads than this is a typing mistake, not a machine: thread creation would fail
+// part way (std::terminate, before this check).
+constexpr int kMaxThreads = 256;
+// The record layout written here (episode.json's `version`, docs/formats.md); a run of
+// another record version is another configuration.
+constexpr const char* kRunFormat = "unscene.run";
+constexpr int kRunVersion = 1;
+
+std::string sha256_hex(const std::string& bytes) {
+  std::unique_ptr<AVSHA, void (*)(void*)> sha(av_sha_alloc(), av_free);
+  if (!sha) throw Error("out of memory (SHA-256)");
+  av_sha_init(sha.get(), 256);
+  av_sha_update(sha.get(), reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
+  uint8_t digest[32];
+  av_sha_final(sha.get(), digest);
+  static const char* kHex = "0123456789abcdef";
+  std::string hex;
+  for (uint8_t b : digest) hex += {kHex[b >> 4], kHex[b & 15]};
+  return hex;
+}
+
+// Presets that never consult a point navigator: --nav changes nothing for them.
+bool uses_navigator(const std::string& preset) {
+  return preset != "random" && preset != "shortest-path";
+}
+
+RunBinding make_binding(const RunConfig& c, const std::string& renderer,
+                        const std::vector<Episode>& episodes, const HouseSet& houses) {
+  const PresetModels models = preset_models(c.agent);
+  auto file_hash = [](const std::string& path) {
+    return path.empty() ? std::string("none") : sha256_hex(read_file(path));
+  };
+  // The plans the episodes use, by id and content: other plans in the folder change nothing.
+  std::set<std::string> scenes;
+  for (const Episode& e : episodes) scenes.insert(e.scene_id);
+  std::string plans;
+  for (const std::string& id : scenes)
+    plans += id + " " + sha256_hex(read_file(houses.dir() / (id + ".house.json"))) + "\n";
+  RunBinding b;
+  b.fields = {{"agent", c.agent.preset},
+              {"nav", uses_navigator(c.agent.preset) ? c.agent.nav : "none"},
+              {"mapper_sha256", file_hash(models.mapper)},
+              {"point_sha256", file_hash(models.point)},
+              {"renderer", renderer},
+              {"resolution", renderer == "none" ? "none" : std::to_string(c.resolution)},
+              {"episodes_sha256", sha256_hex(read_file(c.episodes))},
+              {"houses_sha256", sha256_hex(plans)},
+              {"seed", std::to_string(c.seed)},
+              {"record_version", std::to_string(kRunVersion)}};
+  return b;
+}
+
+json binding_json(const RunBinding& b) {
+  json j = json::object();
+  for (const auto& [field, value] : b.fields) j[field] = value;
+  return j;
+}
+
+std::string shown(const std::string& field, const std::string& value) {
+  const bool hash = field.size() > 6 && field.compare(field.size() - 6, 6, "sha256") == 0;
+  return "'" + (hash && value.size() > 12 ? value.substr(0, 12) : value) + "'";
+}
+
+// The first field in which the run in `run_json` differs from `b`, described; or nullopt.
+std::optional<std::string> binding_difference(const fs::path& run_json, const RunBinding& b) {
+  json stored;
+  try {
+    stored = json::parse(read_file(run_json));
+  } catch (const json::exception&) {
+    return std::string("its run.json is not valid JSON");
+  }
+  if (!stored.is_object() || !stored.contains("binding") || !stored["binding"].is_object())
+    return std::string("its run.json has no configuration binding (an older unscene's run)");
+  const json& there = stored["binding"];
+  for (const auto& [field, value] : b.fields) {
+    if (!there.contains(field) || !there[field].is_string())
+      return field + " is missing there, " + shown(field, value) + " here";
+    const std::string old = there[field].get<std::string>();
+    if (old != value)
+      return field + " is " + shown(field, old) + " there, " + shown(field, value) + " here";
+  }
+  return std::nullopt;
+}
+
+// `inner` is `outer` or lies below it (both made absolute and free of symlinks and dots).
+bool within(const fs::path& inner, const fs::path& outer) {
+  const fs::path i = fs::weakly_canonical(fs::absolute(inner)),
+                 o = fs::weakly_canonical(fs::absolute(outer));
+  const auto [end, _] = std::mismatch(o.begin(), o.end(), i.begin(), i.end());
+  return end == o.end() || (std::next(end) == o.end() && end->empty());  // "dir/" is "dir"
+}
+
+// A run directory may neither lie among its inputs nor hold them: replacing it (--force,
+// or a fresh run of the same configuration) removes it whole.
+void check_out_location(const RunConfig& c) {
+  const std::string out = "--out " + c.out.string();
+  if (within(c.out, c.houses))
+    throw Error(out + " lies inside the houses directory " + c.houses.string());
+  if (within(c.houses, c.out))
+    throw Error(out + " holds the houses directory " + c.houses.string());
+  const PresetModels models = preset_models(c.agent);
+  for (const std::string& input : {c.episodes.string(), models.mapper, models.point})
+    if (!input.empty() && within(input, c.out))
+      throw Error(out + " holds " + input + ", an input of the run");
+}
+
+RunSummary run_into(const RunConfig& c, const fs::path& work, bool resume,
+                    const std::vector<Episode>& episodes, const HouseSet& houses, json& run,
+                    std::chrono::steady_clock::time_point started);
+
+enum class Target { fresh, resume, replace };
+
+// Where the run goes: into an empty or absent directory, on into a run of the same
+// configuration (--resume), or in place of a run (the same configuration without --resume,
+// or another one with --force). Anything else is refused before any work.
+Target choose_target(const RunConfig& c, const RunBinding& b) {
+  std::error_code ec;
+  if (!fs::exists(c.out, ec)) return Target::fresh;
+  if (!fs::is_directory(c.out, ec)) throw Error(c.out.string() + ": not a directory");
+  if (fs::is_empty(c.out, ec)) return Target::fresh;
+  if (!fs::is_regular_file(c.out / "run.json", ec))
+    throw Error(c.out.string() +
+                ": not empty and not a run directory (no run.json); choose another --out");
+  if (const auto difference = binding_difference(c.out / "run.json", b)) {
+    if (!c.force)
+      throw Error(c.out.string() + ": holds a run of another configuration: " + *difference +
+                  " (--force replaces it, or choose another --out)");
+    return Target::replace;
+  }
+  return c.resume && !c.force ? Target::resume : Target::replace;
+}
+
+// A sibling of `dir` for a replacement being written or an old run being removed: hidden,
+// and named by process, so that two runs never share one.
+fs::path sibling(const fs::path& dir, const char* what) {
+  fs::path d = fs::absolute(dir);
+  if (d.filename().empty()) d = d.parent_path();
+  return d.parent_path() /
+         ("." + d.filename().string() + "." + what + "-" + std::to_string(::getpid()));
+}
+
+void remove_tree(const fs::path& dir) {
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  if (ec) throw Error(dir.string() + ": cannot remove: " + ec.message());
+}
+
+// Moves the finished run `work` to `out`, and only then removes the old run.
+void replace_directory(const fs::path& work, const fs::path& out) {
+  const fs::path old = sibling(out, "old");
+  remove_tree(old);
+  std::error_code ec;
+  fs::rename(out, old, ec);
+  if (ec) throw Error(out.string() + ": cannot move the old run aside: " + ec.message());
+  fs::rename(work, out, ec);
+  if (ec) {
+    std::error_code back;
+    fs::rename(old, out, back);
+    throw Error(out.string() + ": cannot move the new run into place: " + ec.message());
+  }
+  remove_tree(old);
+}
 
 uint64_t episode_seed(uint64_t run_seed, const std::string& episode_id) {
   uint64_t h = mix64(run_seed);
@@ -220,27 +392,61 @@ std::string resolve_renderer(const std::string& renderer, const AgentOptions& ag
   return renderer;
 }
 
-RunSummary run_episodes(const RunConfig& config) {
-  check_agent_options(config.agent);
-  if (config.threads < 1) throw UsageError("--threads must be at least 1");
-  RunConfig c = config;
-  c.renderer = resolve_renderer(config.renderer, config.agent);
-  if (c.renderer != "none") {
+void check_run_options(const RunConfig& c) {
+  if (c.threads < 1 || c.threads > kMaxThreads)
+    throw UsageError("--threads must lie in [1, " + std::to_string(kMaxThreads) + "], not " +
+                     std::to_string(c.threads));
+  if (c.max_episodes == 0 || c.max_episodes < -1)
+    throw UsageError("--max-episodes must be at least 1, not " + std::to_string(c.max_episodes));
+  const std::string renderer = resolve_renderer(c.renderer, c.agent);
+  if (renderer != "none") {
     CameraSettings camera;
     camera.width = camera.height = c.resolution;
     check_camera(camera);
   }
+  if (c.video_options.frames && !c.video) throw UsageError("--frames needs --video");
+  if (c.video) check_video_options(c.video_options);
+}
+
+std::string RunBinding::key() const {
+  std::string text;
+  for (const auto& [field, value] : fields) text += field + "=" + value + "\n";
+  return sha256_hex(text).substr(0, 12);
+}
+
+RunBinding bind_run(const RunConfig& config) {
+  check_run_options(config);
+  check_agent_options(config.agent);
+  const HouseSet houses(config.houses);
+  const std::vector<Episode> episodes = load_episodes(config.episodes);
+  return make_binding(config, resolve_renderer(config.renderer, config.agent), episodes, houses);
+}
+
+RunSummary run_episodes(const RunConfig& config) {
+  // Every option, input and the directory are checked before anything is written.
+  check_run_options(config);
+  check_agent_options(config.agent);
+  RunConfig c = config;
+  c.renderer = resolve_renderer(config.renderer, config.agent);
   const HouseSet houses(c.houses);
   std::vector<Episode> episodes = load_episodes(c.episodes);
+  const RunBinding binding = make_binding(c, c.renderer, episodes, houses);
   if (c.max_episodes >= 0 && static_cast<int>(episodes.size()) > c.max_episodes)
     episodes.resize(c.max_episodes);
   if (episodes.empty()) throw Error(c.episodes.string() + ": no episodes to run");
   check_episodes_against_houses(episodes, houses, c.episodes.string());
+  check_out_location(c);
+  const Target target = choose_target(c, binding);
+  // A replacement is written beside the old run and moved into place when complete.
+  const fs::path work = target == Target::replace ? sibling(c.out, "new") : c.out;
+  if (target == Target::replace) remove_tree(work);  // left by a killed run of this process id
 
-  make_directories(c.out / "episodes");
+  make_directories(work);
   const auto started = std::chrono::steady_clock::now();
   const PresetModels models = preset_models(c.agent);
-  json run = {{"command", c.command},
+  json run = {{"format", kRunFormat},
+              {"version", kRunVersion},
+              {"command", c.command},
               {"config",
                {{"houses", fs::absolute(c.houses).string()},
                 {"episodes", c.episodes.string()},
@@ -252,17 +458,46 @@ RunSummary run_episodes(const RunConfig& config) {
                 {"max_episodes", c.max_episodes},
                 {"threads", c.threads},
                 {"resume", c.resume}}},
+              {"binding", binding_json(binding)},
               {"versions", {{"unscene", "0.1.0"}, {"house_plan", kHousePlanVersion}}},
-              {"seeds", {{"run", c.seed}}},
+              {"seeds", {{"run", std::to_string(c.seed)}}},
               {"status", "running"}};
-  write_file_atomic(c.out / "run.json", run.dump(2) + "\n");
+  write_file_atomic(work / "run.json", run.dump(2) + "\n");
+  try {
+    make_directories(work / "episodes");
+    RunSummary summary =
+        run_into(c, work, target == Target::resume, episodes, houses, run, started);
+    if (work != c.out) replace_directory(work, c.out);
+    return summary;
+  } catch (const std::exception& e) {
+    if (work != c.out) {
+      std::error_code ec;
+      fs::remove_all(work, ec);  // the old run stays as it was
+    } else {
+      const std::string what = e.what();
+      run["status"] = "failed";
+      run["error"] = what.substr(0, what.find('\n'));
+      try {
+        write_file_atomic(work / "run.json", run.dump(2) + "\n");
+      } catch (const std::exception&) {
+        // The first error is the one to report.
+      }
+    }
+    throw;
+  }
+}
 
+namespace {
+
+RunSummary run_into(const RunConfig& c, const fs::path& work, bool resume,
+                    const std::vector<Episode>& episodes, const HouseSet& houses, json& run,
+                    std::chrono::steady_clock::time_point started) {
   std::vector<std::string> lines(episodes.size());
   std::vector<bool> done(episodes.size(), false);
   int resumed = 0;
-  if (c.resume)
+  if (resume)
     for (size_t i = 0; i < episodes.size(); ++i)
-      if (auto line = finished_line(c.out / "episodes" / episodes[i].episode_id)) {
+      if (auto line = finished_line(work / "episodes" / episodes[i].episode_id)) {
         lines[i] = *line;
         done[i] = true;
         ++resumed;
@@ -291,10 +526,10 @@ RunSummary run_episodes(const RunConfig& config) {
         EpisodeRecord record =
             run_episode(house, e, c.agent, episode_seed(c.seed, e.episode_id), sensors.get());
         record.renderer = c.renderer == "none" ? "gl" : c.renderer;
-        const fs::path dir = c.out / "episodes" / e.episode_id;
+        const fs::path dir = work / "episodes" / e.episode_id;
         lines[i] = metrics_to_json_line(e.episode_id, e.scene_id, e.target, record.metrics);
         save_record(record, dir, lines[i]);
-        if (c.video) render_episode(c.out, e.episode_id, c.video_options, house);
+        if (c.video) render_episode(work, e.episode_id, c.video_options, house);
         write_file_atomic(dir / "metrics.json", lines[i] + "\n");
         progress.advance();
       }
@@ -305,7 +540,15 @@ RunSummary run_episodes(const RunConfig& config) {
     }
   };
   std::vector<std::thread> pool;
-  for (int t = 0; t < c.threads; ++t) pool.emplace_back(worker);
+  const int threads = std::min<int>(c.threads, static_cast<int>(episodes.size()));
+  try {
+    for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+  } catch (const std::system_error& e) {
+    // The threads already started stop at their next episode; joined, not abandoned.
+    next = episodes.size();
+    for (auto& t : pool) t.join();
+    throw Error("cannot start " + std::to_string(threads) + " threads: " + e.what());
+  }
   for (auto& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
   progress.finish();
@@ -316,10 +559,10 @@ RunSummary run_episodes(const RunConfig& config) {
     jsonl += line + "\n";
     metrics.push_back(metrics_from_json_line(line));
   }
-  write_file_atomic(c.out / "metrics.jsonl", jsonl);
+  write_file_atomic(work / "metrics.jsonl", jsonl);
   const RunSummary summary = summarise(episodes, metrics);
-  write_file_atomic(c.out / "summary.json", summary_json(summary, c).dump(2) + "\n");
-  write_file_atomic(c.out / "summary.md", summary_markdown(summary, c));
+  write_file_atomic(work / "summary.json", summary_json(summary, c).dump(2) + "\n");
+  write_file_atomic(work / "summary.md", summary_markdown(summary, c));
 
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
@@ -328,9 +571,11 @@ RunSummary run_episodes(const RunConfig& config) {
                    {"episodes_run", static_cast<int>(episodes.size()) - resumed},
                    {"episodes_resumed", resumed},
                    {"episodes_per_second", (episodes.size() - resumed) / std::max(wall, 1e-9)}};
-  write_file_atomic(c.out / "run.json", run.dump(2) + "\n");
+  write_file_atomic(work / "run.json", run.dump(2) + "\n");
   return summary;
 }
+
+}  // namespace
 
 }  // namespace unscene
 

@@ -7,6 +7,9 @@
 //   episodes/<id>/steps.jsonl, episodes/<id>/metrics.json
 // Every file is written to a temporary name and renamed. An episode's metrics.json is its
 // completion mark, which --resume trusts; the outputs do not depend on the thread count.
+// A run directory is bound to one configuration (RunBinding, stored in run.json): a run of
+// another configuration is refused rather than mixed into it, and a directory is only ever
+// replaced once its replacement is complete under a temporary name.
 #pragma once
 
 #include <filesystem>
@@ -33,6 +36,8 @@ struct RunConfig {
   int threads = 1;
   uint64_t seed = 0;
   bool resume = false;
+  // Replace a run of another configuration (only once the new run is complete).
+  bool force = false;
   bool progress = true;
   bool video = false;  // episodes/<id>/video.mp4, drawn from the record
   VideoOptions video_options;
@@ -56,6 +61,22 @@ struct RunSummary {
 };
 
 RunSummary run_episodes(const RunConfig& config);
+
+// Everything that changes a run's results, as named fields in a fixed order: the preset,
+// the navigator (where the preset has one), the model files and the episodes file and the
+// house plans it uses by SHA-256 of their bytes, the renderer and sensor resolution, the
+// seed. Not the thread count, --max-episodes or the video settings: they change no episode.
+struct RunBinding {
+  std::vector<std::pair<std::string, std::string>> fields;
+  // A short hash of the fields: eval names its run directories with it.
+  std::string key() const;
+};
+// Checks the options and inputs (as run_episodes does before any work) and binds them.
+RunBinding bind_run(const RunConfig& config);
+
+// Checks the options that need no file: threads, --max-episodes, renderer, resolution, video.
+// Throws UsageError naming the option.
+void check_run_options(const RunConfig& config);
 // The renderer a run uses; throws UsageError for an unknown one, or none for an agent that
 // sees images.
 std::string resolve_renderer(const std::string& renderer, const AgentOptions& agent);

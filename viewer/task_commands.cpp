@@ -6,6 +6,7 @@
 #include "sim/episode_generator.h"
 #include "sim/error.h"
 #include "sim/house.h"
+#include "viewer/cli_options.h"
 #include "viewer/record.h"
 #include "viewer/render_episode.h"
 #include "viewer/run_driver.h"
@@ -60,8 +61,10 @@ void add_episodes_command(CLI::App& app) {
       app.add_subcommand("episodes", "Generate RoomNav episodes for a directory of houses");
   cmd->add_option("--houses", o->houses, "directory of *.house.json plans")->required();
   cmd->add_option("--split", o->split, "train, val or test; must match the plans")->required();
-  cmd->add_option("--count", o->count, "number of episodes")->capture_default_str();
-  cmd->add_option("--seed", o->seed, "seed")->capture_default_str();
+  cmd->add_option("--count", o->count, "number of episodes")
+      ->capture_default_str()
+      ->check(at_least(1));
+  cmd->add_option("--seed", o->seed, "seed")->capture_default_str()->check(seed_check());
   cmd->add_option("--out", o->out, "output file, FILE.json.gz")->required();
   cmd->callback([o] { make_episodes(*o); });
 }
@@ -79,14 +82,22 @@ void add_run_command(CLI::App& app, const std::string& command_line) {
   cmd->add_option("--nav", c->agent.nav,
                   "point navigator: planner (depth, no ground truth) or oracle (navmesh)")
       ->capture_default_str();
-  cmd->add_option("--models", c->agent.models_dir, "directory of model files (default: the shipped assets/models)");
+  cmd->add_option("--models", c->agent.models_dir,
+                  "directory of model files (default: the shipped assets/models)");
   cmd->add_option("--mapper", c->agent.mapper, "mapper model file in place of the preset's");
   cmd->add_option("--point", c->agent.point, "point model file in place of the preset's");
   cmd->add_option("--out", *out, "run directory")->required();
-  cmd->add_option("--max-episodes", c->max_episodes, "run only the first N episodes of the file");
-  cmd->add_option("--threads", c->threads, "episodes run in parallel")->capture_default_str();
-  cmd->add_option("--seed", c->seed, "seed for stochastic agents")->capture_default_str();
-  cmd->add_flag("--resume", c->resume, "skip episodes a previous run of this directory completed");
+  cmd->add_option("--max-episodes", c->max_episodes, "run only the first N episodes of the file")
+      ->check(at_least(1));
+  cmd->add_option("--threads", c->threads, "episodes run in parallel, 1 to 256")
+      ->capture_default_str();
+  cmd->add_option("--seed", c->seed, "seed for stochastic agents")
+      ->capture_default_str()
+      ->check(seed_check());
+  cmd->add_flag("--resume", c->resume,
+                "skip episodes a previous run of this directory and configuration completed");
+  cmd->add_flag("--force", c->force,
+                "replace a run of another configuration in --out (once the new one is complete)");
   cmd->add_option("--renderer", c->renderer,
                   "sensors: auto (gl for agents that see images), none, gl (OSMesa) or embree")
       ->capture_default_str();
@@ -104,7 +115,6 @@ void add_run_command(CLI::App& app, const std::string& command_line) {
     c->episodes = *episodes;
     c->out = *out;
     c->command = command_line;
-    if (c->video_options.frames && !c->video) throw UsageError("--frames needs --video");
     const RunSummary s = run_episodes(*c);
     std::printf("%s: %d episodes  success %.3f  SPL %.3f\n", c->agent.preset.c_str(), s.episodes,
                 s.success, s.spl);
@@ -152,6 +162,7 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--preset", o->video.preset, "x264 preset")->capture_default_str();
   cmd->add_flag("--frames", o->video.frames, "also write the frames as PNGs");
   cmd->callback([o] {
+    check_video_options(o->video);
     const std::filesystem::path run(o->run_dir);
     std::string houses = o->houses;
     if (houses.empty()) houses = run_houses_dir(run);

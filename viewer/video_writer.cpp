@@ -10,6 +10,7 @@ extern "C" {
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <condition_variable>
 #include <deque>
 #include <exception>
@@ -84,12 +85,33 @@ struct VideoWriter::State {
   int64_t next_pts = 0;
 };
 
+const std::vector<std::string>& x264_presets() {
+  static const std::vector<std::string> presets = {"ultrafast", "superfast", "veryfast", "faster",
+                                                   "fast",      "medium",    "slow",     "slower",
+                                                   "veryslow",  "placebo"};
+  return presets;
+}
+
+void check_video_settings(const VideoSettings& s) {
+  if (s.fps < 1 || s.fps > 120)
+    throw UsageError("--fps must lie in [1, 120], not " + std::to_string(s.fps));
+  if (s.crf < 0 || s.crf > 51)
+    throw UsageError("--crf must lie in [0, 51], not " + std::to_string(s.crf));
+  const auto& presets = x264_presets();
+  if (std::find(presets.begin(), presets.end(), s.preset) == presets.end()) {
+    std::string known;
+    for (const std::string& p : presets) known += (known.empty() ? "" : ", ") + p;
+    throw UsageError("--preset must be one of " + known + ", not '" + s.preset + "'");
+  }
+}
+
 VideoWriter::VideoWriter(const std::filesystem::path& path, int width, int height,
                          const VideoSettings& s)
     : state_(new State),
       path_(path),
       temporary_(path.string() + ".tmp." + std::to_string(::getpid()) + ".mp4") {
   const std::string where = path.string() + ": ";
+  check_video_settings(s);
   if (width <= 0 || height <= 0 || width % 2 || height % 2)
     throw Error(where + "video dimensions must be even, not " + std::to_string(width) + "x" +
                 std::to_string(height));

@@ -9,6 +9,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "render/map_image.h"
 
@@ -23,6 +24,13 @@ struct VideoSettings {
   // one; write() then only queues (a few frames deep) and close() reports any error.
   bool background = true;
 };
+
+// The x264 presets, fastest first.
+const std::vector<std::string>& x264_presets();
+// Throws UsageError naming the option (--fps, --crf, --preset) when a setting is out of
+// range: fps in [1, 120], crf in [0, 51], a preset x264 knows. VideoWriter checks too, so
+// an encoder is never opened with settings it would refuse part way.
+void check_video_settings(const VideoSettings& settings);
 
 class VideoWriter {
  public:

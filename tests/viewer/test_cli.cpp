@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "sim/io.h"
+#include "viewer/run_driver.h"
 
 namespace unscene {
 namespace {
@@ -133,7 +134,12 @@ TEST(Cli, EvalWritesTablesAndARerunReusesItsRuns) {
        at = next + 1, ++rows)
     EXPECT_EQ(std::count(long_csv.begin() + at, long_csv.begin() + next, ','), 8);
   EXPECT_EQ(rows, 1 + 2 * 6);
-  EXPECT_TRUE(fs::exists(dir / "out" / "runs" / "shortest-path" / "summary.md"));
+  // Runs are named by preset and configuration: runs/<preset>-<key>/.
+  int shortest_path_runs = 0;
+  for (const auto& entry : fs::directory_iterator(dir / "out" / "runs"))
+    if (entry.path().filename().string().rfind("shortest-path-", 0) == 0)
+      shortest_path_runs += fs::exists(entry.path() / "summary.md");
+  EXPECT_EQ(shortest_path_runs, 1);
   // Rerun: the finished runs are reused and the tables are the same bytes.
   const Outcome second = run(eval);
   ASSERT_EQ(second.status, 0) << second.output;
@@ -168,8 +174,9 @@ TEST(Cli, EpisodesRefuseASplitMismatchAndRunRefusesBadInput) {
                 " --split train --count 6 --seed 1 --out " + train.string())
                 .status,
             0);
-  const Outcome ok = run("run --houses " + houses.string() + " --episodes " + train.string() +
-                         " --agent shortest-path --out " + (houses / "run").string());
+  const Outcome ok =
+      run("run --houses " + houses.string() + " --episodes " + train.string() +
+          " --agent shortest-path --out " + (houses.parent_path() / "task_run").string());
   EXPECT_EQ(ok.status, 0) << ok.output;
   EXPECT_NE(ok.output.find("success 1.000"), std::string::npos) << ok.output;
   EXPECT_EQ(run("run --houses " + houses.string() + " --episodes " + train.string() +
@@ -352,6 +359,138 @@ TEST_F(FigureCli, TargetPointAndCropsDrawAHouseAndRefuseOtherHousesEpisodes) {
   EXPECT_EQ(read_file(path("c1") / "crops.pdf"), read_file(path("c2") / "crops.pdf"));
   EXPECT_EQ(png_size(path("c1") / "crops.png").first, 2100);  // 7 in at 300 dpi
   EXPECT_TRUE(one_line_error(run(crops + arg("c3") + " --position 90,0,90"), "is off the navmesh"));
+}
+
+}  // namespace
+}  // namespace unscene
+
+// Issue 15, section 1: a run directory holds one configuration.
+namespace unscene {
+namespace {
+
+// Houses and episodes of their own for one test (ctest runs tests in parallel processes).
+class RunDirCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = scratch(std::string("rundir-") +
+                   ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    const Outcome houses = run("houses --split val --count 2 --seed 5 --out " + arg("houses"));
+    ASSERT_EQ(houses.status, 0) << houses.output;
+    const Outcome episodes = run("episodes --houses " + arg("houses") +
+                                 " --split val --count 4 --seed 2 --out " + arg("val.json.gz"));
+    ASSERT_EQ(episodes.status, 0) << episodes.output;
+  }
+  std::string run_cmd(const std::string& out, const std::string& rest) const {
+    return "run --houses " + arg("houses") + " --episodes " + arg("val.json.gz") + " --out " + out +
+           " " + rest;
+  }
+  fs::path path(const std::string& name) const { return dir_ / name; }
+  std::string arg(const std::string& name) const { return path(name).string(); }
+  // The hidden siblings a replacement uses, left behind.
+  int leftovers() const {
+    int n = 0;
+    for (const auto& entry : fs::directory_iterator(dir_))
+      n += entry.path().filename().string().rfind(".", 0) == 0;
+    return n;
+  }
+  fs::path dir_;
+};
+
+bool one_line(const Outcome& o, int status, const std::string& words) {
+  const bool ok = o.status == status && o.output.find(words) != std::string::npos &&
+                  std::count(o.output.begin(), o.output.end(), '\n') == 1;
+  if (!ok) ADD_FAILURE() << "status " << o.status << ": " << o.output;
+  return ok;
+}
+
+TEST_F(RunDirCli, AnotherPresetNavOrSeedIsRefusedWithOrWithoutResume) {
+  const std::string d = arg("D");
+  ASSERT_EQ(run(run_cmd(d, "--agent shortest-path")).status, 0);
+  const std::string metrics = read_file(path("D") / "metrics.jsonl");
+  const std::string refused = "D: holds a run of another configuration: ";
+  EXPECT_TRUE(one_line(run(run_cmd(d, "--agent random --resume")), 1,
+                       refused + "agent is 'shortest-path' there, 'random' here"));
+  EXPECT_TRUE(one_line(run(run_cmd(d, "--agent random")), 1,
+                       refused + "agent is 'shortest-path' there, 'random' here"));
+  EXPECT_TRUE(one_line(run(run_cmd(d, "--agent shortest-path --seed 4 --resume")), 1,
+                       refused + "seed is '0' there, '4' here"));
+  EXPECT_EQ(read_file(path("D") / "metrics.jsonl"), metrics);
+
+  const std::string n = arg("N");
+  ASSERT_EQ(run(run_cmd(n, "--agent gtpoint+pointnav --nav oracle --max-episodes 1")).status, 0);
+  EXPECT_TRUE(
+      one_line(run(run_cmd(n, "--agent gtpoint+pointnav --nav planner --resolution 64 --resume")),
+               1, "nav is 'oracle' there, 'planner' here"));
+  // Growing --max-episodes or changing --threads is the same configuration: it resumes.
+  const Outcome more = run(
+      run_cmd(n, "--agent gtpoint+pointnav --nav oracle --max-episodes 2 --threads 2 --resume"));
+  EXPECT_EQ(more.status, 0) << more.output;
+  const std::string info = read_file(path("N") / "run.json");
+  EXPECT_NE(info.find("\"episodes_resumed\": 1"), std::string::npos) << info;
+}
+
+TEST_F(RunDirCli, ARerunOrForceReplacesTheWholeDirectory) {
+  const std::string d = arg("D");
+  const std::string oracle = "--agent gtpoint+pointnav --nav oracle --max-episodes 1";
+  ASSERT_EQ(run(run_cmd(d, oracle + " --video")).status, 0);
+  ASSERT_TRUE(fs::exists(path("D") / "episodes" / "0" / "video.mp4"));
+  // The same configuration without --resume runs again from nothing: no old video beside
+  // the new steps.
+  ASSERT_EQ(run(run_cmd(d, oracle)).status, 0);
+  EXPECT_FALSE(fs::exists(path("D") / "episodes" / "0" / "video.mp4"));
+  EXPECT_TRUE(fs::exists(path("D") / "episodes" / "0" / "steps.jsonl"));
+  // --force replaces a run of another configuration.
+  const Outcome forced = run(run_cmd(d, "--agent random --max-episodes 2 --force"));
+  ASSERT_EQ(forced.status, 0) << forced.output;
+  EXPECT_EQ(run_preset(path("D")), "random");
+  const std::string metrics = read_file(path("D") / "metrics.jsonl");
+  EXPECT_EQ(std::count(metrics.begin(), metrics.end(), '\n'), 2);
+  EXPECT_EQ(metrics.find("\"success\":true"), std::string::npos) << metrics;
+  EXPECT_EQ(leftovers(), 0);
+  // A forced run that fails before it is complete leaves the old run as it was.
+  write_file_atomic(path("bad.json.gz"), read_file(path("val.json.gz")).substr(0, 40));
+  const Outcome failed = run("run --houses " + arg("houses") + " --episodes " + arg("bad.json.gz") +
+                             " --out " + d + " --agent shortest-path --force");
+  EXPECT_EQ(failed.status, 1);
+  EXPECT_EQ(read_file(path("D") / "metrics.jsonl"), metrics);
+  EXPECT_EQ(leftovers(), 0);
+}
+
+TEST_F(RunDirCli, OutMustNotLieAmongOrHoldTheInputs) {
+  const std::string random = "--agent random";
+  EXPECT_TRUE(one_line(run(run_cmd(arg("houses") + "/run", random)), 1,
+                       "lies inside the houses directory"));
+  EXPECT_TRUE(one_line(run(run_cmd(arg("houses"), random)), 1, "lies inside the houses directory"));
+  EXPECT_TRUE(
+      one_line(run(run_cmd(dir_.string(), random + " --force")), 1, "holds the houses directory"));
+  EXPECT_TRUE(one_line(run(run_cmd(arg("val.json.gz"), random)), 1, "an input of the run"));
+  EXPECT_FALSE(fs::exists(path("houses") / "run"));
+  // A directory that is not a run is never written into, --force or not.
+  make_directories(path("notes"));
+  write_file_atomic(path("notes") / "todo.txt", "keep me");
+  EXPECT_TRUE(one_line(run(run_cmd(arg("notes"), random + " --force")), 1,
+                       "notes: not empty and not a run directory (no run.json)"));
+  EXPECT_EQ(read_file(path("notes") / "todo.txt"), "keep me");
+}
+
+TEST_F(RunDirCli, EvalsWithOtherSettingsNeverShareEpisodes) {
+  const std::string eval = "eval --houses " + arg("houses") + " --episodes " + arg("val.json.gz") +
+                           " --presets gtpoint+pointnav --max-episodes 2 --out " + arg("E");
+  ASSERT_EQ(run(eval + " --nav oracle").status, 0);
+  const std::string oracle_table = read_file(path("E") / "table1.md");
+  const Outcome planner = run(eval + " --nav planner --renderer embree");
+  ASSERT_EQ(planner.status, 0) << planner.output;
+  std::vector<fs::path> runs;
+  for (const auto& entry : fs::directory_iterator(path("E") / "runs")) runs.push_back(entry.path());
+  ASSERT_EQ(runs.size(), 2u);
+  for (const fs::path& r : runs) {
+    const std::string info = read_file(r / "run.json");
+    EXPECT_NE(info.find("\"episodes_resumed\": 0"), std::string::npos) << r;
+  }
+  EXPECT_NE(read_file(path("E") / "table1.md").find("`--nav planner`"), std::string::npos);
+  // The same settings again reuse their run.
+  ASSERT_EQ(run(eval + " --nav oracle").status, 0);
+  EXPECT_EQ(read_file(path("E") / "table1.md"), oracle_table);
 }
 
 }  // namespace
