@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <iterator>
 #include <set>
 
 #include "sim/error.h"
@@ -227,6 +229,10 @@ HousePlan parse_house_plan(const std::string& text, const std::string& source) {
     const bool truncated = e.id == 101 && text.find_first_not_of(" \t\r\n") != std::string::npos;
     read.fail("", truncated ? "not valid JSON (truncated?) at byte " + std::to_string(e.byte)
                             : "not valid JSON at byte " + std::to_string(e.byte));
+  } catch (const json::exception& e) {
+    // Numbers beyond a double (1e999) are out_of_range, not parse errors.
+    const std::string what = e.what();
+    read.fail("", "not valid JSON: " + what.substr(what.find("] ") + 2));
   }
   if (!j.is_object()) read.fail("", "expected a JSON object");
   if (read.text(j, "format", "") != "unscene.house") read.fail("", "not an unscene house plan");
@@ -338,6 +344,99 @@ std::string describe_room(const HousePlan& plan, int i) {
   return "room " + std::to_string(i) + " (" + std::string(name_of(plan.rooms[i].type)) + ")";
 }
 
+// Plans describe buildings: coordinates within 10 km of the origin (houses may sit anywhere
+// near it, negative coordinates included), a footprint at most 100 m across, furniture at
+// most 100 m wide or deep (docs/formats.md). Far larger numbers used to reach Recast, whose
+// grid is sized by the scene's bounds (a crash, not an error).
+constexpr double kMaxCoordinateM = 1e4;
+constexpr double kMaxExtentM = 100;
+constexpr double kMaxFurnitureM = 100;
+constexpr double kSiteMarginM = 0.5;
+
+std::string metres(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g m", v);
+  return text;
+}
+
+std::string point_text(const Vec2& p) {
+  char text[64];
+  std::snprintf(text, sizeof text, "[%g, %g]", p.x(), p.y());
+  return text;
+}
+
+// Orientation of c against the line ab: > 0 left, < 0 right, 0 on it (within rounding).
+int orientation(const Vec2& a, const Vec2& b, const Vec2& c) {
+  const double cross = (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
+  constexpr double kEpsilon = 1e-9;
+  return cross > kEpsilon ? 1 : cross < -kEpsilon ? -1 : 0;
+}
+
+bool on_segment_box(const Vec2& a, const Vec2& b, const Vec2& p) {
+  constexpr double kEpsilon = 1e-9;
+  return p.x() >= std::min(a.x(), b.x()) - kEpsilon && p.x() <= std::max(a.x(), b.x()) + kEpsilon &&
+         p.y() >= std::min(a.y(), b.y()) - kEpsilon && p.y() <= std::max(a.y(), b.y()) + kEpsilon;
+}
+
+// Closed segments ab and cd share a point.
+bool segments_touch(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
+  const int o1 = orientation(a, b, c), o2 = orientation(a, b, d), o3 = orientation(c, d, a),
+            o4 = orientation(c, d, b);
+  if (o1 != o2 && o3 != o4 && o1 * o2 <= 0 && o3 * o4 <= 0) return true;
+  return (o1 == 0 && on_segment_box(a, b, c)) || (o2 == 0 && on_segment_box(a, b, d)) ||
+         (o3 == 0 && on_segment_box(c, d, a)) || (o4 == 0 && on_segment_box(c, d, b));
+}
+
+// Why a polygon cannot be a room or a footprint: a coordinate out of range, a repeated
+// vertex, or edges that cross, touch or double back (a figure-8, a pentagram, a rectangle
+// walked twice all have a positive signed area, so the area test alone lets them through).
+std::optional<std::string> polygon_problem(const Polygon& p, const std::string& name) {
+  if (p.size() < 3) return name + " needs at least 3 points";
+  for (size_t i = 0; i < p.size(); ++i)
+    if (!p[i].allFinite() || p[i].cwiseAbs().maxCoeff() > kMaxCoordinateM)
+      return name + "[" + std::to_string(i) + "] = " + point_text(p[i]) +
+             " is out of range (|x|, |z| <= " + metres(kMaxCoordinateM) + ")";
+  const size_t n = p.size();
+  for (size_t i = 0; i < n; ++i)
+    for (size_t k = i + 1; k < n; ++k)
+      if ((p[i] - p[k]).norm() < 1e-6)
+        return name + " repeats the vertex " + point_text(p[i]) + " (points " + std::to_string(i) +
+               " and " + std::to_string(k) + ")";
+  for (size_t i = 0; i < n; ++i) {
+    const Vec2 &a = p[i], &b = p[(i + 1) % n];
+    for (size_t k = i + 1; k < n; ++k) {
+      const Vec2 &c = p[k], &d = p[(k + 1) % n];
+      const bool next = k == i + 1, previous = (k + 1) % n == i;
+      if (next || previous) {
+        // Neighbouring edges share one vertex; they must not run back along each other.
+        const Vec2& shared = next ? b : a;
+        const Vec2& before = next ? a : b;
+        const Vec2& after = next ? d : c;
+        if (orientation(before, shared, after) == 0 && (before - shared).dot(after - shared) > 0)
+          return name + " doubles back on itself at " + point_text(shared);
+        continue;
+      }
+      if (segments_touch(a, b, c, d))
+        return name + " intersects itself (edges " + std::to_string(i) + " and " +
+               std::to_string(k) + ")";
+    }
+  }
+  return std::nullopt;
+}
+
+const char* const kMaterialKinds[] = {"paint",   "tile",      "wood",   "carpet",
+                                      "stone",   "wallpaper", "fabric", "metal",
+                                      "plastic", "porcelain", "glass"};
+
+std::optional<std::string> material_problem(const Material& m, const std::string& name) {
+  if (std::find(std::begin(kMaterialKinds), std::end(kMaterialKinds), m.kind) ==
+      std::end(kMaterialKinds))
+    return name + ".kind '" + m.kind + "' is not a known material";
+  if (!m.color.allFinite() || (m.color.array() < 0).any() || (m.color.array() > 1).any())
+    return name + ".color must be linear RGB in [0, 1]";
+  return std::nullopt;
+}
+
 // True when p lies on segment ab within `tolerance` metres.
 bool on_segment(const Vec2& p, const Vec2& a, const Vec2& b, double tolerance) {
   return distance_to_segment(p, a, b) <= tolerance;
@@ -348,10 +447,50 @@ bool on_segment(const Vec2& p, const Vec2& a, const Vec2& b, double tolerance) {
 std::optional<std::string> find_plan_problem(const HousePlan& plan) {
   if (plan.rooms.empty()) return "the plan has no rooms";
   if (plan.wall_height < 2.0 || plan.wall_height > 5.0) return "wall_height must lie in [2, 5] m";
+  // Ranges first: every later check (and the navmesh's grid, sized by the scene's bounds)
+  // assumes coordinates of a building, not 1e300.
+  if (auto problem = polygon_problem(plan.footprint, "footprint")) return problem;
+  const Rect footprint = bounding_rect(plan.footprint);
+  if (footprint.width() > kMaxExtentM || footprint.depth() > kMaxExtentM)
+    return "the footprint spans " + metres(std::max(footprint.width(), footprint.depth())) +
+           ", more than " + metres(kMaxExtentM);
+  // Everything built stands on the footprint, give or take a wall's thickness.
+  const Rect site{footprint.min - Vec2(kSiteMarginM, kSiteMarginM),
+                  footprint.max + Vec2(kSiteMarginM, kSiteMarginM)};
+  auto off_site = [&](const Vec2& p) { return !site.contains(p); };
+  for (size_t i = 0; i < plan.rooms.size(); ++i) {
+    const Room& room = plan.rooms[i];
+    const std::string name = "rooms[" + std::to_string(i) + "]";
+    if (auto problem = polygon_problem(room.polygon, name + ".polygon")) return problem;
+    for (const Vec2& p : room.polygon)
+      if (off_site(p)) return name + ".polygon reaches " + point_text(p) + ", off the footprint";
+    if (auto problem = material_problem(room.floor, name + ".floor")) return problem;
+    if (auto problem = material_problem(room.wall, name + ".wall")) return problem;
+  }
   for (size_t i = 0; i < plan.rooms.size(); ++i) {
     const Polygon& p = plan.rooms[i].polygon;
     if (signed_area(p) <= 0.25)
       return describe_room(plan, static_cast<int>(i)) + " has a degenerate or clockwise polygon";
+  }
+  for (size_t i = 0; i < plan.walls.size(); ++i)
+    for (const Vec2& p : {plan.walls[i].a, plan.walls[i].b})
+      if (off_site(p))
+        return "walls[" + std::to_string(i) + "] reaches " + point_text(p) + ", off the footprint";
+  for (size_t i = 0; i < plan.furniture.size(); ++i) {
+    const Furniture& f = plan.furniture[i];
+    const std::string name = "furniture[" + std::to_string(i) + "]";
+    if (!f.center.allFinite() || off_site(f.center))
+      return name + ".center " + point_text(f.center) + " is off the footprint";
+    if (!f.size.allFinite() || (f.size.array() <= 0).any() || f.size.x() > kMaxFurnitureM ||
+        f.size.z() > kMaxFurnitureM || f.size.y() > plan.wall_height)
+      return name + ".size must be positive, at most " + metres(kMaxFurnitureM) +
+             " wide and deep and at most wall_height high";
+    const Rect box = f.footprint();
+    if (off_site(box.min) || off_site(box.max)) return name + " reaches off the footprint";
+    if (f.facing_deg != 0 && f.facing_deg != 90 && f.facing_deg != 180 && f.facing_deg != 270)
+      return name + ".facing_deg must be 0, 90, 180 or 270, not " + std::to_string(f.facing_deg);
+    if (f.kind.empty()) return name + ".kind is empty";
+    if (auto problem = material_problem(f.material, name + ".material")) return problem;
   }
   // Overlap: sample the intersection of bounding boxes on a 5 cm lattice, away from edges.
   constexpr double kStep = 0.05;
@@ -397,6 +536,8 @@ std::optional<std::string> find_plan_problem(const HousePlan& plan) {
     const std::string name = "windows[" + std::to_string(i) + "]";
     if (!w.exterior()) return name + " is not on an exterior wall";
     if (!on_segment(win.center, w.a, w.b, 1e-3)) return name + " is not on its wall";
+    if (win.width <= 0 || win.width > w.length() || win.height <= 0)
+      return name + " width must lie in (0, its wall's length] and height be positive";
     if (win.sill_height < 0 || win.sill_height + win.height > plan.wall_height)
       return name + " does not fit between floor and ceiling";
   }
@@ -414,11 +555,6 @@ std::optional<std::string> find_plan_problem(const HousePlan& plan) {
     }
   for (size_t i = 0; i < plan.rooms.size(); ++i)
     if (openings[i] == 0) return describe_room(plan, static_cast<int>(i)) + " has no doorway";
-  for (size_t i = 0; i < plan.furniture.size(); ++i) {
-    const Furniture& f = plan.furniture[i];
-    if ((f.size.array() <= 0).any())
-      return "furniture[" + std::to_string(i) + "] has a non-positive size";
-  }
   return std::nullopt;
 }
 

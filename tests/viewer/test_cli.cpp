@@ -10,6 +10,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <nlohmann/json.hpp>
+
 #include "sim/io.h"
 #include "viewer/run_driver.h"
 
@@ -491,6 +493,79 @@ TEST_F(RunDirCli, EvalsWithOtherSettingsNeverShareEpisodes) {
   // The same settings again reuse their run.
   ASSERT_EQ(run(eval + " --nav oracle").status, 0);
   EXPECT_EQ(read_file(path("E") / "table1.md"), oracle_table);
+}
+
+}  // namespace
+}  // namespace unscene
+
+// Issue 15, section 2: plans are validated before any command builds them.
+namespace unscene {
+namespace {
+
+TEST(Cli, BadPlansAreRefusedInOneLineByEveryCommand) {
+  const fs::path dir = scratch("bad_plans");
+  const std::string golden = read_file(std::string(UNSCENE_TEST_DATA) + "/golden_house.house.json");
+  using json = nlohmann::ordered_json;
+  auto variant = [&](const std::string& name, auto change) {
+    json plan = json::parse(golden);
+    change(plan);
+    const fs::path houses = dir / name;
+    make_directories(houses);
+    write_file_atomic(houses / (name + ".house.json"), plan.dump(1));
+    return houses / (name + ".house.json");
+  };
+  std::vector<std::pair<fs::path, std::string>> cases = {
+      {variant("huge_size",
+               [](json& p) {
+                 p["furniture"][0]["size"] = {1e9, 1e9, 1e9};
+               }),
+       "furniture[0].size must be positive"},
+      {variant("far_center",
+               [](json& p) {
+                 p["furniture"][0]["center"] = {1e9, 1e9};
+               }),
+       "furniture[0].center [1e+09, 1e+09] is off the footprint"},
+      {variant("far_footprint", [](json& p) { p["footprint"][1][0] = 1e300; }),
+       "footprint[1] = [1e+300, -5] is out of range"},
+      {variant(
+           "figure_eight",
+           [](json& p) { std::swap(p["rooms"][0]["polygon"][0], p["rooms"][0]["polygon"][1]); }),
+       "rooms[0].polygon intersects itself"},
+      {variant("walked_twice",
+               [](json& p) {
+                 json& polygon = p["rooms"][0]["polygon"];
+                 const json once = polygon;
+                 for (const json& point : once) polygon.push_back(point);
+               }),
+       "rooms[0].polygon repeats the vertex"},
+      {variant("bright",
+               [](json& p) {
+                 p["furniture"][0]["material"]["color"] = {2, 0, 0};
+               }),
+       "furniture[0].material.color must be linear RGB in [0, 1]"},
+  };
+  const fs::path overflow = dir / "overflow" / "overflow.house.json";
+  make_directories(overflow.parent_path());
+  std::string text = golden;
+  text.replace(text.find("\"wall_height\": "), 15, "\"wall_height\": 1e999, \"x\": ");
+  write_file_atomic(overflow, text);
+  cases.push_back({overflow, "not valid JSON: number overflow"});
+
+  for (const auto& [plan, words] : cases) {
+    SCOPED_TRACE(plan.string());
+    const std::string expected = plan.string() + ": " + words;
+    for (const std::string& command :
+         {"snapshot --house " + plan.string() + " --out " + (dir / "out").string(),
+          "figure crops --house " + plan.string() + " --out " + (dir / "out").string(),
+          "houses --stats " + plan.parent_path().string()}) {
+      const Outcome o = run(command);
+      EXPECT_EQ(o.status, 1) << command << ": " << o.output;
+      EXPECT_EQ(o.output.rfind("unscene: error: ", 0), 0u) << o.output;
+      EXPECT_NE(o.output.find(expected), std::string::npos) << o.output;
+      EXPECT_EQ(std::count(o.output.begin(), o.output.end(), '\n'), 1) << o.output;
+    }
+  }
+  EXPECT_FALSE(fs::exists(dir / "out" / "rgb.png"));
 }
 
 }  // namespace
