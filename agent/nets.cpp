@@ -108,37 +108,78 @@ torch::Tensor MapperNetImpl::step(torch::Tensor image_features, torch::Tensor pr
 PointNetImpl::PointNetImpl(const PointConfig& c) : config(c) {
   require(c.variant == "maps" || c.variant == "nomaps",
           "point predictor variant must be maps or nomaps, not '" + c.variant + "'");
-  image_encoder = register_module("image_encoder", Encoder(3, c.width, c.feature));
-  target_embedding =
-      register_module("target_embedding", nn::Embedding(kNumTargetTypes, c.map_feature));
-  int inputs = c.feature + kNumTargetTypes;
-  if (c.uses_maps()) {
-    map_encoder = register_module("map_encoder", Encoder(kClasses, c.width, c.map_feature));
-    inputs += kNumTargetTypes * c.map_feature;
-  } else {
-    inputs += c.map_feature;  // the target embedding itself
+  require(c.decode == "argmax" || c.decode == "mean",
+          "point predictor decoding must be argmax or mean, not '" + c.decode + "'");
+  require(c.width >= 1 && c.image_features >= 0, "point predictor sizes must be positive");
+  if (c.image_features > 0)
+    image_encoder = register_module("image_encoder", Encoder(3, 8, c.image_features));
+  const int inputs = (c.uses_maps() ? kClasses : 0) + 3 + kNumTargetTypes + c.image_features;
+  // The convolutions run at 32 x 32 (0.81 m cells), a quarter of the cost at 64 x 64, which
+  // on two cores was 10-20 minutes an epoch. Dilations 1, 2, 4, 8, 1 give a 33-cell
+  // receptive field there: every cell sees the whole crop. A 1 x 1 convolution to 4
+  // logits per coarse cell and a pixel shuffle return to 64 x 64, and a 1 x 1 convolution
+  // of the full-resolution input adds the room's boundary at its own resolution.
+  convs = register_module("convs", nn::Sequential());
+  int channels = inputs;
+  for (int dilation : {1, 2, 4, 8, 1}) {
+    convs->push_back(
+        nn::Conv2d(nn::Conv2dOptions(channels, c.width, 3).padding(dilation).dilation(dilation)));
+    convs->push_back(nn::ReLU());
+    channels = c.width;
   }
-  mlp = register_module(
-      "mlp", nn::Sequential(nn::Linear(inputs, c.hidden), nn::ReLU(),
-                            nn::Linear(c.hidden, c.hidden), nn::ReLU(), nn::Linear(c.hidden, 2)));
+  convs->push_back(nn::Conv2d(nn::Conv2dOptions(channels, 4, 1)));
+  convs->push_back(nn::PixelShuffle(2));
+  skip = register_module("skip", nn::Conv2d(nn::Conv2dOptions(inputs - c.image_features, 1, 1)));
+  // (ahead, right) and the distance from the agent: with the last, a 1 x 1 convolution
+  // alone can prefer the nearest cell of the target type, the no-learning rule.
+  const torch::Tensor points = crop_cell_points().div(kPointScale);
+  coordinates = torch::cat({points, points.norm(2, 1, true)}, 1).t().reshape({1, 3, 64, 64});
 }
 
 torch::Tensor PointNetImpl::forward(torch::Tensor rgb, torch::Tensor maps, torch::Tensor targets) {
   const int64_t batch = rgb.size(0);
-  const torch::Tensor embedding = target_embedding->forward(targets);  // [B, 32]
   std::vector<torch::Tensor> parts;
-  if (config.uses_maps()) {
-    // f_m on each type's 3-class map, then g_M = f_m(M_r) * f_emb(tr), for all r.
-    const torch::Tensor per_type = maps.reshape({batch * kNumTargetTypes, kClasses, 64, 64});
-    const torch::Tensor features =
-        map_encoder->forward(per_type).view({batch, kNumTargetTypes, config.map_feature});
-    parts.push_back((features * embedding.unsqueeze(1)).flatten(1));
-  } else {
-    parts.push_back(embedding);
+  if (config.uses_maps()) parts.push_back(maps);
+  parts.push_back(coordinates.expand({batch, 3, 64, 64}));
+  const torch::Tensor target = torch::one_hot(targets, kNumTargetTypes).to(torch::kFloat);
+  parts.push_back(
+      target.view({batch, kNumTargetTypes, 1, 1}).expand({batch, kNumTargetTypes, 64, 64}));
+  const torch::Tensor fine = torch::cat(parts, 1);
+  torch::Tensor coarse = torch::avg_pool2d(fine, 2);
+  if (config.image_features > 0) {
+    const torch::Tensor image = image_encoder->forward(rgb);
+    coarse = torch::cat({coarse, image.view({batch, config.image_features, 1, 1})
+                                     .expand({batch, config.image_features, 32, 32})},
+                        1);
   }
-  parts.push_back(image_encoder->forward(rgb));
-  parts.push_back(torch::one_hot(targets, kNumTargetTypes).to(torch::kFloat));
-  return mlp->forward(torch::cat(parts, 1));
+  return (convs->forward(coarse) + skip->forward(fine)).view({batch, 64 * 64});
+}
+
+torch::Tensor PointNetImpl::point(torch::Tensor logits) const {
+  return config.decode == "mean" ? mean_points(logits) : argmax_points(logits);
+}
+
+torch::Tensor crop_cell_points() {
+  // As ego_crop_point: row 0 farthest ahead, column 0 farthest left, cell centres.
+  const double cell = 2 * kPointScale / 64;
+  const torch::Tensor index = torch::arange(64, torch::kFloat);
+  const torch::Tensor ahead = (31.5 - index).mul(cell).view({64, 1}).expand({64, 64});
+  const torch::Tensor right = (index - 31.5).mul(cell).view({1, 64}).expand({64, 64});
+  return torch::stack({ahead.reshape({-1}), right.reshape({-1})}, 1);
+}
+
+torch::Tensor argmax_points(torch::Tensor logits) {
+  return crop_cell_points().index_select(0, logits.argmax(1));
+}
+
+torch::Tensor mean_points(torch::Tensor logits) {
+  return torch::softmax(logits, 1).matmul(crop_cell_points());
+}
+
+torch::Tensor target_maps(torch::Tensor maps, torch::Tensor targets) {
+  const int64_t batch = maps.size(0);
+  const torch::Tensor per_type = maps.view({batch, kNumTargetTypes, kClasses, 64, 64});
+  return per_type.index({torch::arange(batch), targets});
 }
 
 torch::Tensor action_one_hot(torch::Tensor previous_actions) {
@@ -295,11 +336,11 @@ void save_mapper(MapperNet& net, const std::string& path) {
 void save_point(PointNet& net, const std::string& path) {
   const PointConfig& c = net->config;
   save(*net, "point",
-       {{"variant", c.variant},
+       {{"architecture", kPointArchitecture},
+        {"variant", c.variant},
         {"width", c.width},
-        {"feature", c.feature},
-        {"map_feature", c.map_feature},
-        {"hidden", c.hidden}},
+        {"image_features", c.image_features},
+        {"decode", c.decode}},
        path);
 }
 
@@ -318,12 +359,18 @@ MapperNet load_mapper(const std::string& path) {
 PointNet load_point(const std::string& path) {
   torch::serialize::InputArchive archive;
   const nlohmann::json j = open(path, "point", archive);
+  // Version 1 files (the MLP) record no architecture.
+  const int architecture = field(j, "architecture", 1, path);
+  if (architecture < kPointArchitecture)
+    throw Error(path +
+                ": was written by an older point predictor; retrain with unscene train point");
+  if (architecture > kPointArchitecture)
+    throw Error(path + ": was written by a newer point predictor than this unscene reads");
   PointConfig c;
   c.variant = field(j, "variant", c.variant, path);
   c.width = field(j, "width", c.width, path);
-  c.feature = field(j, "feature", c.feature, path);
-  c.map_feature = field(j, "map_feature", c.map_feature, path);
-  c.hidden = field(j, "hidden", c.hidden, path);
+  c.image_features = field(j, "image_features", c.image_features, path);
+  c.decode = field(j, "decode", c.decode, path);
   return built_and_loaded<PointNet>(c, archive, path);
 }
 

@@ -5,9 +5,14 @@
 //    a 2-layer LSTM f_seq and a decoder f_dec of 5 transposed convolutions (BatchNorm and
 //    ReLU between them) to 5 types x 3 classes x 64 x 64 logits. Variants (Table 2):
 //    "lstm" (the paper's), "lstm-nomaps" (no map input), "cnn" (no memory: f_i only).
-//  - PointNet, f_point: per type f_m(M_r) (32 features) times a learned 32-d target
-//    embedding, the image features and the target one-hot, through an MLP to the point in
-//    the agent's frame, divided by kPointScale. Variant "nomaps" drops the maps.
+//  - PointNet, f_point: a spatial heatmap over the 64 x 64 cells of the agent's 26 m
+//    egocentric crop (not the paper's MLP; docs/paper.md says why). Its input per cell is
+//    the target type's 3 belief-map classes, the cell's position (ahead, right and distance
+//    from the agent), the target type one-hot and, optionally, a few image features
+//    broadcast to every cell. Dilated 3 x 3 convolutions at half resolution and a sub-pixel
+//    step make one logit per cell; the softmax over the cells is a distribution, and its
+//    argmax cell or its mean the point in the agent's frame. Variant "nomaps" (the paper's
+//    no-map baseline) has no map channels: it learns a per-type spatial prior.
 #pragma once
 
 #include <torch/torch.h>
@@ -31,12 +36,15 @@ struct MapperConfig {
   bool recurrent() const { return variant != "cnn"; }
 };
 
+// The point model files' architecture version: 1 was the MLP (no version field), 2 the
+// heatmap. A file of another version is refused with a message to retrain.
+constexpr int kPointArchitecture = 2;
+
 struct PointConfig {
   std::string variant = "maps";  // or "nomaps"
-  int width = 16;
-  int feature = 256;    // image features
-  int map_feature = 32; // per type (the paper's 32)
-  int hidden = 256;
+  int width = 32;                // channels of the dilated convolutions
+  int image_features = 8;        // image features broadcast to every cell; 0: no image
+  std::string decode = "argmax";  // the point of a heatmap: its "argmax" cell or its "mean"
   bool uses_maps() const { return variant == "maps"; }
 };
 
@@ -86,16 +94,30 @@ TORCH_MODULE(MapperNet);
 
 struct PointNetImpl : torch::nn::Module {
   explicit PointNetImpl(const PointConfig& config);
-  // RGB [B, 3, 64, 64], maps [B, 15, 64, 64] (undefined for "nomaps"), targets [B] -> [B, 2]
-  // (ahead, right) / kPointScale.
+  // RGB [B, 3, 64, 64] in [0, 1], the target type's maps [B, 3, 64, 64] (target_maps();
+  // undefined for "nomaps"), targets [B] -> logits [B, 64 * 64] over the crop's cells,
+  // row-major (row 0 ahead, column 0 left, as the crops).
   torch::Tensor forward(torch::Tensor rgb, torch::Tensor maps, torch::Tensor targets);
+  // Logits [B, 64 * 64] -> the point, (ahead, right) metres, by config.decode.
+  torch::Tensor point(torch::Tensor logits) const;
 
   PointConfig config;
-  Encoder image_encoder{nullptr}, map_encoder{nullptr};
-  torch::nn::Embedding target_embedding{nullptr};
-  torch::nn::Sequential mlp{nullptr};
+  Encoder image_encoder{nullptr};        // only with image_features > 0
+  torch::nn::Sequential convs{nullptr};  // at 32 x 32, then up to 64 x 64
+  torch::nn::Conv2d skip{nullptr};       // at 64 x 64, from the maps and coordinates
+  torch::Tensor coordinates;             // [1, 3, 64, 64]: (ahead, right, distance) / kPointScale
 };
 TORCH_MODULE(PointNet);
+
+// The crop's cell centres in the agent's frame, (ahead, right) metres: [64 * 64, 2],
+// row-major (sim/topdown.h ego_crop_point).
+torch::Tensor crop_cell_points();
+// The heatmap's two decodings: the most likely cell's centre, and the mean of the cells'
+// centres under the softmax; [B, 64 * 64] -> [B, 2] metres.
+torch::Tensor argmax_points(torch::Tensor logits);
+torch::Tensor mean_points(torch::Tensor logits);
+// The target type's three class channels of belief maps [B, 15, 64, 64] -> [B, 3, 64, 64].
+torch::Tensor target_maps(torch::Tensor maps, torch::Tensor targets);
 
 // The 32-way one-hot of previous actions [B] (-1 gives zeros).
 torch::Tensor action_one_hot(torch::Tensor previous_actions);

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <numeric>
 
 #include "agent/nets.h"
@@ -170,11 +172,13 @@ void check_settings(const TrainSettings& s, const TrainingData& train, const Tra
   require(!val.trajectories.empty(), "the validation data holds no trajectories");
 }
 
-// The checkpoint: the model's weights (full precision), the optimizer and the epochs
-// done, written atomically.
+// The checkpoint: the model's weights (full precision), the optimizer, the epochs done and
+// optionally a trainer's own state (`extra`, a string), written atomically.
 template <typename Net>
-void save_checkpoint(Net& net, torch::optim::Adam& optimizer, int epoch, const std::string& path) {
+void save_checkpoint(Net& net, torch::optim::Adam& optimizer, int epoch, const std::string& path,
+                     const std::string& extra = "") {
   torch::serialize::OutputArchive archive;
+  if (!extra.empty()) archive.write("extra", c10::IValue(extra));
   net->save(archive);
   torch::serialize::OutputArchive optimizer_archive;
   optimizer.save(optimizer_archive);
@@ -185,10 +189,14 @@ void save_checkpoint(Net& net, torch::optim::Adam& optimizer, int epoch, const s
 }
 
 template <typename Net>
-int load_checkpoint(Net& net, torch::optim::Adam& optimizer, const std::string& path) {
+int load_checkpoint(Net& net, torch::optim::Adam& optimizer, const std::string& path,
+                    std::string* extra = nullptr) {
   torch::serialize::InputArchive archive;
   try {
     archive.load_from(path);
+    c10::IValue stored;
+    if (extra && archive.try_read("extra", stored) && stored.isString())
+      *extra = stored.toStringRef();
     net->load(archive);
     torch::serialize::InputArchive optimizer_archive;
     archive.read("optimizer", optimizer_archive);
@@ -334,15 +342,22 @@ MapMetrics evaluate_frequency_prior(const TrainingData& train_data, const Traini
 
 namespace {
 
-// The maps a point predictor learns from, per step: [N, 15, 64, 64] uint8 probabilities
-// scaled to 255 (predicted) or one-hot (ground truth).
+// The target type's crop of each step, one-hot: [B, 3, 64, 64].
+torch::Tensor target_crops_one_hot(const Tensors& t, const torch::Tensor& index) {
+  const torch::Tensor crops =
+      t.crops.index({index, t.targets.index_select(0, index)});  // [B, 64, 64]
+  return torch::one_hot(crops.to(torch::kLong), 3).permute({0, 3, 1, 2}).to(torch::kFloat);
+}
+
+// The maps a point predictor learns from, per step, the target type's three channels:
+// [N, 3, 64, 64] uint8 probabilities scaled to 255 from the mapper for "predicted";
+// undefined for "gt" (one-hot crops built per batch) and "none".
 torch::Tensor point_input_maps(const PointTrainSettings& s, const Tensors& t) {
   const int64_t n = t.crops.size(0);
-  if (s.maps == "none") return {};
-  if (s.maps == "gt") return torch::Tensor();  // built per batch from the crops
+  if (s.maps != "predicted") return {};
   nets::MapperNet mapper = nets::load_mapper(s.mapper);
   torch::NoGradGuard no_grad;
-  torch::Tensor out = torch::empty({n, kNumTargetTypes * 3, kCells, kCells}, torch::kUInt8);
+  torch::Tensor out = torch::empty({n, 3, kCells, kCells}, torch::kUInt8);
   torch::Generator generator = at::detail::createCPUGenerator(s.seed);
   for (size_t e = 0; e < t.length.size(); ++e) {
     nets::LstmState state;
@@ -353,7 +368,8 @@ torch::Tensor point_input_maps(const PointTrainSettings& s, const Tensors& t) {
       const int64_t i = t.first[e] + k;
       const torch::Tensor logits = mapper->step(features.slice(0, k, k + 1), t.actions.slice(0, i, i + 1), input, state);
       input = torch::softmax(logits, 2).view({1, kNumTargetTypes * 3, kCells, kCells});
-      out[i] = input[0].mul(255).round().to(torch::kUInt8);
+      out[i] = nets::target_maps(input, t.targets.slice(0, i, i + 1))[0].mul(255).round().to(
+          torch::kUInt8);
     }
   }
   return out;
@@ -362,9 +378,50 @@ torch::Tensor point_input_maps(const PointTrainSettings& s, const Tensors& t) {
 torch::Tensor batch_maps(const PointTrainSettings& s, const Tensors& t, const torch::Tensor& stored,
                          const torch::Tensor& index) {
   if (s.maps == "none") return {};
-  if (s.maps == "gt") return nets::one_hot_maps(t.crops.index_select(0, index).to(torch::kLong));
+  if (s.maps == "gt") return target_crops_one_hot(t, index);
   return stored.index_select(0, index).to(torch::kFloat).div(255);
 }
+
+// The outermost cell centres' distance from the agent, ahead or right, metres.
+constexpr double kCell = 2 * nets::kPointScale / kCells;
+constexpr double kCropLimit = (kCells / 2.0 - 0.5) * kCell;
+
+// The loss of heatmap logits [B, 64 * 64] for points (ahead, right) metres [B, 2].
+// P_GT can lie outside the 26 m crop (episodes reach 45 m), where no cell can hold it: the
+// target is then the point of the crop nearest to it, which for a square crop is the point
+// clamped to it per coordinate. Two terms: a cross-entropy against a Gaussian (sigma one
+// cell) around that point, which lets the heatmap keep several candidate rooms apart, and
+// an L1 term on the heatmap's mean, in units of half a crop, which alone says that a
+// prediction 5 m off is worse than one 1 m off.
+torch::Tensor heatmap_loss(const torch::Tensor& logits, const torch::Tensor& points) {
+  const torch::Tensor clamped = points.clamp(-kCropLimit, kCropLimit);
+  const torch::Tensor cells = nets::crop_cell_points();  // [4096, 2]
+  const torch::Tensor d2 =
+      (cells.unsqueeze(0) - clamped.unsqueeze(1)).pow(2).sum(2) / (kCell * kCell);
+  const torch::Tensor target = torch::softmax(-0.5 * d2, 1);
+  const torch::Tensor ce = -(target * torch::log_softmax(logits, 1)).sum(1);
+  const torch::Tensor l1 = (nets::mean_points(logits) - clamped).abs().sum(1) / nets::kPointScale;
+  return (ce + l1).mean();
+}
+
+// Accumulates point errors against the unclamped P_GT.
+struct PointErrors {
+  double error = 0, relative = 0;
+  int64_t samples = 0;
+  void add(const torch::Tensor& predicted, const torch::Tensor& truth, const torch::Tensor& reach) {
+    const torch::Tensor metres = (predicted - truth).norm(2, 1);
+    error += metres.sum().item<double>();
+    relative += (metres / reach.clamp_min(1)).sum().item<double>();
+    samples += predicted.size(0);
+  }
+  PointMetrics metrics() const {
+    PointMetrics m;
+    m.error_m = error / static_cast<double>(samples);
+    m.relative_error = 100 * relative / static_cast<double>(samples);
+    m.samples = static_cast<size_t>(samples);
+    return m;
+  }
+};
 
 }  // namespace
 
@@ -374,23 +431,70 @@ EpochReport train_point(const TrainingData& train_data, const TrainingData& val_
   require(s.maps == "predicted" || s.maps == "gt" || s.maps == "none",
           "--maps must be predicted, gt or none, not '" + s.maps + "'");
   require(s.maps != "predicted" || !s.mapper.empty(), "--maps predicted needs --mapper MODEL");
+  require(s.decode == "auto" || s.decode == "argmax" || s.decode == "mean",
+          "--decode must be auto, argmax or mean, not '" + s.decode + "'");
+  require(s.width >= 1 && s.width <= 1024, "--width must be in [1, 1024]");
+  require(s.image_features >= -1 && s.image_features <= 256,
+          "--image-features must be in [-1, 256]");
   torch::set_num_threads(s.threads);
   torch::manual_seed(s.seed);
   nets::PointConfig config;
   config.variant = s.maps == "none" ? "nomaps" : "maps";
   config.width = s.width;
-  config.feature = s.feature;
-  config.hidden = s.hidden;
+  config.image_features = s.resolved_image_features();
+  if (s.decode != "auto") config.decode = s.decode;
   nets::PointNet net(config);
   torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(s.learning_rate));
   int done = 0;
-  if (s.resume && std::filesystem::exists(checkpoint_path(s)))
-    done = load_checkpoint(net, optimizer, checkpoint_path(s));
+  // The model file holds the epoch with the lowest validation relative error (the heatmap
+  // overfits 12,090 steps within a few epochs); the checkpoint holds the last epoch and
+  // which epoch was best.
+  double best = std::numeric_limits<double>::infinity();
+  int best_epoch = 0;
+  if (s.resume && std::filesystem::exists(checkpoint_path(s))) {
+    std::string extra;
+    done = load_checkpoint(net, optimizer, checkpoint_path(s), &extra);
+    if (!extra.empty() && std::sscanf(extra.c_str(), "%lf %d", &best, &best_epoch) != 2)
+      throw Error(checkpoint_path(s) + ": unreadable best-epoch record '" + extra + "'");
+  }
   const Tensors train = to_tensors(train_data), val = to_tensors(val_data);
   const torch::Tensor train_maps = point_input_maps(s, train), val_maps = point_input_maps(s, val);
   const int64_t n = train.rgb.size(0);
+  // The validation metrics, and the decoding (for "auto") the saved model uses.
+  auto validate = [&](nets::PointNet& net, EpochReport& report) {
+    torch::NoGradGuard no_grad;
+    net->eval();
+    const int64_t m = val.rgb.size(0);
+    double loss = 0;
+    PointErrors by_argmax, by_mean;
+    for (int64_t i = 0; i < m; i += 256) {
+      const torch::Tensor index = torch::arange(i, std::min(m, i + 256));
+      const torch::Tensor logits =
+          net->forward(as_input(val.rgb.index_select(0, index)),
+                       batch_maps(s, val, val_maps, index), val.targets.index_select(0, index));
+      const torch::Tensor truth = val.points.index_select(0, index) * nets::kPointScale;
+      const torch::Tensor reach = val.reach.index_select(0, index);
+      loss += heatmap_loss(logits, truth).item<double>() * static_cast<double>(index.size(0));
+      by_argmax.add(nets::argmax_points(logits), truth, reach);
+      by_mean.add(nets::mean_points(logits), truth, reach);
+    }
+    report.val_loss = loss / static_cast<double>(m);
+    report.point_argmax = by_argmax.metrics();
+    report.point_mean = by_mean.metrics();
+    if (s.decode == "auto")
+      net->config.decode =
+          report.point_mean.relative_error < report.point_argmax.relative_error ? "mean" : "argmax";
+    report.point_decode = net->config.decode;
+    report.point = net->config.decode == "mean" ? report.point_mean : report.point_argmax;
+  };
+  const auto run_start = std::chrono::steady_clock::now();
+  double last_epoch_seconds = 0;
   EpochReport report;
   for (int epoch = done + 1; epoch <= s.epochs; ++epoch) {
+    // Within the time budget, an epoch starts only if one as long as the last would end in it.
+    if (s.max_minutes > 0 && epoch > done + 1 &&
+        seconds_since(run_start) + last_epoch_seconds > 60 * s.max_minutes)
+      break;
     const auto start = std::chrono::steady_clock::now();
     torch::Generator generator =
         at::detail::createCPUGenerator(mix64(s.seed * 1000003 + static_cast<uint64_t>(epoch)));
@@ -399,10 +503,24 @@ EpochReport train_point(const TrainingData& train_data, const TrainingData& val_
     double loss_sum = 0;
     for (int64_t i = 0; i < n; i += s.batch) {
       const torch::Tensor index = order.slice(0, i, std::min(n, i + s.batch));
-      const torch::Tensor out = net->forward(as_input(train.rgb.index_select(0, index)),
-                                             batch_maps(s, train, train_maps, index),
-                                             train.targets.index_select(0, index));
-      const torch::Tensor loss = torch::mse_loss(out, train.points.index_select(0, index));
+      torch::Tensor rgb = as_input(train.rgb.index_select(0, index));
+      torch::Tensor maps = batch_maps(s, train, train_maps, index);
+      torch::Tensor points = train.points.index_select(0, index) * nets::kPointScale;
+      if (s.mirror) {
+        // A house seen in a mirror is another plausible house: the crops' columns, the
+        // image's columns and the point's right coordinate change sign together.
+        const torch::Tensor flip = torch::rand({index.size(0)}, generator).lt(0.5);
+        const torch::Tensor f4 = flip.view({-1, 1, 1, 1});
+        rgb = torch::where(f4, rgb.flip(3), rgb);
+        if (maps.defined()) maps = torch::where(f4, maps.flip(3), maps);
+        const torch::Tensor sign = torch::stack(
+            {torch::ones({index.size(0)}),
+             torch::where(flip, -torch::ones({index.size(0)}), torch::ones({index.size(0)}))},
+            1);
+        points = points * sign;
+      }
+      const torch::Tensor logits = net->forward(rgb, maps, train.targets.index_select(0, index));
+      const torch::Tensor loss = heatmap_loss(logits, points);
       optimizer.zero_grad();
       loss.backward();
       optimizer.step();
@@ -414,34 +532,52 @@ EpochReport train_point(const TrainingData& train_data, const TrainingData& val_
     report.epochs = s.epochs;
     report.train_loss = loss_sum / static_cast<double>(n);
     report.samples_per_second = static_cast<double>(n) / seconds_since(start);
-    {
-      torch::NoGradGuard no_grad;
-      net->eval();
-      const int64_t m = val.rgb.size(0);
-      double loss = 0, error = 0, relative = 0;
-      for (int64_t i = 0; i < m; i += 256) {
-        const torch::Tensor index = torch::arange(i, std::min(m, i + 256));
-        const torch::Tensor out = net->forward(as_input(val.rgb.index_select(0, index)),
-                                               batch_maps(s, val, val_maps, index),
-                                               val.targets.index_select(0, index));
-        const torch::Tensor truth = val.points.index_select(0, index);
-        loss += torch::mse_loss(out, truth, at::Reduction::Sum).item<double>() / 2;
-        const torch::Tensor metres = (out - truth).norm(2, 1) * nets::kPointScale;
-        error += metres.sum().item<double>();
-        relative += (metres / val.reach.index_select(0, index).clamp_min(1)).sum().item<double>();
-      }
-      report.val_loss = loss / static_cast<double>(m);
-      report.point.error_m = error / static_cast<double>(m);
-      report.point.relative_error = 100 * relative / static_cast<double>(m);
-      report.point.samples = static_cast<size_t>(m);
+    validate(net, report);
+    if (report.point.relative_error < best) {
+      best = report.point.relative_error;
+      best_epoch = epoch;
+      nets::save_point(net, s.out);
     }
+    report.best_epoch = best_epoch;
     report.seconds = seconds_since(start);
-    nets::save_point(net, s.out);
-    save_checkpoint(net, optimizer, epoch, checkpoint_path(s));
+    char extra[64];
+    std::snprintf(extra, sizeof extra, "%.17g %d", best, best_epoch);
+    save_checkpoint(net, optimizer, epoch, checkpoint_path(s), extra);
+    last_epoch_seconds = report.seconds;
     if (hooks.epoch_done) hooks.epoch_done(report);
   }
-  if (done >= s.epochs) report.epoch = done;
-  return report;
+  // The metrics of the model file itself (the best epoch's, in its stored precision); for
+  // a finished run resumed, those of its file.
+  EpochReport out;
+  out.epoch = report.epoch > 0 ? report.epoch : done;
+  out.epochs = s.epochs;
+  out.train_loss = report.train_loss;
+  out.best_epoch = best_epoch;
+  nets::PointNet saved = nets::load_point(s.out);
+  validate(saved, out);
+  return out;
+}
+
+PointMetrics evaluate_nearest_cell_rule(const TrainingData& val_data) {
+  require(!val_data.trajectories.empty(), "the nearest-cell rule needs validation data");
+  const Tensors val = to_tensors(val_data);
+  const torch::Tensor cells = nets::crop_cell_points();  // [4096, 2]
+  const torch::Tensor distance = cells.norm(2, 1);       // from the agent, at the centre
+  PointErrors errors;
+  const int64_t m = val.crops.size(0);
+  for (int64_t i = 0; i < m; i += 512) {
+    const torch::Tensor index = torch::arange(i, std::min(m, i + 512));
+    const torch::Tensor target_cells =
+        val.crops.index({index, val.targets.index_select(0, index)}).view({index.size(0), -1});
+    const torch::Tensor in_room = target_cells.eq(2);
+    const torch::Tensor masked = torch::where(in_room, distance.unsqueeze(0), torch::full({}, 1e9));
+    const torch::Tensor nearest = cells.index_select(0, masked.argmin(1));
+    const torch::Tensor any = in_room.any(1).unsqueeze(1);
+    const torch::Tensor predicted = torch::where(any, nearest, torch::zeros_like(nearest));
+    errors.add(predicted, val.points.index_select(0, index) * nets::kPointScale,
+               val.reach.index_select(0, index));
+  }
+  return errors.metrics();
 }
 
 }  // namespace unscene

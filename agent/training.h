@@ -41,7 +41,10 @@ struct EpochReport {
   double samples_per_second = 0;
   double seconds = 0;
   MapMetrics map;      // mapper training
-  PointMetrics point;  // point training
+  PointMetrics point;  // point training, by the decoding the saved model uses
+  std::string point_decode;               // that decoding: "argmax" or "mean"
+  PointMetrics point_argmax, point_mean;  // both decodings of the heatmap
+  int best_epoch = 0;  // point training: the epoch, so far, whose weights the model file holds
 };
 
 struct TrainHooks {
@@ -70,14 +73,29 @@ struct MapperTrainSettings : TrainSettings {
 };
 
 struct PointTrainSettings : TrainSettings {
+  // One LibTorch thread: on the 2-core development machine two made updates 12x slower.
+  PointTrainSettings() { threads = 1; }
   std::string maps = "predicted";  // the maps it learns from: predicted, gt or none
   std::string mapper;              // the mapper model that predicts them, for "predicted"
-  int width = 16;
-  int feature = 256;
-  int hidden = 256;
+  int width = 32;                  // channels of the heatmap's convolutions
+  // Image features broadcast to every cell; 0: no image; -1: none with ground-truth maps
+  // (the view adds little to true maps, and overfits), else 8.
+  int image_features = -1;
+  int resolved_image_features() const {
+    return image_features >= 0 ? image_features : maps == "gt" ? 0 : 8;
+  }
+  // How the saved model turns its heatmap into a point: "argmax", "mean", or "auto", the
+  // one with the lower relative error on the validation data at each epoch.
+  std::string decode = "auto";
+  bool mirror = true;  // flip half of each batch left-right (maps, image and point)
+  // A wall-time budget (0: none): no epoch starts that, as long as the last, would end past
+  // it. The report's `epoch` says how many ran.
+  double max_minutes = 0;
 };
 
-// Returns the last epoch's report. Throws Error for bad settings or data.
+// Return the last epoch's report; train_point's validation metrics are those of the model
+// file it wrote, the best epoch's (EpochReport::best_epoch). Throw Error for bad settings
+// or data.
 EpochReport train_mapper(const TrainingData& train, const TrainingData& val,
                          const MapperTrainSettings& settings, const TrainHooks& hooks = {});
 EpochReport train_point(const TrainingData& train, const TrainingData& val,
@@ -86,6 +104,10 @@ EpochReport train_point(const TrainingData& train, const TrainingData& val,
 // A mapper model's metrics on `data`, running it as at inference (random map at t = 0,
 // then its own predictions); `seed` draws the random maps.
 MapMetrics evaluate_mapper(const std::string& model, const TrainingData& data, uint64_t seed = 1);
+// The no-learning point baseline: the centre of the target-type cell of the ground-truth
+// crop nearest to the agent (the agent's own position where the crop holds none), scored
+// against P_GT like the point predictor.
+PointMetrics evaluate_nearest_cell_rule(const TrainingData& val);
 // The per-class frequency prior: at every crop cell and type, the class most frequent there
 // in `train`, scored on `val`.
 MapMetrics evaluate_frequency_prior(const TrainingData& train, const TrainingData& val);

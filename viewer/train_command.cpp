@@ -198,39 +198,91 @@ void train_mapper_command(const TrainCommon& c, MapperTrainSettings s, const std
                    data_manifest, val_manifest, seconds, md.str());
 }
 
+json point_json(const PointMetrics& m) {
+  return {{"point_error_m", m.error_m}, {"relative_error", m.relative_error}};
+}
+
+std::string point_row(const std::string& name, const PointMetrics& m) {
+  return "| " + name + " | " + percent(m.error_m) + " | " + percent(m.relative_error) + " |\n";
+}
+
+// The training seconds of every epoch in a model's log, so that a run resumed from its
+// checkpoint reports the time of all its epochs.
+double logged_seconds(const std::string& model) {
+  double seconds = 0;
+  std::istringstream lines(read_file(model + ".log.jsonl"));
+  for (std::string line; std::getline(lines, line);)
+    if (!line.empty()) seconds += json::parse(line).value("seconds", 0.0);
+  return seconds;
+}
+
 void train_point_command(const TrainCommon& c, PointTrainSettings s, const std::string& command) {
   s.out = c.out;
   const json data_manifest = manifest_of(c.data), val_manifest = manifest_of(c.val);
   const TrainingData train = read_training_data(c.data), val = read_training_data(c.val);
-  const auto start = std::chrono::steady_clock::now();
+  const PointMetrics rule = evaluate_nearest_cell_rule(val);
+  std::printf("nearest-cell rule (GT crops) on validation: point error %.2f m (%.1f%%)\n",
+              rule.error_m, rule.relative_error);
   EpochLog log(c.out, s.resume);
   EpochBar bar;
   TrainHooks hooks;
   hooks.progress = bar.hook();
   hooks.epoch_done = [&](const EpochReport& r) {
     bar.finish();
-    std::printf("epoch %d/%d  loss %.4f  val loss %.4f  val point error %.2f m (%.1f%%)  %.0f samples/s  %.0f s\n",
-                r.epoch, r.epochs, r.train_loss, r.val_loss, r.point.error_m,
-                r.point.relative_error, r.samples_per_second, r.seconds);
+    std::printf(
+        "epoch %d/%d  loss %.4f  val loss %.4f  val point error %.2f m (%.1f%%, %s; argmax %.2f m "
+        "%.1f%%, mean %.2f m %.1f%%; nearest-cell rule %.2f m %.1f%%; best epoch %d)  %.0f "
+        "samples/s  %.0f s\n",
+        r.epoch, r.epochs, r.train_loss, r.val_loss, r.point.error_m, r.point.relative_error,
+        r.point_decode.c_str(), r.point_argmax.error_m, r.point_argmax.relative_error,
+        r.point_mean.error_m, r.point_mean.relative_error, rule.error_m, rule.relative_error,
+        r.best_epoch, r.samples_per_second, r.seconds);
     std::fflush(stdout);
-    log.add({{"epoch", r.epoch}, {"train_loss", r.train_loss}, {"val_loss", r.val_loss},
-             {"val", {{"point_error_m", r.point.error_m}, {"relative_error", r.point.relative_error}}},
-             {"samples_per_second", r.samples_per_second}, {"seconds", r.seconds}});
+    json val_json = point_json(r.point);
+    val_json["decode"] = r.point_decode;
+    val_json["argmax"] = point_json(r.point_argmax);
+    val_json["mean"] = point_json(r.point_mean);
+    log.add({{"epoch", r.epoch},
+             {"train_loss", r.train_loss},
+             {"val_loss", r.val_loss},
+             {"val", val_json},
+             {"nearest_cell_rule", point_json(rule)},
+             {"samples_per_second", r.samples_per_second},
+             {"seconds", r.seconds}});
   };
   const EpochReport last = train_point(train, val, s, hooks);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds = logged_seconds(c.out);
   std::ostringstream md;
-  md << "| maps | point error (m) | relative error (%) | validation steps |\n|---|---|---|---|\n"
-     << "| " << s.maps << " | " << percent(last.point.error_m) << " | "
-     << percent(last.point.relative_error) << " | " << last.point.samples << " |\n\n"
-     << "Relative error: the distance from the predicted to the true P_GT over the distance from "
-        "the agent to P_GT (at least 1 m). Epochs "
-     << last.epochs << ", final training loss " << last.train_loss << ".\n";
-  write_model_card(c.out, "Point predictor (maps: " + s.maps + "): " + fs::path(c.out).filename().string(),
+  md << "| | point error (m) | relative error (%) |\n|---|---|---|\n"
+     << point_row("this model (maps: " + s.maps + ", decoding: " + last.point_decode + ")",
+                  last.point)
+     << point_row("its heatmap's argmax cell", last.point_argmax)
+     << point_row("its heatmap's mean", last.point_mean)
+     << point_row("no learning: the nearest target-type cell of the GT crop", rule) << "\n"
+     << "Over " << last.point.samples
+     << " validation steps. Relative error: the distance from the predicted to the true P_GT "
+        "over the distance from the agent to P_GT (at least 1 m). Epochs "
+     << last.epoch << " of " << s.epochs
+     << (last.epoch < s.epochs ? " (the --max-minutes budget stopped it)" : "")
+     << "; the file holds epoch " << last.best_epoch
+     << ", the one with the lowest validation relative error (these metrics are its). Last "
+        "epoch's training loss "
+     << last.train_loss << ", the file's validation loss " << last.val_loss << ".\n";
+  write_model_card(c.out,
+                   "Point predictor (maps: " + s.maps + "): " + fs::path(c.out).filename().string(),
                    command,
-                   {{"maps", s.maps}, {"mapper", s.mapper}, {"width", s.width}, {"feature", s.feature},
-                    {"hidden", s.hidden}, {"epochs", s.epochs}, {"seed", s.seed},
-                    {"lr", s.learning_rate}, {"batch", s.batch}},
+                   {{"maps", s.maps},
+                    {"mapper", s.mapper},
+                    {"width", s.width},
+                    {"image_features", s.resolved_image_features()},
+                    {"decode", s.decode},
+                    {"mirror", s.mirror},
+                    {"epochs", s.epochs},
+                    {"max_minutes", s.max_minutes},
+                    {"seed", s.seed},
+                    {"lr", s.learning_rate},
+                    {"batch", s.batch},
+                    {"threads", s.threads}},
                    data_manifest, val_manifest, seconds, md.str());
 }
 
@@ -290,8 +342,23 @@ void add_train_command(CLI::App& app, const std::string& command_line) {
   point_cmd->add_option("--maps", ps->maps, "maps it learns from: predicted, gt or none")
       ->capture_default_str();
   point_cmd->add_option("--mapper", ps->mapper, "the mapper model that predicts them");
-  point_cmd->add_option("--width", ps->width, "encoders' first-layer channels")->capture_default_str();
-  point_cmd->add_option("--hidden", ps->hidden, "MLP hidden units")->capture_default_str();
+  point_cmd->add_option("--width", ps->width, "channels of the heatmap's convolutions")
+      ->capture_default_str();
+  point_cmd
+      ->add_option("--image-features", ps->image_features,
+                   "image features given to every cell; 0 drops the image; -1: 0 with --maps "
+                   "gt, else 8")
+      ->capture_default_str();
+  point_cmd
+      ->add_option("--decode", ps->decode,
+                   "the point of the heatmap: argmax, mean, or auto (the better on --val)")
+      ->capture_default_str();
+  point_cmd->add_flag("--no-mirror{false}", ps->mirror,
+                      "do not flip half of each batch left-right");
+  point_cmd
+      ->add_option("--max-minutes", ps->max_minutes,
+                   "wall-time budget: start no epoch that would end past it (0: none)")
+      ->capture_default_str();
   point_cmd->callback([pc, ps, command_line] { train_point_command(*pc, *ps, command_line); });
 }
 

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include "agent/learned.h"
 #include "agent/nets.h"
@@ -48,13 +49,14 @@ TEST(Nets, MapperAndPointShapes) {
     nets::PointConfig c;
     c.variant = variant;
     c.width = 8;
-    c.feature = 32;
-    c.hidden = 32;
     nets::PointNet net(c);
-    const torch::Tensor maps = c.uses_maps() ? nets::random_maps(4, generator) : torch::Tensor();
-    const torch::Tensor out = net->forward(torch::rand({4, 3, 64, 64}), maps,
-                                           torch::tensor({0, 1, 2, 4}, torch::kLong));
-    EXPECT_EQ(out.sizes(), (std::vector<int64_t>{4, 2}));
+    const torch::Tensor targets = torch::tensor({0, 1, 2, 4}, torch::kLong);
+    const torch::Tensor maps = c.uses_maps()
+                                   ? nets::target_maps(nets::random_maps(4, generator), targets)
+                                   : torch::Tensor();
+    const torch::Tensor logits = net->forward(torch::rand({4, 3, 64, 64}), maps, targets);
+    EXPECT_EQ(logits.sizes(), (std::vector<int64_t>{4, 64 * 64}));
+    EXPECT_EQ(net->point(logits).sizes(), (std::vector<int64_t>{4, 2}));
   }
   const torch::Tensor hot = nets::action_one_hot(torch::tensor({-1, 2}, torch::kLong));
   EXPECT_EQ(hot.sizes(), (std::vector<int64_t>{2, 32}));
@@ -152,25 +154,93 @@ TEST(Training, ATinyMapperRunOnTwoHousesHalvesItsLoss) {
   EXPECT_EQ(losses.size(), 1u);
 }
 
-TEST(Training, ATinyPointRunHalvesItsLoss) {
-  const TrainingData& data = two_house_data();
+// The first trajectories of `data` holding at least `steps` steps, and the rest.
+std::pair<TrainingData, TrainingData> split_steps(const TrainingData& data, size_t steps) {
+  std::pair<TrainingData, TrainingData> out;
+  for (const Trajectory& t : data.trajectories)
+    (out.first.step_count() < steps ? out.first : out.second).trajectories.push_back(t);
+  return out;
+}
+
+PointTrainSettings small_point_run(const std::string& name, const std::string& maps) {
   PointTrainSettings s;
-  s.out = scratch_model("tiny-point");
-  s.maps = "gt";
-  s.epochs = 10;
-  s.batch = 16;
-  s.learning_rate = 2e-3;
-  s.width = 8;
-  s.feature = 32;
-  s.hidden = 32;
-  s.threads = 1;
+  s.out = scratch_model(name);
+  s.maps = maps;
+  s.width = 16;
+  s.image_features = 0;
+  s.learning_rate = 3e-3;
+  s.batch = 8;
+  return s;
+}
+
+// The crops and the point share one frame: where P_GT lies in the crop, its cell (or a
+// neighbour: the cell centres are up to 0.29 m from it, the room's margin 0.2 m) is of the
+// target type.
+TEST(PointNet, CropCellsAndTheAgentFrameAgree) {
+  const torch::Tensor cells = nets::crop_cell_points();
+  EXPECT_NEAR(cells[0][0].item<float>(), 12.796875, 1e-4);   // row 0: farthest ahead
+  EXPECT_NEAR(cells[0][1].item<float>(), -12.796875, 1e-4);  // column 0: farthest left
+  EXPECT_NEAR(cells[64 * 64 - 1][0].item<float>(), -12.796875, 1e-4);
+  int checked = 0;
+  for (const Trajectory& t : two_house_data().trajectories)
+    for (const TrainingStep& step : t.steps) {
+      const Eigen::Vector2d p = to_agent_frame(step.gps, step.compass, t.goal);
+      const int row = static_cast<int>(std::floor(32 - p.x() / (26.0 / 64)));
+      const int col = static_cast<int>(std::floor(32 + p.y() / (26.0 / 64)));
+      if (row < 1 || row > 62 || col < 1 || col > 62) continue;
+      bool in_room = false;
+      for (int dr = -1; dr <= 1; ++dr)
+        for (int dc = -1; dc <= 1; ++dc)
+          in_room |= step.crops[index_of(t.target)][(row + dr) * 64 + col + dc] == 2;
+      EXPECT_TRUE(in_room) << t.episode_id;
+      ++checked;
+    }
+  EXPECT_GT(checked, 50);
+  // The nearest-cell rule is then close to P_GT in these small houses.
+  const PointMetrics rule = evaluate_nearest_cell_rule(two_house_data());
+  EXPECT_EQ(rule.samples, two_house_data().step_count());
+  EXPECT_LT(rule.error_m, 3.0);
+}
+
+// The heatmap learns its training steps: about 50 steps with ground-truth maps, to well
+// under a metre (the cells are 0.41 m). Resuming the finished run trains no more epochs.
+TEST(Training, TheHeatmapPointNetLearnsFiftyStepsWithGroundTruthMaps) {
+  const TrainingData train = split_steps(two_house_data(), 50).first;
+  ASSERT_GE(train.step_count(), 50u);
+  ASSERT_LE(train.step_count(), 120u);
+  PointTrainSettings s = small_point_run("overfit-point", "gt");
+  s.epochs = 16;
+  s.mirror = false;
   std::vector<double> losses;
   TrainHooks hooks;
   hooks.epoch_done = [&](const EpochReport& r) { losses.push_back(r.train_loss); };
-  const EpochReport last = train_point(data, data, s, hooks);
-  ASSERT_EQ(losses.size(), 10u);
+  const EpochReport last = train_point(train, train, s, hooks);
+  ASSERT_EQ(losses.size(), 16u);
   EXPECT_LT(losses.back(), 0.5 * losses.front());
-  EXPECT_GT(last.point.samples, 0u);
+  EXPECT_LT(last.point.error_m, 0.3);
+  EXPECT_EQ(last.point.samples, train.step_count());
+  EXPECT_TRUE(last.point_decode == "argmax" || last.point_decode == "mean");
+  // The file gives the reported decoding's points.
+  EXPECT_EQ(nets::load_point(s.out)->config.decode, last.point_decode);
+  s.resume = true;
+  losses.clear();
+  train_point(train, train, s, hooks);
+  EXPECT_TRUE(losses.empty());
+}
+
+// On held-out steps, a short run with ground-truth maps beats the same run without maps
+// (the per-type spatial prior).
+TEST(Training, WithMapsTheHeatmapBeatsThePriorOnHeldOutSteps) {
+  const auto [train, val] = split_steps(two_house_data(), 150);
+  ASSERT_FALSE(val.trajectories.empty());
+  std::map<std::string, PointMetrics> last;
+  for (const char* maps : {"gt", "none"}) {
+    PointTrainSettings s = small_point_run(std::string("heldout-") + maps, maps);
+    s.epochs = 4;
+    last[maps] = train_point(train, val, s).point;
+  }
+  EXPECT_LT(last["gt"].relative_error, last["none"].relative_error);
+  EXPECT_LT(last["gt"].error_m, 1.5);
 }
 
 // Observations of one episode in the two-room house.
@@ -261,8 +331,6 @@ TEST(LearnedModels, BadWeightFilesAreOneLineErrorsNamingTheFile) {
 
   nets::PointConfig pc;
   pc.width = 8;
-  pc.feature = 32;
-  pc.hidden = 32;
   nets::PointNet point(pc);
   const std::string point_path = dir + "/point.pt";
   nets::save_point(point, point_path);
@@ -286,6 +354,18 @@ TEST(LearnedModels, BadWeightFilesAreOneLineErrorsNamingTheFile) {
   e = error_of([&] { nets::load_mapper(mismatched); });
   EXPECT_EQ(e.rfind(mismatched + ": ", 0), 0u) << e;
   EXPECT_NE(e.find("has shape"), std::string::npos) << e;
+
+  // A point model of the MLP days (its config records no architecture) is refused.
+  torch::serialize::OutputArchive old_point;
+  old_point.write("kind", c10::IValue(std::string("point")));
+  old_point.write(
+      "config",
+      c10::IValue(std::string(R"({"variant":"maps","width":16,"feature":256,"hidden":256})")));
+  const std::string old_path = dir + "/old-point.pt";
+  old_point.save_to(old_path);
+  e = error_of([&] { LearnedPointPredictor predictor(old_path); });
+  EXPECT_EQ(
+      e, old_path + ": was written by an older point predictor; retrain with unscene train point");
 
   // A preset whose models directory lacks its files fails before any episode.
   AgentOptions options("mapgen+pointpred+pointnav", "planner");
