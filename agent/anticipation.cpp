@@ -443,6 +443,32 @@ std::vector<SegmentationSample> record_segmentation(const House& house, const Ep
   return out;
 }
 
+std::vector<CompletionSample> record_completion_samples(const House& house, const Episode& e,
+                                                        Sensors& sensors, const std::string& model,
+                                                        int every) {
+  Env env(house, &sensors);
+  Observation o = env.reset(e);
+  auto agent = make_agent({"shortest-path", "oracle"}, env.ground_truth(), 0);
+  agent->reset(o);
+  AnticipationMapper mapper(model);
+  mapper.reset();
+  std::vector<CompletionSample> out;
+  for (int step = 0; !env.done(); ++step) {
+    mapper.update(o);
+    if (step % every == 0) {
+      CompletionSample sample;
+      const std::vector<float>& input = mapper.last_input();
+      sample.input.resize(input.size());
+      for (size_t i = 0; i < input.size(); ++i)
+        sample.input[i] = static_cast<uint8_t>(std::lround(std::clamp(input[i], 0.f, 1.f) * 255));
+      sample.crops = env.ground_truth().ego_crops(env.pose());
+      out.push_back(std::move(sample));
+    }
+    o = env.step(agent->act(o));
+  }
+  return out;
+}
+
 SegmentationMetrics evaluate_segmentation_prior(const std::vector<SegmentationSample>& train,
                                                 const std::vector<SegmentationSample>& val) {
   const SegTensors t = seg_tensors(train), v = seg_tensors(val);
@@ -550,15 +576,17 @@ EpochReport train_completion(const std::vector<CompletionSample>& train_samples,
   check_common(s, train_samples.size(), val_samples.size());
   require(s.width >= 4 && s.width <= 128, "--width must be in [4, 128]");
   require(s.room_weight > 0 && s.room_weight <= 100, "--room-weight must be in (0, 100]");
-  require(!s.segmenter.empty(),
+  require(!s.segmenter.empty() || !s.init.empty(),
           "--segmenter is required: the perception net bundled with the completion net");
-  SegNet segmenter = load_segmenter(s.segmenter);
   torch::set_num_threads(s.threads);
   torch::manual_seed(s.seed);
-  CompletionNet net(s.width);
+  AnticipationModel start;
+  if (!s.init.empty()) start = load_anticipation(s.init);
+  SegNet segmenter = s.segmenter.empty() ? start.segmenter : load_segmenter(s.segmenter);
+  CompletionNet net = s.init.empty() ? CompletionNet(s.width) : start.completion;
   const CompletionTensors train = completion_tensors(train_samples),
                           val = completion_tensors(val_samples);
-  {
+  if (s.init.empty()) {
     // Start at the log class frequencies, so the first updates refine a prior rather than
     // learn it.
     torch::NoGradGuard no_grad;
@@ -627,8 +655,8 @@ EpochReport train_completion(const std::vector<CompletionSample>& train_samples,
     }
     report.seconds = seconds_since(start);
     model_file::save({{"segmenter/", segmenter.ptr().get()}, {"completion/", net.ptr().get()}},
-                     kAnticipationKind, {{"width", s.width}, {"segmenter_width", segmenter->width}},
-                     s.out);
+                     kAnticipationKind,
+                     {{"width", net->width}, {"segmenter_width", segmenter->width}}, s.out);
     save_checkpoint(*net, optimizer, epoch, checkpoint);
     if (hooks.epoch_done) hooks.epoch_done(report);
   }

@@ -88,7 +88,18 @@ struct CompletionTrainSettings : TrainSettings {
   int width = 16;
   std::string segmenter;   // a segmentation model file, bundled into the output
   double room_weight = 2;  // the loss weight of class 2 (the rare "room of type r")
+  // Fine-tuning: an anticipation model whose completion net (and segmenter, unless
+  // `segmenter` is given) the training starts from; its width is kept.
+  std::string init;
 };
+
+// Every `every`-th step of the shortest-path walk of one episode as the anticipation
+// mapper of `model` sees it: its own segmenter's labels projected with depth into the
+// evidence map, the crop, and the true crops at that pose (fine-tuning data for the
+// completion net, on rendered views).
+std::vector<CompletionSample> record_completion_samples(const House& house, const Episode& episode,
+                                                        Sensors& sensors, const std::string& model,
+                                                        int every = 3);
 
 EpochReport train_completion(const std::vector<CompletionSample>& train,
                              const std::vector<CompletionSample>& val,

@@ -23,6 +23,9 @@ int EvidenceMap::index_of_point(const Eigen::Vector2d& p) const {
 }
 
 void EvidenceMap::add_point(const Eigen::Vector2d& point, bool occupied, int evidence) {
+  // What is in no room is outside the house (the lawn through a window): it says nothing
+  // about the house's free space or walls, and counting it as floor would grow the house.
+  if (evidence == kNoRoomEvidence) return;
   const int index = index_of_point(point);
   if (index < 0) return;
   CellCounts& c = cells_[index];

@@ -31,8 +31,7 @@ inline int evidence_class(RoomType type) {
 }
 
 // The completion net's input channels: explored, free fraction, occupied fraction, then the
-// evidence class distribution of kEvidenceClasses - 1 rooms (no-room points count as
-// explored, not as a room).
+// evidence class distribution of the kEvidenceClasses - 1 room classes.
 constexpr int kEvidenceChannels = 3 + kEvidenceClasses - 1;
 
 // The camera the agent's observations come from (ARCHITECTURE: Habitat's defaults).
@@ -61,7 +60,7 @@ class EvidenceMap {
                 double compass, const ViewGeometry& view = {});
 
   // One piece of evidence at a point of the episode frame: a free or occupied point, with
-  // its evidence class (or -1 for none).
+  // its evidence class (or -1 for none). Points of class kNoRoomEvidence are dropped.
   void add_point(const Eigen::Vector2d& point, bool occupied, int evidence);
 
   // The egocentric crop as kEvidenceChannels x cells x cells floats in [0, 1], laid out as

@@ -81,27 +81,41 @@ struct SegmentationOptions {
   int collect_threads = 2;
 };
 
-std::vector<SegmentationSample> render_samples(const std::string& dir, Split split, int count,
-                                               uint64_t seed, const SegmentationOptions& o,
-                                               const std::string& label) {
+// Renders `count` shortest-path episodes in the `split` houses of `dir` and keeps what
+// `record(house, episode, sensors)` makes of each.
+template <typename Record>
+auto render_episodes(const std::string& dir, Split split, int count, uint64_t seed,
+                     const std::string& renderer, int threads, const std::string& label,
+                     Record record) {
+  using Samples = decltype(record(std::declval<const House&>(), std::declval<const Episode&>(),
+                                  std::declval<Sensors&>()));
   const HouseSet houses(dir);
   std::vector<std::string> ids;
   for (const std::string& id : houses.ids())
     if (load_house_plan(houses.dir() / (id + ".house.json")).split == split) ids.push_back(id);
   if (ids.empty()) throw Error(dir + ": no " + label + " houses");
   const std::vector<Episode> episodes = generate_episodes(houses, ids, count, seed);
-  std::vector<std::vector<SegmentationSample>> per_episode(episodes.size());
+  std::vector<Samples> per_episode(episodes.size());
   Progress progress("render " + label, static_cast<long>(episodes.size()));
   const CameraSettings camera;
-  parallel_for(episodes.size(), o.collect_threads, progress, [&](size_t i) {
+  parallel_for(episodes.size(), threads, progress, [&](size_t i) {
     const House& house = houses.get(episodes[i].scene_id);
-    RendererSensors sensors(make_renderer(o.renderer, house.scene, camera));
-    per_episode[i] = record_segmentation(house, episodes[i], sensors, o.every);
+    RendererSensors sensors(make_renderer(renderer, house.scene, camera));
+    per_episode[i] = record(house, episodes[i], sensors);
   });
-  std::vector<SegmentationSample> out;
+  Samples out;
   for (auto& samples : per_episode)
     for (auto& s : samples) out.push_back(std::move(s));
   return out;
+}
+
+std::vector<SegmentationSample> render_samples(const std::string& dir, Split split, int count,
+                                               uint64_t seed, const SegmentationOptions& o,
+                                               const std::string& label) {
+  return render_episodes(dir, split, count, seed, o.renderer, o.collect_threads, label,
+                         [&](const House& h, const Episode& e, Sensors& sensors) {
+                           return record_segmentation(h, e, sensors, o.every);
+                         });
 }
 
 void train_segmentation_command(const SegmentationOptions& o, SegmentationTrainSettings s,
@@ -281,6 +295,98 @@ void train_completion_command(const CompletionOptions& o, CompletionTrainSetting
       data.str(), seconds_since(start), log.epoch_seconds(), md.str());
 }
 
+// --- train finetune --------------------------------------------------------------------
+
+struct FinetuneOptions {
+  std::string houses, val_houses;
+  int episodes = 150, val_episodes = 30;
+  int every = 3;
+  std::string renderer = "gl";
+  int collect_threads = 2;
+};
+
+void train_finetune_command(const FinetuneOptions& o, CompletionTrainSettings s,
+                            const std::string& out, const std::string& command) {
+  s.out = out;
+  require(!s.init.empty(), "--init is required: the anticipation model to fine-tune");
+  require(fs::absolute(s.init) != fs::absolute(out), "--out must not be the --init model");
+  require(o.episodes >= 1 && o.val_episodes >= 1,
+          "--episodes and --val-episodes must be at least 1");
+  require(o.every >= 1, "--every must be at least 1");
+  require(o.collect_threads >= 1 && o.collect_threads <= 64,
+          "--collect-threads must be in [1, 64]");
+  check_anticipation_model(s.init);
+  const auto start = std::chrono::steady_clock::now();
+  auto record = [&](const House& h, const Episode& e, Sensors& sensors) {
+    return record_completion_samples(h, e, sensors, s.init, o.every);
+  };
+  const auto train = render_episodes(o.houses, Split::train, o.episodes, s.seed, o.renderer,
+                                     o.collect_threads, "train", record);
+  const auto val = render_episodes(o.val_houses, Split::val, o.val_episodes, s.seed + 1, o.renderer,
+                                   o.collect_threads, "val", record);
+  const MapMetrics prior = evaluate_completion_prior(train, val);
+  const MapMetrics ceiling = evaluate_observed_ceiling(train, val);
+  const MapMetrics before = evaluate_completion(s.init, val);
+  std::printf("%zu rendered training samples, %zu validation samples\n", train.size(), val.size());
+  std::printf("frequency prior:  %s\nobserved region:  %s\nbefore (--init):  %s\n",
+              map_line(prior).c_str(), map_line(ceiling).c_str(), map_line(before).c_str());
+  std::fflush(stdout);
+  EpochLog log(out, s.resume);
+  EpochBar bar;
+  TrainHooks hooks;
+  hooks.progress = bar.hook();
+  hooks.epoch_done = [&](const EpochReport& r) {
+    bar.finish();
+    std::printf("epoch %d/%d  loss %.4f  val loss %.4f  val %s  %.0f samples/s  %.0f s\n", r.epoch,
+                r.epochs, r.train_loss, r.val_loss, map_line(r.map).c_str(), r.samples_per_second,
+                r.seconds);
+    std::fflush(stdout);
+    log.add({{"epoch", r.epoch},
+             {"train_loss", r.train_loss},
+             {"val_loss", r.val_loss},
+             {"val", map_json(r.map)},
+             {"before", map_json(before)},
+             {"prior", map_json(prior)},
+             {"observed_region", map_json(ceiling)},
+             {"samples_per_second", r.samples_per_second},
+             {"seconds", r.seconds}});
+  };
+  const EpochReport last = train_completion(train, val, s, hooks);
+  std::ostringstream md;
+  md << "On rendered shortest-path episodes of the held-out val houses, as the mapper sees them "
+        "(its own segmenter's labels projected with depth; percent; IoU per class: outside, house "
+        "but not type r, type r):\n\n"
+     << "| | mIoU | IoU 1 | IoU 2 | IoU 3 (room) | pixel accuracy "
+        "|\n|---|---:|---:|---:|---:|---|\n"
+     << table2_row("this model", last.map)
+     << table2_row("before fine-tuning (`" + s.init + "`)", before)
+     << table2_row("no learning: per-cell frequency prior", prior)
+     << table2_row("no learning: the truth where observed, the prior elsewhere", ceiling) << "\n"
+     << "Final training loss " << last.train_loss << ", validation loss " << last.val_loss
+     << ". It starts from `" << s.init
+     << "` (trained on synthetic partial maps; its card is beside it) and keeps its segmenter.\n";
+  std::ostringstream data;
+  data << "- Training data: " << train.size() << " rendered steps (every " << o.every << " of "
+       << o.episodes << " shortest-path episodes in the train houses of `" << o.houses << "`, "
+       << o.renderer << " renderer)\n"
+       << "- Validation data: " << val.size() << " steps of " << o.val_episodes
+       << " episodes in the val houses of `" << o.val_houses << "`\n";
+  write_card(
+      out,
+      "Anticipation mapper, fine-tuned on rendered views: " + fs::path(out).filename().string(),
+      command,
+      {{"init", s.init},
+       {"room_weight", s.room_weight},
+       {"episodes", o.episodes},
+       {"every", o.every},
+       {"epochs", s.epochs},
+       {"seed", s.seed},
+       {"lr", s.learning_rate},
+       {"batch", s.batch},
+       {"threads", s.threads}},
+      data.str(), seconds_since(start), log.epoch_seconds(), md.str());
+}
+
 void add_settings(CLI::App* cmd, std::string& out, TrainSettings& s) {
   cmd->add_option("--out", out, "the model file to write, MODEL.pt")->required();
   cmd->add_option("--epochs", s.epochs, "passes over the data")->capture_default_str();
@@ -321,6 +427,35 @@ void add_anticipation_train_commands(CLI::App* train, const std::string& command
   add_settings(seg, *sout, *ss);
   seg->callback(
       [so, ss, sout, command_line] { train_segmentation_command(*so, *ss, *sout, command_line); });
+
+  auto fo = std::make_shared<FinetuneOptions>();
+  auto fs_ = std::make_shared<CompletionTrainSettings>();
+  auto fout = std::make_shared<std::string>();
+  fs_->epochs = 3;
+  fs_->batch = 16;
+  fs_->learning_rate = 3e-4;
+  fs_->threads = 1;
+  CLI::App* ft = train->add_subcommand(
+      "finetune",
+      "Fine-tune the anticipation mapper's completion net on rendered views, as it sees them");
+  ft->add_option("--init", fs_->init, "the anticipation model to start from")->required();
+  ft->add_option("--houses", fo->houses, "plans whose train houses give the training episodes")
+      ->required();
+  ft->add_option("--val-houses", fo->val_houses,
+                 "plans whose val houses give the validation episodes")
+      ->required();
+  ft->add_option("--episodes", fo->episodes, "training episodes to render")->capture_default_str();
+  ft->add_option("--val-episodes", fo->val_episodes, "validation episodes to render")
+      ->capture_default_str();
+  ft->add_option("--every", fo->every, "keep every N-th step")->capture_default_str();
+  ft->add_option("--renderer", fo->renderer, "gl or embree")->capture_default_str();
+  ft->add_option("--collect-threads", fo->collect_threads, "episodes rendered in parallel")
+      ->capture_default_str();
+  ft->add_option("--room-weight", fs_->room_weight, "loss weight of the room-of-type-r class")
+      ->capture_default_str();
+  add_settings(ft, *fout, *fs_);
+  ft->callback(
+      [fo, fs_, fout, command_line] { train_finetune_command(*fo, *fs_, *fout, command_line); });
 
   auto co = std::make_shared<CompletionOptions>();
   auto cs = std::make_shared<CompletionTrainSettings>();
