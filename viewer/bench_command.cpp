@@ -8,6 +8,7 @@
 
 #include <unistd.h>
 
+#include "agent/anticipation.h"
 #include "agent/depth_planner.h"
 #include "agent/learned.h"
 #include "agent/presets.h"
@@ -391,6 +392,42 @@ void BM_LearnedStep(benchmark::State& state) {
   state.counters["point_ms"] = point_ms / n;
 }
 BENCHMARK(BM_LearnedStep)->Unit(benchmark::kMillisecond);
+
+// Per-step inference of the anticipation preset on one core, with the shipped models: the
+// mapper's update (segmentation, projection into the evidence map, the egocentric crop and
+// the completion U-Net) and the point predictor on its maps, from a 256 x 256 observation.
+void BM_AnticipationStep(benchmark::State& state) {
+  AgentOptions options("anticipation+pointpred+pointnav", "planner");
+  const PresetModels models = preset_models(options);
+  if (!std::filesystem::exists(models.mapper) || !std::filesystem::exists(models.point)) {
+    state.SkipWithError("the shipped anticipation models are missing (unscene train all)");
+    return;
+  }
+  AnticipationMapper mapper(models.mapper);
+  LearnedPointPredictor point(models.point);
+  mapper.reset();
+  Observation o;
+  o.width = o.height = 256;
+  o.rgb.resize(256 * 256 * 3);
+  o.depth.resize(256 * 256);
+  Rng rng(2);
+  for (uint8_t& v : o.rgb) v = static_cast<uint8_t>(rng.next() & 255);
+  for (float& d : o.depth) d = static_cast<float>(rng.uniform(0.05, 0.6));
+  double map_ms = 0, point_ms = 0;
+  for (auto _ : state) {
+    auto t0 = std::chrono::steady_clock::now();
+    const BeliefMaps maps = mapper.update(o);
+    map_ms += elapsed_ms(t0);
+    t0 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(point.predict(o, &maps));
+    point_ms += elapsed_ms(t0);
+    o.gps.x() += 0.25;  // the agent walks on, so the evidence map keeps growing
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["mapper_ms"] = map_ms / n;
+  state.counters["point_ms"] = point_ms / n;
+}
+BENCHMARK(BM_AnticipationStep)->Unit(benchmark::kMillisecond);
 
 // One step of the classical depth planner (projection, mapping, A*) on a 256 x 256 depth
 // image of a wall 3 m ahead, with the goal 8 m beyond it.
