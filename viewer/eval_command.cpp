@@ -52,14 +52,11 @@ std::vector<EpisodeLine> read_metrics(const fs::path& run) {
   while (std::getline(in, line)) {
     ++number;
     if (line.empty()) continue;
-    try {
-      const json j = json::parse(line);
-      const auto target = parse_room_type(j.at("target_room_type").get<std::string>());
-      if (!target) throw Error("unknown target_room_type");
-      lines.push_back({*target, metrics_from_json_line(line)});
-    } catch (const std::exception& e) {
-      throw Error(path.string() + ":" + std::to_string(number) + ": " + e.what());
-    }
+    const std::string where = path.string() + ":" + std::to_string(number);
+    const EpisodeMetrics metrics = metrics_from_json_line(line, where);
+    const auto target = parse_room_type(json::parse(line).value("target_room_type", ""));
+    if (!target) throw Error(where + ": unknown target_room_type");
+    lines.push_back({*target, metrics});
   }
   return lines;
 }

@@ -2,6 +2,7 @@
 
 #include <memory>
 
+#include "viewer/cli_options.h"
 #include "viewer/figures.h"
 
 namespace unscene {
@@ -25,7 +26,9 @@ void add_figure_command(CLI::App& app) {
                   "X,Y,Z on the navmesh (default: a seeded random navigable point)");
   cmd->add_option("--yaw", crops->yaw_deg, "heading in degrees (0 faces -Z, 90 faces -X)")
       ->capture_default_str();
-  cmd->add_option("--seed", crops->seed, "seed of the random pose")->capture_default_str();
+  cmd->add_option("--seed", crops->seed, "seed of the random pose")
+      ->capture_default_str()
+      ->check(seed_check());
   cmd->add_option("--out", crops->out, "output directory")->required();
   cmd->callback([crops] { draw_crops_figure(*crops); });
 

@@ -9,6 +9,7 @@
 #include "sim/io.h"
 #include "sim/scene.h"
 #include "sim/scene_glb.h"
+#include "viewer/cli_options.h"
 #include "viewer/progress.h"
 
 namespace unscene {
@@ -56,7 +57,8 @@ void add_houses_command(CLI::App& app) {
   cmd->add_option("--split", options->split, "train, val or test")->capture_default_str();
   cmd->add_option("--count", options->count, "number of houses")->capture_default_str();
   cmd->add_option("--seed", options->seed, "seed of the split's house stream")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(seed_check());
   cmd->add_option("--out", options->out, "output directory");
   cmd->add_flag("--glb", options->glb, "also write each built mesh as glTF binary");
   cmd->add_flag("--png", options->png,

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include "sim/error.h"
@@ -17,6 +18,12 @@ using json = nlohmann::ordered_json;
 namespace fs = std::filesystem;
 
 constexpr char kBeliefMagic[4] = {'U', 'S', 'B', 'M'};
+constexpr const char* kRecordFormat = "unscene.episode";
+constexpr int kRecordVersion = 1;
+// Records describe poses in a house: plans keep every coordinate within 1e4 m
+// (docs/formats.md). A step at 1e9 m once kept `render` drawing one line for minutes.
+constexpr double kMaxCoordinateM = 1e4;
+constexpr int kMaxSteps = 100000;
 constexpr uint32_t kBeliefVersion = 1;
 // Probabilities are stored in 1/63 steps (6 bits): finer than any picture needs, and it
 // halves the compressed size of a noisy decoder's output against 8 bits.
@@ -27,9 +34,150 @@ json vec3_json(const Vec3& v) {
 }
 json optional_vec3(const std::optional<Vec3>& v) { return v ? vec3_json(*v) : json(nullptr); }
 
-std::optional<Vec3> read_optional_vec3(const json& j) {
-  if (j.is_null()) return std::nullopt;
-  return Vec3(j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>());
+// Field reads for records that throw a one-line Error: `where` names the file and the line
+// (or the object) and is prefixed to the problem.
+struct Fields {
+  const json& j;
+  std::string where;
+
+  [[noreturn]] void fail(const std::string& problem) const { throw Error(where + ": " + problem); }
+  const json& at(const char* key) const {
+    if (!j.is_object()) fail("expected a JSON object");
+    const auto it = j.find(key);
+    if (it == j.end()) fail(std::string("missing field '") + key + "'");
+    return *it;
+  }
+  double number(const char* key, double lo, double hi) const {
+    const json& v = at(key);
+    if (!v.is_number()) fail(std::string("field '") + key + "' must be a number");
+    const double d = v.get<double>();
+    if (!(d >= lo && d <= hi))
+      fail(std::string("field '") + key + "' = " + v.dump() + " is out of range [" + text(lo) +
+           ", " + text(hi) + "]");
+    return d;
+  }
+  std::optional<double> optional_number(const char* key, double lo, double hi) const {
+    if (at(key).is_null()) return std::nullopt;
+    return number(key, lo, hi);
+  }
+  long long integer(const char* key, long long lo, long long hi) const {
+    const json& v = at(key);
+    if (!v.is_number_integer()) fail(std::string("field '") + key + "' must be an integer");
+    const long long i = v.get<long long>();
+    if (i < lo || i > hi)
+      fail(std::string("field '") + key + "' = " + std::to_string(i) + " is out of range [" +
+           std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return i;
+  }
+  bool boolean(const char* key) const {
+    const json& v = at(key);
+    if (!v.is_boolean()) fail(std::string("field '") + key + "' must be true or false");
+    return v.get<bool>();
+  }
+  std::string string(const char* key) const {
+    const json& v = at(key);
+    if (!v.is_string()) fail(std::string("field '") + key + "' must be a string");
+    return v.get<std::string>();
+  }
+  std::optional<Vec3> optional_position(const char* key) const {
+    const json& v = at(key);
+    if (v.is_null()) return std::nullopt;
+    if (!v.is_array() || v.size() != 3 || !v[0].is_number() || !v[1].is_number() ||
+        !v[2].is_number())
+      fail(std::string("field '") + key + "' must be [x, y, z]");
+    const Vec3 p(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
+    if (!p.allFinite() || p.cwiseAbs().maxCoeff() > kMaxCoordinateM)
+      fail(std::string("field '") + key + "' = " + v.dump() +
+           " is out of range (|x|, |y|, |z| <= " + text(kMaxCoordinateM) + " m)");
+    return p;
+  }
+  Vec3 position(const char* key) const {
+    if (at(key).is_null()) fail(std::string("field '") + key + "' must be [x, y, z]");
+    return *optional_position(key);
+  }
+  std::optional<RoomType> optional_room(const char* key) const {
+    if (at(key).is_null()) return std::nullopt;
+    const std::string name = string(key);
+    const auto type = parse_room_type(name);
+    if (!type) fail(std::string("field '") + key + "': unknown room type '" + name + "'");
+    return type;
+  }
+  static std::string text(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return buf;
+  }
+};
+
+json parse_json(const std::string& text, const std::string& where) {
+  try {
+    return json::parse(text);
+  } catch (const json::exception& e) {
+    const std::string what = e.what();
+    throw Error(where + ": not valid JSON: " + what.substr(what.find("] ") + 2));
+  }
+}
+
+EpisodeMetrics read_metrics(const json& j, const std::string& where) {
+  const Fields f{j, where};
+  EpisodeMetrics m;
+  m.success = f.boolean("success");
+  m.spl = f.number("spl", 0, 1);
+  m.path_length = f.number("path_length", 0, 1e6);
+  m.geodesic_distance = f.number("geodesic_distance", 0, 1e6);
+  m.final_distance = f.optional_number("final_distance", 0, 1e6).value_or(kUnreachable);
+  m.steps = static_cast<int>(f.integer("steps", 0, kMaxSteps));
+  m.collisions = static_cast<int>(f.integer("collisions", 0, kMaxSteps));
+  m.called_stop = f.boolean("called_stop");
+  m.stopped_in = f.optional_room("stopped_in");
+  const std::string outcome = f.string("outcome");
+  bool known = false;
+  for (int o = 0; o < kNumOutcomes; ++o)
+    if (name_of(static_cast<Outcome>(o)) == outcome)
+      m.outcome = static_cast<Outcome>(o), known = true;
+  if (!known) f.fail("unknown outcome '" + outcome + "'");
+  if (j.contains("point_error")) m.point_error = f.optional_number("point_error", 0, 1e6);
+  if (j.contains("map_confusion") && !j.at("map_confusion").is_null()) {
+    const json& c = j.at("map_confusion");
+    std::array<int64_t, 9> counts{};
+    if (!c.is_array() || c.size() != 9) f.fail("field 'map_confusion' must be 9 counts");
+    for (size_t k = 0; k < 9; ++k) {
+      if (!c[k].is_number_integer() || c[k].get<int64_t>() < 0)
+        f.fail("field 'map_confusion' must be 9 counts");
+      counts[k] = c[k].get<int64_t>();
+    }
+    m.map_confusion = counts;
+  }
+  return m;
+}
+
+// One line of steps.jsonl; `index` is its position among the steps, which `t` must equal.
+StepRecord read_step(const json& s, int index, const std::string& where) {
+  const Fields f{s, where};
+  StepRecord step;
+  step.t = static_cast<int>(f.integer("t", 0, kMaxSteps));
+  if (step.t != index)
+    f.fail("field 't' = " + std::to_string(step.t) + ", expected " + std::to_string(index) +
+           " (steps count up from 0, one a line)");
+  step.pose.position = f.position("position");
+  step.pose.yaw = f.number("yaw", -1e3, 1e3);
+  const json& action = f.at("action");
+  if (action.is_null()) {
+    if (step.t != 0) f.fail("field 'action' is null after the start");
+  } else {
+    const std::string name = f.string("action");
+    step.action = parse_action(name);
+    if (!step.action)
+      f.fail("unknown action '" + name + "' (known: MOVE_FORWARD, TURN_LEFT, TURN_RIGHT, STOP)");
+    if (step.t == 0) f.fail("the start (t = 0) has an action");
+  }
+  step.collided = f.boolean("collided");
+  step.geodesic_distance = f.optional_number("geodesic_distance", 0, 1e6).value_or(kUnreachable);
+  step.room_type = f.optional_room("room_type");
+  step.predicted_point = f.optional_position("predicted_point");
+  step.waypoint = f.optional_position("waypoint");
+  if (s.contains("map_iou")) step.map_iou = f.optional_number("map_iou", 0, 100);
+  return step;
 }
 
 void put_u32(std::string& out, uint32_t v) {
@@ -69,33 +217,14 @@ std::string metrics_to_json_line(const std::string& episode_id, const std::strin
       {"stopped_in", m.stopped_in ? json(std::string(name_of(*m.stopped_in))) : json(nullptr)},
       {"outcome", std::string(name_of(m.outcome))},
       {"point_error", m.point_error ? json(round_to(*m.point_error, 4)) : json(nullptr)},
-      {"map_miou", m.map_confusion ? json(round_to(confusion_miou(*m.map_confusion), 3)) : json(nullptr)},
+      {"map_miou",
+       m.map_confusion ? json(round_to(confusion_miou(*m.map_confusion), 3)) : json(nullptr)},
       {"map_confusion", m.map_confusion ? json(*m.map_confusion) : json(nullptr)}};
   return j.dump();
 }
 
-EpisodeMetrics metrics_from_json_line(const std::string& line) {
-  const json j = json::parse(line);
-  EpisodeMetrics m;
-  m.success = j.at("success").get<bool>();
-  m.spl = j.at("spl").get<double>();
-  m.path_length = j.at("path_length").get<double>();
-  m.geodesic_distance = j.at("geodesic_distance").get<double>();
-  m.final_distance =
-      j.at("final_distance").is_null() ? kUnreachable : j.at("final_distance").get<double>();
-  m.steps = j.at("steps").get<int>();
-  m.collisions = j.at("collisions").get<int>();
-  m.called_stop = j.at("called_stop").get<bool>();
-  if (!j.at("stopped_in").is_null())
-    m.stopped_in = parse_room_type(j.at("stopped_in").get<std::string>());
-  const std::string outcome = j.at("outcome").get<std::string>();
-  for (int o = 0; o < kNumOutcomes; ++o)
-    if (name_of(static_cast<Outcome>(o)) == outcome) m.outcome = static_cast<Outcome>(o);
-  if (j.contains("point_error") && j.at("point_error").is_number())
-    m.point_error = j.at("point_error").get<double>();
-  if (j.contains("map_confusion") && j.at("map_confusion").is_array())
-    m.map_confusion = j.at("map_confusion").get<std::array<int64_t, 9>>();
-  return m;
+EpisodeMetrics metrics_from_json_line(const std::string& line, const std::string& where) {
+  return read_metrics(parse_json(line, where), where);
 }
 
 std::string steps_to_jsonl(const std::vector<StepRecord>& steps) {
@@ -194,7 +323,9 @@ void save_record(const EpisodeRecord& r, const fs::path& dir, const std::string&
       std::any_of(r.beliefs.begin(), r.beliefs.end(), [](const auto& b) { return b.has_value(); });
   if (any_beliefs) write_file_atomic(dir / "beliefs.bin", encode_beliefs(r.beliefs));
   const json episodes = json::parse(episodes_to_json({r.episode}));
-  json j = {{"renderer", r.renderer},
+  json j = {{"format", kRecordFormat},
+            {"version", kRecordVersion},
+            {"renderer", r.renderer},
             {"metrics", json::parse(metrics_line)},
             {"episodes", episodes["episodes"]}};
   write_file_atomic(dir / "episode.json", j.dump() + "\n");
@@ -203,21 +334,24 @@ void save_record(const EpisodeRecord& r, const fs::path& dir, const std::string&
 EpisodeRecord load_record(const fs::path& dir) {
   EpisodeRecord r;
   const fs::path episode_path = dir / "episode.json";
+  const std::string source = episode_path.string();
   const std::string text = read_file(episode_path);
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error&) {
-    throw Error(episode_path.string() + ": not valid JSON");
-  }
-  const auto episodes = episodes_from_json(text, episode_path.string());
-  if (episodes.size() != 1) throw Error(episode_path.string() + ": expected one episode");
+  const json j = parse_json(text, source);
+  const Fields f{j, source};
+  const json& format = f.at("format");
+  if (!format.is_string() || format.get<std::string>() != kRecordFormat)
+    f.fail(std::string("not an unscene episode record (format must be '") + kRecordFormat + "')");
+  const long long version = f.integer("version", 0, 1 << 30);
+  if (version != kRecordVersion)
+    f.fail("unsupported record version " + std::to_string(version) + " (expected " +
+           std::to_string(kRecordVersion) + ")");
+  const auto episodes = episodes_from_json(text, source);
+  if (episodes.size() != 1) throw Error(source + ": expected one episode");
   r.episode = episodes[0];
-  if (!j.contains("renderer") || !j["renderer"].is_string())
-    throw Error(episode_path.string() + ": missing field 'renderer'");
-  r.renderer = j["renderer"].get<std::string>();
-  if (!j.contains("metrics")) throw Error(episode_path.string() + ": missing field 'metrics'");
-  r.metrics = metrics_from_json_line(j["metrics"].dump());
+  r.renderer = f.string("renderer");
+  if (r.renderer != "gl" && r.renderer != "embree")
+    f.fail("field 'renderer' must be gl or embree, not '" + r.renderer + "'");
+  r.metrics = read_metrics(f.at("metrics"), source + ": metrics");
 
   const fs::path steps_path = dir / "steps.jsonl";
   const std::string steps = read_file(steps_path);
@@ -230,26 +364,9 @@ EpisodeRecord load_record(const fs::path& dir) {
     start = end == std::string::npos ? steps.size() : end + 1;
     ++line_number;
     if (line.empty()) continue;
-    try {
-      const json s = json::parse(line);
-      StepRecord step;
-      step.t = s.at("t").get<int>();
-      step.pose.position = *read_optional_vec3(s.at("position"));
-      step.pose.yaw = s.at("yaw").get<double>();
-      if (!s.at("action").is_null()) step.action = parse_action(s.at("action").get<std::string>());
-      step.collided = s.at("collided").get<bool>();
-      step.geodesic_distance = s.at("geodesic_distance").is_null()
-                                   ? kUnreachable
-                                   : s.at("geodesic_distance").get<double>();
-      if (!s.at("room_type").is_null())
-        step.room_type = parse_room_type(s.at("room_type").get<std::string>());
-      step.predicted_point = read_optional_vec3(s.at("predicted_point"));
-      step.waypoint = read_optional_vec3(s.at("waypoint"));
-      if (s.contains("map_iou") && s.at("map_iou").is_number()) step.map_iou = s.at("map_iou").get<double>();
-      r.steps.push_back(step);
-    } catch (const json::exception& e) {
-      throw Error(steps_path.string() + ": line " + std::to_string(line_number) + ": " + e.what());
-    }
+    const std::string where = steps_path.string() + ":" + std::to_string(line_number);
+    if (static_cast<int>(r.steps.size()) > kMaxSteps) throw Error(where + ": too many steps");
+    r.steps.push_back(read_step(parse_json(line, where), static_cast<int>(r.steps.size()), where));
   }
   if (r.steps.empty()) throw Error(steps_path.string() + ": no steps");
   std::error_code ec;

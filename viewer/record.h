@@ -42,7 +42,10 @@ std::string steps_to_jsonl(const std::vector<StepRecord>& steps);
 // One episode's metrics as one JSON line (metrics.jsonl), and back.
 std::string metrics_to_json_line(const std::string& episode_id, const std::string& scene_id,
                                  RoomType target, const EpisodeMetrics& m);
-EpisodeMetrics metrics_from_json_line(const std::string& line);
+// Checks every field's type and range; throws Error prefixed with `where` (the file, and the
+// line where there is one).
+EpisodeMetrics metrics_from_json_line(const std::string& line,
+                                      const std::string& where = "metrics line");
 
 // Belief maps of a whole episode: a small header, then per step, per type, the planes
 // P(inside the house) and P(type r) quantised to 1/63 and deflated (docs/formats.md).
@@ -53,7 +56,10 @@ std::vector<std::optional<BeliefMaps>> decode_beliefs(const std::string& bytes,
 // Writes the three files atomically; episode.json last.
 void save_record(const EpisodeRecord& record, const std::filesystem::path& dir,
                  const std::string& metrics_line);
-// Throws Error naming the file and the problem.
+// Checks the record's `format` and `version`, and every field's type and range
+// (docs/formats.md): positions within 1e4 m, steps numbered 0, 1, 2, ... one a line, known
+// actions (none at t = 0 only), known room types. Throws Error naming the file, the line
+// and the problem.
 EpisodeRecord load_record(const std::filesystem::path& dir);
 
 }  // namespace unscene

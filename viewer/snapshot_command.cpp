@@ -5,10 +5,11 @@
 
 #include "render/map_image.h"
 #include "render/renderer.h"
-#include "sim/topdown.h"
 #include "sim/error.h"
 #include "sim/house.h"
 #include "sim/io.h"
+#include "sim/topdown.h"
+#include "viewer/cli_options.h"
 #include "viewer/pose_option.h"
 
 namespace unscene {
@@ -30,6 +31,7 @@ void snapshot(const SnapshotOptions& o) {
   CameraSettings camera;
   camera.width = camera.height = o.resolution;
   check_camera(camera);
+  check_pose_options(o.position, o.yaw_deg);
   const auto house = House::build(load_house_plan(o.house));
   const Pose pose = chosen_pose(*house, o.house, o.position, o.yaw_deg, o.seed);
   auto renderer = make_renderer(o.renderer, house->scene, camera);
@@ -67,7 +69,9 @@ void add_snapshot_command(CLI::App& app) {
   cmd->add_option("--renderer", o->renderer, "gl (OSMesa) or embree")->capture_default_str();
   cmd->add_option("--resolution", o->resolution, "image width and height in pixels")
       ->capture_default_str();
-  cmd->add_option("--seed", o->seed, "seed of the random pose")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "seed of the random pose")
+      ->capture_default_str()
+      ->check(seed_check());
   cmd->callback([o] { snapshot(*o); });
 }
 

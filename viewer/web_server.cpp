@@ -35,6 +35,16 @@ struct HttpError {
   std::string message;
 };
 
+// A JSON file of a run; a corrupt one is an error naming it, not the parser's bare text.
+json parse_file(const fs::path& path) {
+  try {
+    return json::parse(read_file(path));
+  } catch (const json::exception& e) {
+    const std::string what = e.what();
+    throw Error(path.string() + ": not valid JSON: " + what.substr(what.find("] ") + 2));
+  }
+}
+
 bool inside(const fs::path& root, const fs::path& path) {
   std::error_code ec;
   const fs::path r = fs::canonical(root, ec);
@@ -112,10 +122,15 @@ struct WebServer::Impl {
     if (complete && fs::exists(r.dir / "metrics.jsonl", ec)) {
       const std::string text = read_file(r.dir / "metrics.jsonl");
       size_t start = 0;
+      int number = 0;
       while (start < text.size()) {
         const size_t end = text.find('\n', start);
         const std::string line = text.substr(start, end - start);
-        if (!line.empty()) out.push_back(json::parse(line));
+        const std::string where = (r.dir / "metrics.jsonl").string() + ":" + std::to_string(++number);
+        if (!line.empty()) {
+          metrics_from_json_line(line, where);  // every field checked, errors name the line
+          out.push_back(json::parse(line));
+        }
         if (end == std::string::npos) break;
         start = end + 1;
       }
@@ -231,10 +246,12 @@ struct WebServer::Impl {
       for (size_t i = 0; i < runs.size(); ++i) {
         json summary = nullptr;
         std::error_code ec;
-        if (fs::exists(runs[i]->dir / "summary.json", ec)) summary = json::parse(read_file(runs[i]->dir / "summary.json"));
-        json info = json::parse(read_file(runs[i]->dir / "run.json"));
+        if (fs::exists(runs[i]->dir / "summary.json", ec)) summary = parse_file(runs[i]->dir / "summary.json");
+        const json info = parse_file(runs[i]->dir / "run.json");
+        if (!info.is_object() || !info.contains("config") || !info["config"].is_object())
+          throw Error((runs[i]->dir / "run.json").string() + ": missing field 'config'");
         out.push_back({{"index", i}, {"name", runs[i]->name}, {"status", info.value("status", "")},
-                       {"agent", info["config"].value("agent", "")}, {"summary", summary}});
+                       {"agent", info.at("config").value("agent", "")}, {"summary", summary}});
       }
       res.set_content(out.dump(), "application/json");
     }));

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 
@@ -566,6 +567,145 @@ TEST(Cli, BadPlansAreRefusedInOneLineByEveryCommand) {
     }
   }
   EXPECT_FALSE(fs::exists(dir / "out" / "rgb.png"));
+}
+
+}  // namespace
+}  // namespace unscene
+
+// Issue 15, section 2: options are checked before any work starts (exit 2, nothing written).
+namespace unscene {
+namespace {
+
+TEST(Cli, OptionsOutOfRangeAreUsageErrorsBeforeAnyWork) {
+  const fs::path dir = scratch("options");
+  ASSERT_EQ(run("houses --split val --count 1 --seed 5 --out " + (dir / "houses").string()).status,
+            0);
+  ASSERT_EQ(run("episodes --houses " + (dir / "houses").string() +
+                " --split val --count 2 --seed 2 --out " + (dir / "val.json.gz").string())
+                .status,
+            0);
+  const std::string out = (dir / "out").string();
+  const std::string base = "run --houses " + (dir / "houses").string() + " --episodes " +
+                           (dir / "val.json.gz").string() + " --agent random --out " + out + " ";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {base + "--threads 100000", "--threads must lie in [1, 256], not 100000"},
+      {base + "--threads 0", "--threads must lie in [1, 256], not 0"},
+      {base + "--video --fps 0", "--fps must lie in [1, 120], not 0"},
+      {base + "--video --preset bogus", "--preset must be one of ultrafast,"},
+      {base + "--video --crf -1", "--crf must lie in [0, 51], not -1"},
+      {base + "--video --crf 100", "--crf must lie in [0, 51], not 100"},
+      {base + "--max-episodes -1", "--max-episodes: must be an integer of at least 1, not '-1'"},
+      {base + "--max-episodes 0", "--max-episodes: must be an integer of at least 1, not '0'"},
+      {base + "--seed -1", "--seed: a seed is a decimal integer in [0, 2^64 - 1], not '-1'"},
+      {base + "--seed 18446744073709551616", "not '18446744073709551616'"},
+      {"eval --houses " + (dir / "houses").string() + " --episodes " +
+           (dir / "val.json.gz").string() + " --presets random --threads 100000 --out " + out,
+       "--threads must lie in [1, 256]"},
+      {"render " + out + " --episode 0 --fps 0 --out " + out, "--fps must lie in [1, 120], not 0"},
+      {"render " + out + " --episode 0 --preset bogus --out " + out, "not 'bogus'"},
+      {"render " + out + " --episode 0 --crf 100 --out " + out, "--crf must lie in [0, 51]"},
+      {"snapshot --house " + std::string(UNSCENE_TEST_DATA) + "/golden_house.house.json --out " +
+           out + " --yaw inf",
+       "--yaw must be a number of degrees in [-360, 360], not inf"},
+      {"snapshot --house " + std::string(UNSCENE_TEST_DATA) + "/golden_house.house.json --out " +
+           out + " --position 1e300,0,0",
+       "--position coordinates must be finite and within 10000 m"},
+  };
+  for (const auto& [command, words] : cases) {
+    const Outcome o = run(command);
+    EXPECT_EQ(o.status, 2) << command << "\n" << o.output;
+    EXPECT_EQ(o.output.rfind("unscene: usage: ", 0), 0u) << o.output;
+    EXPECT_NE(o.output.find(words), std::string::npos) << command << "\n" << o.output;
+    EXPECT_FALSE(fs::exists(out)) << command;  // nothing written, no run.json left "running"
+  }
+  // The largest seed is a seed.
+  EXPECT_EQ(run(base + "--seed 18446744073709551615").status, 0);
+}
+
+}  // namespace
+}  // namespace unscene
+
+// Issue 15, section 2: records are validated before anything is drawn from them.
+namespace unscene {
+namespace {
+
+TEST(Cli, BadRecordsAreRefusedInOneLineNamingTheFileAndLine) {
+  const fs::path dir = scratch("bad_records");
+  const std::string houses = (dir / "houses").string(), episodes = (dir / "val.json.gz").string();
+  ASSERT_EQ(run("houses --split val --count 1 --seed 5 --out " + houses).status, 0);
+  ASSERT_EQ(run("episodes --houses " + houses + " --split val --count 1 --seed 2 --out " + episodes)
+                .status,
+            0);
+  const fs::path good = dir / "good";
+  ASSERT_EQ(run("run --houses " + houses + " --episodes " + episodes +
+                " --agent shortest-path --out " + good.string())
+                .status,
+            0);
+  const fs::path steps = good / "episodes" / "0" / "steps.jsonl";
+  const std::string original = read_file(steps);
+  const std::string line2 =
+      original.substr(original.find('\n') + 1,
+                      original.find('\n', original.find('\n') + 1) - original.find('\n') - 1);
+  // Line 2 of steps.jsonl (t = 1) edited one way or another.
+  auto with_line2 = [&](const std::string& from, const std::string& to) {
+    std::string line = line2;
+    const size_t at = line.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    line.replace(at, from.size(), to);
+    std::string text = original;
+    text.replace(text.find(line2), line2.size(), line);
+    return text;
+  };
+  const std::string position =
+      line2.substr(line2.find("\"position\":"),
+                   line2.find(']', line2.find("\"position\":")) + 1 - line2.find("\"position\":"));
+  const std::string action =
+      line2.substr(line2.find("\"action\":"),
+                   line2.find(',', line2.find("\"action\":")) - line2.find("\"action\":"));
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {with_line2(position, "\"position\":[1e9,0.01,1e9]"),
+       "steps.jsonl:2: field 'position' = [1000000000.0,0.01,1000000000.0] is out of range"},
+      {with_line2(action, "\"action\":\"FLY\""), "steps.jsonl:2: unknown action 'FLY'"},
+      {with_line2(action, "\"action\":\"turn_left\""), "steps.jsonl:2: unknown action 'turn_left'"},
+      {with_line2("\"t\":1", "\"t\":-1"), "steps.jsonl:2: field 't' = -1 is out of range"},
+      {with_line2("\"t\":1", "\"t\":7"), "steps.jsonl:2: field 't' = 7, expected 1"},
+      {with_line2("\"yaw\":", "\"yawn\":"), "steps.jsonl:2: missing field 'yaw'"},
+      {original.substr(0, original.size() / 2), "steps.jsonl:"},
+  };
+  for (const auto& [text, words] : cases) {
+    write_file_atomic(steps, text);
+    const auto started = std::chrono::steady_clock::now();
+    const Outcome o = run("render " + good.string() + " --episode 0 --out " + (dir / "r").string());
+    EXPECT_LT(std::chrono::steady_clock::now() - started, std::chrono::seconds(20));
+    EXPECT_TRUE(one_line_error(o, words)) << words << "\n" << o.output;
+    EXPECT_NE(o.output.find(steps.string()), std::string::npos) << o.output;
+    EXPECT_FALSE(fs::exists(dir / "r" / "video.mp4"));
+  }
+  write_file_atomic(steps, original);
+  // episode.json: the record's format and version, and its metrics' fields.
+  const fs::path episode = good / "episodes" / "0" / "episode.json";
+  const std::string info = read_file(episode);
+  std::string old = info;
+  old.replace(old.find("\"format\":\"unscene.episode\","), 27, "");
+  write_file_atomic(episode, old);
+  EXPECT_TRUE(
+      one_line_error(run("render " + good.string() + " --episode 0 --out " + (dir / "r").string()),
+                     "episode.json: missing field 'format'"));
+  std::string future = info;
+  future.replace(future.find("\"version\":1"), 11, "\"version\":9");
+  write_file_atomic(episode, future);
+  EXPECT_TRUE(
+      one_line_error(run("render " + good.string() + " --episode 0 --out " + (dir / "r").string()),
+                     "unsupported record version 9 (expected 1)"));
+  std::string metrics = info;
+  metrics.replace(metrics.find("\"spl\":"), 6, "\"spx\":");
+  write_file_atomic(episode, metrics);
+  EXPECT_TRUE(
+      one_line_error(run("render " + good.string() + " --episode 0 --out " + (dir / "r").string()),
+                     "episode.json: metrics: missing field 'spl'"));
+  write_file_atomic(episode, info);
+  EXPECT_EQ(run("render " + good.string() + " --episode 0 --out " + (dir / "r").string()).status,
+            0);
 }
 
 }  // namespace

@@ -134,5 +134,26 @@ TEST_F(WebTest, ALiveRunIsReadFromItsCompletionMarks) {
   write_file_atomic(live / "run.json", run_json);
 }
 
+// Issue 15: a corrupt run.json or metrics.jsonl reached the browser as the parser's bare text.
+TEST_F(WebTest, ACorruptRunFileIsAnErrorNamingTheFileAndLine) {
+  const fs::path run = *root_ / "shortest-path";
+  const std::string metrics = read_file(run / "metrics.jsonl");
+  write_file_atomic(run / "metrics.jsonl", metrics.substr(0, metrics.find('\n') + 1) + "{\"episode_id\": \n");
+  const auto list = get("/api/runs/0/episodes");
+  ASSERT_TRUE(list);
+  EXPECT_GE(list->status, 400);
+  const std::string error = json::parse(list->body).value("error", "");
+  EXPECT_NE(error.find("metrics.jsonl:2: not valid JSON"), std::string::npos) << error;
+  write_file_atomic(run / "metrics.jsonl", metrics);
+
+  const std::string info = read_file(run / "run.json");
+  write_file_atomic(run / "run.json", "{\"status\": ");
+  const auto runs = get("/api/runs");
+  ASSERT_TRUE(runs);
+  const std::string message = json::parse(runs->body).value("error", "");
+  EXPECT_NE(message.find("run.json: not valid JSON"), std::string::npos) << message;
+  write_file_atomic(run / "run.json", info);
+}
+
 }  // namespace
 }  // namespace unscene
