@@ -579,10 +579,12 @@ EpochReport train_completion(const std::vector<CompletionSample>& train_samples,
   require(!s.segmenter.empty() || !s.init.empty(),
           "--segmenter is required: the perception net bundled with the completion net");
   torch::set_num_threads(s.threads);
-  torch::manual_seed(s.seed);
+  // Loading builds (randomly initialised) nets before their weights are read: load first,
+  // so that the seed alone decides the new net's weights.
   AnticipationModel start;
   if (!s.init.empty()) start = load_anticipation(s.init);
   SegNet segmenter = s.segmenter.empty() ? start.segmenter : load_segmenter(s.segmenter);
+  torch::manual_seed(s.seed);
   CompletionNet net = s.init.empty() ? CompletionNet(s.width) : start.completion;
   const CompletionTensors train = completion_tensors(train_samples),
                           val = completion_tensors(val_samples);

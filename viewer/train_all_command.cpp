@@ -64,10 +64,14 @@ std::vector<Stage> stages(const std::string& dir) {
        {"train", "segmentation", "--houses", houses_train, "--val-houses", houses_val, "--episodes",
         "150", "--val-episodes", "30", "--width", "16", "--epochs", "6", "--out",
         models + "/seg-rooms.pt", "--resume"}},
-      {"mapper-anticipation",
+      {"mapper-anticipation-synthetic",
        {"train", "completion", "--train-houses", "1200", "--val-houses", "40", "--segmenter",
         models + "/seg-rooms.pt", "--point-noise", "0.5", "--epochs", "3", "--out",
-        models + "/mapper-anticipation.pt", "--resume"}},
+        models + "/mapper-anticipation-synthetic.pt", "--resume"}},
+      {"mapper-anticipation",
+       {"train", "finetune", "--init", models + "/mapper-anticipation-synthetic.pt", "--houses",
+        houses_train, "--val-houses", houses_val, "--episodes", "150", "--val-episodes", "30",
+        "--epochs", "3", "--out", models + "/mapper-anticipation.pt", "--resume"}},
   };
 }
 

@@ -199,10 +199,28 @@ std::vector<CompletionSample> synthetic(Split split, int first, int houses, int 
   return out;
 }
 
+// A segmentation model file for the completion tests, which only bundle it: one epoch on
+// a few views.
+const std::string& any_segmenter() {
+  static const std::string path = [] {
+    std::vector<SegmentationSample> views =
+        rendered_views(generated_house(Split::train, 3), "anticipation-any-seg-views", 8);
+    views.resize(std::min<size_t>(views.size(), 4));
+    SegmentationTrainSettings s;
+    s.out = testing::scratch_dir("anticipation-any-seg") + "/seg.pt";
+    s.width = 8;
+    s.epochs = 1;
+    s.threads = 1;
+    train_segmentation(views, views, s);
+    return s.out;
+  }();
+  return path;
+}
+
 CompletionTrainSettings tiny_completion(const std::string& name) {
   CompletionTrainSettings s;
   s.out = testing::scratch_dir("anticipation-" + name) + "/mapper.pt";
-  s.segmenter = tiny_segmenter().path;
+  s.segmenter = any_segmenter();
   s.width = 8;
   s.threads = 1;
   return s;
@@ -290,12 +308,40 @@ TEST(AnticipationMapper, BadModelFilesAreOneLineErrorsNamingTheFile) {
     EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos);
   }
   try {
-    check_anticipation_model(tiny_segmenter().path);
+    check_anticipation_model(any_segmenter());
     FAIL() << "accepted a segmentation model as an anticipation model";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("is a segmentation model"), std::string::npos) << e.what();
   }
   EXPECT_THROW(check_anticipation_model(dir + "/missing.pt"), Error);
+}
+
+TEST(Completion, FineTuningOnRenderedViewsStartsFromTheModelAndLearnsFromThem) {
+  const std::vector<CompletionSample> synthetic_samples = synthetic(Split::train, 0, 1, 1, 4);
+  CompletionTrainSettings s = tiny_completion("finetune-init");
+  s.epochs = 2;
+  train_completion(synthetic_samples, synthetic_samples, s);
+  const House& house = generated_house(Split::val, 1);
+  const Episode episode = first_episode(house, "anticipation-finetune-episode", 3);
+  CameraSettings camera;
+  camera.width = camera.height = 128;
+  RendererSensors sensors(make_renderer("embree", house.scene, camera));
+  const std::vector<CompletionSample> rendered =
+      record_completion_samples(house, episode, sensors, s.out, 4);
+  ASSERT_GE(rendered.size(), 5u);
+  for (const CompletionSample& sample : rendered)
+    ASSERT_EQ(sample.input.size(), kEvidenceChannels * kPlane);
+  const MapMetrics before = evaluate_completion(s.out, rendered);
+  CompletionTrainSettings f = tiny_completion("finetune");
+  f.segmenter.clear();  // kept from the model it starts from
+  f.init = s.out;
+  f.width = 32;  // ignored: the init model's width is kept
+  f.epochs = 60;
+  f.batch = 8;
+  f.learning_rate = 5e-3;
+  const EpochReport r = train_completion(rendered, rendered, f);
+  EXPECT_GT(r.map.miou, before.miou + 10) << "before " << before.miou;
+  check_anticipation_model(f.out);
 }
 
 }  // namespace

@@ -30,10 +30,11 @@ Outcome unscene(const std::string& args) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
 }
 
-const std::array<const char*, 12> kStages = {
-    "houses-train", "houses-val",     "collect-train",      "collect-val",
-    "mapper-lstm",  "mapper-cnn",     "mapper-lstm-nomaps", "point-gtmaps",
-    "point-nomaps", "point-predmaps", "seg-rooms",          "mapper-anticipation"};
+const std::array<const char*, 13> kStages = {
+    "houses-train",       "houses-val",     "collect-train",      "collect-val",
+    "mapper-lstm",        "mapper-cnn",     "mapper-lstm-nomaps", "point-gtmaps",
+    "point-nomaps",       "point-predmaps", "seg-rooms",          "mapper-anticipation-synthetic",
+    "mapper-anticipation"};
 
 fs::path scratch(const std::string& name) {
   const fs::path dir = fs::path(UNSCENE_TEST_TMP) / "train-all" / name;
@@ -51,6 +52,7 @@ TEST(TrainAll, ListsEveryShippedModelInDependencyOrder) {
   // The anticipation mapper bundles the segmenter, so it comes after it; the predicted-maps
   // point model reads the paper's mapper.
   EXPECT_LT(o.output.find("train segmentation"), o.output.find("train completion"));
+  EXPECT_LT(o.output.find("train completion"), o.output.find("train finetune"));
   EXPECT_LT(o.output.find("--out /tmp/x/models/mapper-lstm.pt"),
             o.output.find("--mapper /tmp/x/models/mapper-lstm.pt"));
   EXPECT_NE(o.output.find("--seed 8 --out /tmp/x/houses-val"), std::string::npos)
