@@ -1,5 +1,7 @@
 #include "agent/nets.h"
 
+#include "agent/model_file.h"
+
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
@@ -212,86 +214,10 @@ int64_t parameter_count(torch::nn::Module& module) {
 
 namespace {
 
-std::string key_of(std::string name) {
-  for (char& ch : name)
-    if (ch == '.') ch = '~';
-  return name;
-}
-
-void save(torch::nn::Module& net, const std::string& kind, const nlohmann::json& config,
-          const std::string& path) {
-  torch::serialize::OutputArchive archive;
-  archive.write("kind", c10::IValue(kind));
-  archive.write("config", c10::IValue(config.dump()));
-  torch::NoGradGuard no_grad;
-  // The live model is rounded to the stored precision too, so that it and its file give
-  // identical outputs.
-  for (auto& p : net.named_parameters()) {
-    const torch::Tensor half = p.value().detach().to(torch::kHalf);
-    p.value().copy_(half);
-    archive.write(key_of(p.key()), half);
-  }
-  for (auto& b : net.named_buffers()) {
-    torch::Tensor t = b.value();
-    if (t.is_floating_point()) {
-      t = t.to(torch::kHalf);
-      b.value().copy_(t);
-    }
-    archive.write(key_of(b.key()), t, /*is_buffer=*/true);
-  }
-  const std::string temp = path + ".tmp";
-  archive.save_to(temp);
-  std::error_code ec;
-  std::filesystem::rename(temp, path, ec);
-  if (ec) throw Error(path + ": cannot write: " + ec.message());
-}
-
-std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
-
-// Opens a model file and checks its kind; returns its config.
-nlohmann::json open(const std::string& path, const std::string& kind,
-                    torch::serialize::InputArchive& archive) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw Error(path + ": no such model file");
-  try {
-    archive.load_from(path);
-  } catch (const c10::Error& e) {
-    throw Error(path + ": not an unscene model file (" + first_line(e.what()) + ")");
-  }
-  c10::IValue stored_kind, config;
-  if (!archive.try_read("kind", stored_kind) || !stored_kind.isString() ||
-      !archive.try_read("config", config) || !config.isString())
-    throw Error(path + ": not an unscene model file (no kind and config)");
-  if (!kind.empty() && stored_kind.toStringRef() != kind)
-    throw Error(path + ": is a " + stored_kind.toStringRef() + " model, not a " + kind + " model");
-  try {
-    nlohmann::json j = nlohmann::json::parse(config.toStringRef());
-    j["kind"] = stored_kind.toStringRef();
-    return j;
-  } catch (const std::exception& e) {
-    throw Error(path + ": unreadable model config (" + first_line(e.what()) + ")");
-  }
-}
-
-void load_into(torch::nn::Module& net, torch::serialize::InputArchive& archive,
-               const std::string& path) {
-  torch::NoGradGuard no_grad;
-  auto fill = [&](const std::string& name, torch::Tensor& target, bool buffer) {
-    torch::Tensor stored;
-    if (!archive.try_read(key_of(name), stored, buffer))
-      throw Error(path + ": has no " + (buffer ? "buffer " : "parameter ") + name +
-                  " (weights of another architecture)");
-    if (stored.sizes() != target.sizes()) {
-      std::ostringstream msg;
-      msg << path << ": " << name << " has shape " << stored.sizes() << ", the model expects "
-          << target.sizes();
-      throw Error(msg.str());
-    }
-    target.copy_(stored.to(target.dtype()));
-  };
-  for (auto& p : net.named_parameters()) fill(p.key(), p.value(), false);
-  for (auto& b : net.named_buffers()) fill(b.key(), b.value(), true);
-}
+using model_file::field;
+using model_file::load_into;
+using model_file::open;
+using model_file::save;
 
 // The network of `config` with the archive's weights, in eval mode; a config the network
 // refuses is an error naming the file.
@@ -308,16 +234,6 @@ Net built_and_loaded(const Config& config, torch::serialize::InputArchive& archi
   load_into(*net, archive, path);
   net->eval();
   return net;
-}
-
-template <typename T>
-T field(const nlohmann::json& j, const char* name, const T& fallback, const std::string& path) {
-  if (!j.contains(name)) return fallback;
-  try {
-    return j.at(name).get<T>();
-  } catch (const std::exception&) {
-    throw Error(path + ": model config field '" + name + "' has the wrong type");
-  }
 }
 
 }  // namespace
