@@ -1,4 +1,4 @@
-// Point predictors: a point inside the target room, in the episode frame. The learned MLP
+// Point predictors: a point inside the target room, in the episode frame. The learned heatmap
 // is in agent/learned.h; the oracle hands over the episode's aim point (P_GT moved 0.5 m
 // inside its room, docs/metrics.md).
 #pragma once
