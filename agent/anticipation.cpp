@@ -200,37 +200,6 @@ void check_common(const TrainSettings& s, size_t train, size_t val) {
   require(val > 0, "the validation data holds no samples");
 }
 
-// Checkpoints: the weights (full precision), the optimiser and the epochs done.
-void save_checkpoint(torch::nn::Module& net, torch::optim::Adam& optimizer, int epoch,
-                     const std::string& path) {
-  torch::serialize::OutputArchive archive;
-  net.save(archive);
-  torch::serialize::OutputArchive optimizer_archive;
-  optimizer.save(optimizer_archive);
-  archive.write("optimizer", optimizer_archive);
-  archive.write("epoch", c10::IValue(static_cast<int64_t>(epoch)));
-  archive.save_to(path + ".tmp");
-  std::filesystem::rename(path + ".tmp", path);
-}
-
-int load_checkpoint(torch::nn::Module& net, torch::optim::Adam& optimizer,
-                    const std::string& path) {
-  try {
-    torch::serialize::InputArchive archive;
-    archive.load_from(path);
-    net.load(archive);
-    torch::serialize::InputArchive optimizer_archive;
-    archive.read("optimizer", optimizer_archive);
-    optimizer.load(optimizer_archive);
-    c10::IValue epoch;
-    archive.read("epoch", epoch);
-    return static_cast<int>(epoch.toInt());
-  } catch (const c10::Error& e) {
-    throw Error(path + ": cannot resume from this checkpoint (" + model_file::first_line(e.what()) +
-                ")");
-  }
-}
-
 void add_confusion(MapConfusion& count, const torch::Tensor& predicted,
                    const torch::Tensor& truth) {
   const torch::Tensor index = (truth.to(torch::kLong) * 3 + predicted.to(torch::kLong)).flatten();
@@ -314,7 +283,10 @@ torch::Tensor as_evidence(const torch::Tensor& input) { return input.to(torch::k
 
 // The most frequent class per type and cell of the training crops [5, 64, 64].
 torch::Tensor frequency_prior(const CompletionTensors& train) {
-  return torch::one_hot(train.crops.to(torch::kLong), 3).sum(0).argmax(3);
+  // Class by class: a one-hot of tens of thousands of crops would take gigabytes.
+  std::vector<torch::Tensor> counts;
+  for (int k = 0; k < 3; ++k) counts.push_back(train.crops.eq(k).sum(0));
+  return torch::stack(counts, 0).argmax(0);  // [5, 64, 64]
 }
 
 }  // namespace
@@ -495,7 +467,7 @@ SegmentationMetrics train_segmentation(const std::vector<SegmentationSample>& tr
   const std::string checkpoint = s.out + ".ckpt";
   int done = 0;
   if (s.resume && std::filesystem::exists(checkpoint))
-    done = load_checkpoint(*net, optimizer, checkpoint);
+    done = model_file::load_checkpoint(*net, optimizer, checkpoint);
   SegmentationMetrics metrics;
   const int64_t n = train.rgb.size(0);
   for (int epoch = done + 1; epoch <= s.epochs; ++epoch) {
@@ -553,7 +525,7 @@ SegmentationMetrics train_segmentation(const std::vector<SegmentationSample>& tr
     report.seconds = seconds_since(start);
     model_file::save(*net, kSegmentationKind,
                      {{"width", s.width}, {"val_confusion", metrics.confusion}}, s.out);
-    save_checkpoint(*net, optimizer, epoch, checkpoint);
+    model_file::save_checkpoint(*net, optimizer, epoch, checkpoint);
     if (hooks.epoch_done) hooks.epoch_done(report);
   }
   if (done >= s.epochs) {
@@ -592,9 +564,9 @@ EpochReport train_completion(const std::vector<CompletionSample>& train_samples,
     // Start at the log class frequencies, so the first updates refine a prior rather than
     // learn it.
     torch::NoGradGuard no_grad;
-    const torch::Tensor counts =
-        torch::one_hot(train.crops.to(torch::kLong), 3).sum({0, 2, 3}).to(torch::kFloat) +
-        1;  // [5, 3]
+    std::vector<torch::Tensor> per_class;  // class by class, as frequency_prior
+    for (int k = 0; k < 3; ++k) per_class.push_back(train.crops.eq(k).sum({0, 2, 3}));
+    const torch::Tensor counts = torch::stack(per_class, 1).to(torch::kFloat) + 1;  // [5, 3]
     net->head->bias.copy_((counts / counts.sum(1, true)).log().flatten());
   }
   const torch::Tensor class_weight = torch::tensor({1.0f, 1.0f, static_cast<float>(s.room_weight)});
@@ -602,7 +574,7 @@ EpochReport train_completion(const std::vector<CompletionSample>& train_samples,
   const std::string checkpoint = s.out + ".ckpt";
   int done = 0;
   if (s.resume && std::filesystem::exists(checkpoint))
-    done = load_checkpoint(*net, optimizer, checkpoint);
+    done = model_file::load_checkpoint(*net, optimizer, checkpoint);
   auto loss_of = [&](const torch::Tensor& logits, const torch::Tensor& crops, bool sum) {
     // [B, 5, 3, H, W] -> [B * 5, 3, H, W] against [B * 5, H, W].
     auto options = torch::nn::functional::CrossEntropyFuncOptions().weight(class_weight);
@@ -659,7 +631,7 @@ EpochReport train_completion(const std::vector<CompletionSample>& train_samples,
     model_file::save({{"segmenter/", segmenter.ptr().get()}, {"completion/", net.ptr().get()}},
                      kAnticipationKind,
                      {{"width", net->width}, {"segmenter_width", segmenter->width}}, s.out);
-    save_checkpoint(*net, optimizer, epoch, checkpoint);
+    model_file::save_checkpoint(*net, optimizer, epoch, checkpoint);
     if (hooks.epoch_done) hooks.epoch_done(report);
   }
   if (done >= s.epochs) {

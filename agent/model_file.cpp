@@ -99,4 +99,43 @@ void load_into(torch::nn::Module& net, torch::serialize::InputArchive& archive,
   for (auto& b : net.named_buffers()) fill(b.key(), b.value(), true);
 }
 
+void save_checkpoint(torch::nn::Module& net, torch::optim::Adam& optimizer, int epoch,
+                     const std::string& path, const std::string& extra) {
+  torch::serialize::OutputArchive archive;
+  if (!extra.empty()) archive.write("extra", c10::IValue(extra));
+  net.save(archive);
+  torch::serialize::OutputArchive optimizer_archive;
+  optimizer.save(optimizer_archive);
+  archive.write("optimizer", optimizer_archive);
+  archive.write("epoch", c10::IValue(static_cast<int64_t>(epoch)));
+  try {
+    archive.save_to(path + ".tmp");
+  } catch (const c10::Error& e) {
+    throw Error(path + ": cannot write the checkpoint (" + first_line(e.what()) + ")");
+  }
+  std::error_code ec;
+  std::filesystem::rename(path + ".tmp", path, ec);
+  if (ec) throw Error(path + ": cannot write the checkpoint: " + ec.message());
+}
+
+int load_checkpoint(torch::nn::Module& net, torch::optim::Adam& optimizer, const std::string& path,
+                    std::string* extra) {
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(path);
+    c10::IValue stored;
+    if (extra && archive.try_read("extra", stored) && stored.isString())
+      *extra = stored.toStringRef();
+    net.load(archive);
+    torch::serialize::InputArchive optimizer_archive;
+    archive.read("optimizer", optimizer_archive);
+    optimizer.load(optimizer_archive);
+    c10::IValue epoch;
+    archive.read("epoch", epoch);
+    return static_cast<int>(epoch.toInt());
+  } catch (const c10::Error& e) {
+    throw Error(path + ": cannot resume from this checkpoint (" + first_line(e.what()) + ")");
+  }
+}
+
 }  // namespace unscene::model_file

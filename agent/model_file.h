@@ -31,6 +31,14 @@ nlohmann::json open(const std::string& path, const std::string& kind,
 void load_into(torch::nn::Module& net, torch::serialize::InputArchive& archive,
                const std::string& path, const std::string& prefix = "");
 
+// Training checkpoints: the module's weights at full precision, the optimiser's state, the
+// epochs done and an optional string of the trainer's own, written atomically. Loading
+// returns the epochs done; a checkpoint that does not fit is an Error naming the file.
+void save_checkpoint(torch::nn::Module& net, torch::optim::Adam& optimizer, int epoch,
+                     const std::string& path, const std::string& extra = "");
+int load_checkpoint(torch::nn::Module& net, torch::optim::Adam& optimizer, const std::string& path,
+                    std::string* extra = nullptr);
+
 // The first line of a library's message.
 inline std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
 

@@ -8,6 +8,7 @@
 #include <limits>
 #include <numeric>
 
+#include "agent/model_file.h"
 #include "agent/nets.h"
 #include "sim/episode_frame.h"
 #include "sim/error.h"
@@ -21,12 +22,12 @@ constexpr int kImage = kModelImageSize;
 
 // The data as tensors: every step of every trajectory, in order.
 struct Tensors {
-  torch::Tensor rgb;      // [N, 3, 64, 64] uint8
-  torch::Tensor crops;    // [N, 5, 64, 64] uint8
-  torch::Tensor actions;  // [N] long, -1 for none
-  torch::Tensor targets;  // [N] long
-  torch::Tensor points;   // [N, 2] float: P_GT in the agent's frame / kPointScale
-  torch::Tensor reach;    // [N] float: distance to P_GT, metres
+  torch::Tensor rgb;            // [N, 3, 64, 64] uint8
+  torch::Tensor crops;          // [N, 5, 64, 64] uint8
+  torch::Tensor actions;        // [N] long, -1 for none
+  torch::Tensor targets;        // [N] long
+  torch::Tensor points;         // [N, 2] float: P_GT in the agent's frame / kPointScale
+  torch::Tensor reach;          // [N] float: distance to P_GT, metres
   std::vector<int64_t> first;   // per trajectory, its first step's index
   std::vector<int64_t> length;  // per trajectory, its step count
 };
@@ -49,7 +50,8 @@ Tensors to_tensors(const TrainingData& data) {
     for (const TrainingStep& s : traj.steps) {
       std::copy(s.rgb.begin(), s.rgb.end(), rgb + i * kImage * kImage * 3);
       for (int r = 0; r < kNumTargetTypes; ++r)
-        std::copy(s.crops[r].begin(), s.crops[r].end(), crops + (i * kNumTargetTypes + r) * kCells * kCells);
+        std::copy(s.crops[r].begin(), s.crops[r].end(),
+                  crops + (i * kNumTargetTypes + r) * kCells * kCells);
       t.actions[i] = s.previous_action;
       t.targets[i] = index_of(traj.target);
       const Eigen::Vector2d local = to_agent_frame(s.gps, s.compass, traj.goal);
@@ -81,7 +83,8 @@ struct Confusion {
 std::vector<std::vector<int>> episode_batches(const Tensors& t, int batch, Rng& rng) {
   std::vector<int> order(t.length.size());
   std::iota(order.begin(), order.end(), 0);
-  for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.uniform_int(0, static_cast<int>(i) - 1)]);
+  for (size_t i = order.size(); i > 1; --i)
+    std::swap(order[i - 1], order[rng.uniform_int(0, static_cast<int>(i) - 1)]);
   const size_t group = static_cast<size_t>(batch) * 8;
   for (size_t g = 0; g < order.size(); g += group) {
     const auto end = order.begin() + std::min(order.size(), g + group);
@@ -90,7 +93,8 @@ std::vector<std::vector<int>> episode_batches(const Tensors& t, int batch, Rng& 
   std::vector<std::vector<int>> batches;
   for (size_t i = 0; i < order.size(); i += batch)
     batches.emplace_back(order.begin() + i, order.begin() + std::min(order.size(), i + batch));
-  for (size_t i = batches.size(); i > 1; --i) std::swap(batches[i - 1], batches[rng.uniform_int(0, static_cast<int>(i) - 1)]);
+  for (size_t i = batches.size(); i > 1; --i)
+    std::swap(batches[i - 1], batches[rng.uniform_int(0, static_cast<int>(i) - 1)]);
   return batches;
 }
 
@@ -126,7 +130,9 @@ torch::Tensor run_mapper(nets::MapperNet& net, const Tensors& t, const EpisodeBa
   const torch::Tensor flat = b.index.flatten();
   const torch::Tensor features =
       net->encode_images(as_input(t.rgb.index_select(0, flat))).view({b.steps, n, -1});
-  const torch::Tensor crops = t.crops.index_select(0, flat).to(torch::kLong).view({b.steps, n, kNumTargetTypes, kCells, kCells});
+  const torch::Tensor crops = t.crops.index_select(0, flat)
+                                  .to(torch::kLong)
+                                  .view({b.steps, n, kNumTargetTypes, kCells, kCells});
   const torch::Tensor actions = t.actions.index_select(0, flat).view({b.steps, n});
   nets::LstmState state;
   torch::Tensor input = nets::random_maps(static_cast<int>(n), generator);
@@ -172,44 +178,6 @@ void check_settings(const TrainSettings& s, const TrainingData& train, const Tra
   require(!val.trajectories.empty(), "the validation data holds no trajectories");
 }
 
-// The checkpoint: the model's weights (full precision), the optimizer, the epochs done and
-// optionally a trainer's own state (`extra`, a string), written atomically.
-template <typename Net>
-void save_checkpoint(Net& net, torch::optim::Adam& optimizer, int epoch, const std::string& path,
-                     const std::string& extra = "") {
-  torch::serialize::OutputArchive archive;
-  if (!extra.empty()) archive.write("extra", c10::IValue(extra));
-  net->save(archive);
-  torch::serialize::OutputArchive optimizer_archive;
-  optimizer.save(optimizer_archive);
-  archive.write("optimizer", optimizer_archive);
-  archive.write("epoch", c10::IValue(static_cast<int64_t>(epoch)));
-  archive.save_to(path + ".tmp");
-  std::filesystem::rename(path + ".tmp", path);
-}
-
-template <typename Net>
-int load_checkpoint(Net& net, torch::optim::Adam& optimizer, const std::string& path,
-                    std::string* extra = nullptr) {
-  torch::serialize::InputArchive archive;
-  try {
-    archive.load_from(path);
-    c10::IValue stored;
-    if (extra && archive.try_read("extra", stored) && stored.isString())
-      *extra = stored.toStringRef();
-    net->load(archive);
-    torch::serialize::InputArchive optimizer_archive;
-    archive.read("optimizer", optimizer_archive);
-    optimizer.load(optimizer_archive);
-    c10::IValue epoch;
-    archive.read("epoch", epoch);
-    return static_cast<int>(epoch.toInt());
-  } catch (const c10::Error& e) {
-    const std::string what = e.what();
-    throw Error(path + ": cannot resume from this checkpoint (" + what.substr(0, what.find('\n')) + ")");
-  }
-}
-
 }  // namespace
 
 MapMetrics map_metrics(const MapConfusion& count) {
@@ -249,13 +217,15 @@ EpochReport train_mapper(const TrainingData& train_data, const TrainingData& val
     const torch::Tensor counts = torch::one_hot(train.crops.to(torch::kLong), 3)
                                      .sum(0)
                                      .permute({0, 3, 1, 2})
-                                     .to(torch::kFloat) + 1;  // [5, 3, 64, 64]
-    net->cell_prior.copy_((counts / counts.sum(1, true)).log().reshape({kNumTargetTypes * 3, kCells, kCells}));
+                                     .to(torch::kFloat) +
+                                 1;  // [5, 3, 64, 64]
+    net->cell_prior.copy_(
+        (counts / counts.sum(1, true)).log().reshape({kNumTargetTypes * 3, kCells, kCells}));
   }
   torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(s.learning_rate));
   int done = 0;
   if (s.resume && std::filesystem::exists(checkpoint_path(s)))
-    done = load_checkpoint(net, optimizer, checkpoint_path(s));
+    done = model_file::load_checkpoint(*net, optimizer, checkpoint_path(s));
   EpochReport report;
   for (int epoch = done + 1; epoch <= s.epochs; ++epoch) {
     const auto start = std::chrono::steady_clock::now();
@@ -291,7 +261,8 @@ EpochReport train_mapper(const TrainingData& train_data, const TrainingData& val
       std::vector<int> all(val.length.size());
       std::iota(all.begin(), all.end(), 0);
       for (size_t i = 0; i < all.size(); i += 16) {
-        const std::vector<int> episodes(all.begin() + i, all.begin() + std::min(all.size(), i + 16));
+        const std::vector<int> episodes(all.begin() + i,
+                                        all.begin() + std::min(all.size(), i + 16));
         const EpisodeBatch b = make_batch(val, episodes);
         val_loss += run_mapper(net, val, b, 0, val_generator, &confusion).item<double>();
         val_steps += b.valid.sum().item<double>();
@@ -301,7 +272,7 @@ EpochReport train_mapper(const TrainingData& train_data, const TrainingData& val
     }
     report.seconds = seconds_since(start);
     nets::save_mapper(net, s.out);
-    save_checkpoint(net, optimizer, epoch, checkpoint_path(s));
+    model_file::save_checkpoint(*net, optimizer, epoch, checkpoint_path(s));
     if (hooks.epoch_done) hooks.epoch_done(report);
   }
   if (done >= s.epochs) report.epoch = done;
@@ -366,7 +337,8 @@ torch::Tensor point_input_maps(const PointTrainSettings& s, const Tensors& t) {
     const torch::Tensor features = mapper->encode_images(rgb);
     for (int64_t k = 0; k < t.length[e]; ++k) {
       const int64_t i = t.first[e] + k;
-      const torch::Tensor logits = mapper->step(features.slice(0, k, k + 1), t.actions.slice(0, i, i + 1), input, state);
+      const torch::Tensor logits =
+          mapper->step(features.slice(0, k, k + 1), t.actions.slice(0, i, i + 1), input, state);
       input = torch::softmax(logits, 2).view({1, kNumTargetTypes * 3, kCells, kCells});
       out[i] = nets::target_maps(input, t.targets.slice(0, i, i + 1))[0].mul(255).round().to(
           torch::kUInt8);
@@ -453,7 +425,7 @@ EpochReport train_point(const TrainingData& train_data, const TrainingData& val_
   int best_epoch = 0;
   if (s.resume && std::filesystem::exists(checkpoint_path(s))) {
     std::string extra;
-    done = load_checkpoint(net, optimizer, checkpoint_path(s), &extra);
+    done = model_file::load_checkpoint(*net, optimizer, checkpoint_path(s), &extra);
     if (!extra.empty() && std::sscanf(extra.c_str(), "%lf %d", &best, &best_epoch) != 2)
       throw Error(checkpoint_path(s) + ": unreadable best-epoch record '" + extra + "'");
   }
@@ -525,7 +497,8 @@ EpochReport train_point(const TrainingData& train_data, const TrainingData& val_
       loss.backward();
       optimizer.step();
       loss_sum += loss.item<double>() * static_cast<double>(index.size(0));
-      if (hooks.progress) hooks.progress(static_cast<size_t>(std::min(n, i + s.batch)), static_cast<size_t>(n));
+      if (hooks.progress)
+        hooks.progress(static_cast<size_t>(std::min(n, i + s.batch)), static_cast<size_t>(n));
     }
     report = {};
     report.epoch = epoch;
@@ -542,7 +515,7 @@ EpochReport train_point(const TrainingData& train_data, const TrainingData& val_
     report.seconds = seconds_since(start);
     char extra[64];
     std::snprintf(extra, sizeof extra, "%.17g %d", best, best_epoch);
-    save_checkpoint(net, optimizer, epoch, checkpoint_path(s), extra);
+    model_file::save_checkpoint(*net, optimizer, epoch, checkpoint_path(s), extra);
     last_epoch_seconds = report.seconds;
     if (hooks.epoch_done) hooks.epoch_done(report);
   }

@@ -213,6 +213,64 @@ std::string table2_row(const std::string& name, const MapMetrics& m) {
          percent(m.class_accuracy[2]) + " |\n";
 }
 
+// A row the completion net is compared with on the same validation samples.
+struct Reference {
+  std::string key;    // in the log
+  std::string label;  // on the card
+  MapMetrics metrics;
+};
+
+struct CompletionResult {
+  EpochReport last;
+  std::string table_md;  // this model and the references, one row each
+  double epoch_seconds = 0;
+};
+
+// Trains the completion net with a line and a log entry per epoch (the references in each)
+// and returns the card's metrics table.
+CompletionResult train_completion_reported(const std::vector<CompletionSample>& train,
+                                           const std::vector<CompletionSample>& val,
+                                           const CompletionTrainSettings& s,
+                                           const std::vector<Reference>& references) {
+  for (const Reference& r : references)
+    std::printf("%-18s %s\n", (r.key + ":").c_str(), map_line(r.metrics).c_str());
+  std::fflush(stdout);
+  EpochLog log(s.out, s.resume);
+  EpochBar bar;
+  TrainHooks hooks;
+  hooks.progress = bar.hook();
+  hooks.epoch_done = [&](const EpochReport& r) {
+    bar.finish();
+    std::printf("epoch %d/%d  loss %.4f  val loss %.4f  val %s  %.0f samples/s  %.0f s\n", r.epoch,
+                r.epochs, r.train_loss, r.val_loss, map_line(r.map).c_str(), r.samples_per_second,
+                r.seconds);
+    std::fflush(stdout);
+    json line = {{"epoch", r.epoch},
+                 {"train_loss", r.train_loss},
+                 {"val_loss", r.val_loss},
+                 {"val", map_json(r.map)},
+                 {"samples_per_second", r.samples_per_second},
+                 {"seconds", r.seconds}};
+    for (const Reference& ref : references) line[ref.key] = map_json(ref.metrics);
+    log.add(line);
+  };
+  CompletionResult result;
+  result.last = train_completion(train, val, s, hooks);
+  std::ostringstream md;
+  md << "| | mIoU | IoU 1 | IoU 2 | IoU 3 (room) | pixel accuracy "
+        "|\n|---|---:|---:|---:|---:|---|\n"
+     << table2_row("this model", result.last.map);
+  for (const Reference& r : references) md << table2_row(r.label, r.metrics);
+  md << "\nFinal training loss " << result.last.train_loss << ", validation loss "
+     << result.last.val_loss << " (class-weighted cross-entropy per cell).";
+  result.table_md = md.str();
+  result.epoch_seconds = log.epoch_seconds();
+  return result;
+}
+
+const char kPriorLabel[] = "no learning: per-cell frequency prior";
+const char kObservedLabel[] = "no learning: the truth where observed, the prior elsewhere";
+
 void train_completion_command(const CompletionOptions& o, CompletionTrainSettings s,
                               const std::string& out, const std::string& command) {
   s.out = out;
@@ -227,44 +285,17 @@ void train_completion_command(const CompletionOptions& o, CompletionTrainSetting
   if (o.measured_noise) options.view.confusion = segmentation_confusion(s.segmenter);
   const auto train = synthesize(Split::train, o.train_houses, o.house_seed, options, "train");
   const auto val = synthesize(Split::val, o.val_houses, o.house_seed, options, "val");
-  const MapMetrics prior = evaluate_completion_prior(train, val);
-  const MapMetrics ceiling = evaluate_observed_ceiling(train, val);
   std::printf("%zu training samples from %d houses, %zu validation samples from %d houses\n",
               train.size(), o.train_houses, val.size(), o.val_houses);
-  std::printf("frequency prior:  %s\nobserved region:  %s\n", map_line(prior).c_str(),
-              map_line(ceiling).c_str());
-  std::fflush(stdout);
-  EpochLog log(out, s.resume);
-  EpochBar bar;
-  TrainHooks hooks;
-  hooks.progress = bar.hook();
-  hooks.epoch_done = [&](const EpochReport& r) {
-    bar.finish();
-    std::printf("epoch %d/%d  loss %.4f  val loss %.4f  val %s  %.0f samples/s  %.0f s\n", r.epoch,
-                r.epochs, r.train_loss, r.val_loss, map_line(r.map).c_str(), r.samples_per_second,
-                r.seconds);
-    std::fflush(stdout);
-    log.add({{"epoch", r.epoch},
-             {"train_loss", r.train_loss},
-             {"val_loss", r.val_loss},
-             {"val", map_json(r.map)},
-             {"prior", map_json(prior)},
-             {"observed_region", map_json(ceiling)},
-             {"samples_per_second", r.samples_per_second},
-             {"seconds", r.seconds}});
-  };
-  const EpochReport last = train_completion(train, val, s, hooks);
+  const CompletionResult r = train_completion_reported(
+      train, val, s,
+      {{"prior", kPriorLabel, evaluate_completion_prior(train, val)},
+       {"observed_region", kObservedLabel, evaluate_observed_ceiling(train, val)}});
   std::ostringstream md;
   md << "On synthetic partial maps of the held-out val houses (percent; IoU per class: outside, "
         "house but not type r, type r):\n\n"
-     << "| | mIoU | IoU 1 | IoU 2 | IoU 3 (room) | pixel accuracy "
-        "|\n|---|---:|---:|---:|---:|---|\n"
-     << table2_row("this model", last.map)
-     << table2_row("no learning: per-cell frequency prior", prior)
-     << table2_row("no learning: the truth where observed, the prior elsewhere", ceiling) << "\n"
-     << "Final training loss " << last.train_loss << ", validation loss " << last.val_loss
-     << " (class-weighted cross-entropy per cell). The perception net bundled with it: `"
-     << s.segmenter << "`. Its metrics in rendered episodes are in docs/results.md (Table 2).\n";
+     << r.table_md << " The perception net bundled with it: `" << s.segmenter
+     << "`. Its metrics in rendered episodes are in docs/results.md (Table 2).\n";
   std::ostringstream data;
   data << "- Training data: " << train.size() << " synthetic samples ("
        << o.view.trajectories_per_house << " trajectories x " << o.view.samples_per_trajectory
@@ -292,7 +323,7 @@ void train_completion_command(const CompletionOptions& o, CompletionTrainSetting
        {"lr", s.learning_rate},
        {"batch", s.batch},
        {"threads", s.threads}},
-      data.str(), seconds_since(start), log.epoch_seconds(), md.str());
+      data.str(), seconds_since(start), r.epoch_seconds, md.str());
 }
 
 // --- train finetune --------------------------------------------------------------------
@@ -324,46 +355,17 @@ void train_finetune_command(const FinetuneOptions& o, CompletionTrainSettings s,
                                      o.collect_threads, "train", record);
   const auto val = render_episodes(o.val_houses, Split::val, o.val_episodes, s.seed + 1, o.renderer,
                                    o.collect_threads, "val", record);
-  const MapMetrics prior = evaluate_completion_prior(train, val);
-  const MapMetrics ceiling = evaluate_observed_ceiling(train, val);
-  const MapMetrics before = evaluate_completion(s.init, val);
   std::printf("%zu rendered training samples, %zu validation samples\n", train.size(), val.size());
-  std::printf("frequency prior:  %s\nobserved region:  %s\nbefore (--init):  %s\n",
-              map_line(prior).c_str(), map_line(ceiling).c_str(), map_line(before).c_str());
-  std::fflush(stdout);
-  EpochLog log(out, s.resume);
-  EpochBar bar;
-  TrainHooks hooks;
-  hooks.progress = bar.hook();
-  hooks.epoch_done = [&](const EpochReport& r) {
-    bar.finish();
-    std::printf("epoch %d/%d  loss %.4f  val loss %.4f  val %s  %.0f samples/s  %.0f s\n", r.epoch,
-                r.epochs, r.train_loss, r.val_loss, map_line(r.map).c_str(), r.samples_per_second,
-                r.seconds);
-    std::fflush(stdout);
-    log.add({{"epoch", r.epoch},
-             {"train_loss", r.train_loss},
-             {"val_loss", r.val_loss},
-             {"val", map_json(r.map)},
-             {"before", map_json(before)},
-             {"prior", map_json(prior)},
-             {"observed_region", map_json(ceiling)},
-             {"samples_per_second", r.samples_per_second},
-             {"seconds", r.seconds}});
-  };
-  const EpochReport last = train_completion(train, val, s, hooks);
+  const CompletionResult r = train_completion_reported(
+      train, val, s,
+      {{"before", "before fine-tuning (`" + s.init + "`)", evaluate_completion(s.init, val)},
+       {"prior", kPriorLabel, evaluate_completion_prior(train, val)},
+       {"observed_region", kObservedLabel, evaluate_observed_ceiling(train, val)}});
   std::ostringstream md;
   md << "On rendered shortest-path episodes of the held-out val houses, as the mapper sees them "
         "(its own segmenter's labels projected with depth; percent; IoU per class: outside, house "
         "but not type r, type r):\n\n"
-     << "| | mIoU | IoU 1 | IoU 2 | IoU 3 (room) | pixel accuracy "
-        "|\n|---|---:|---:|---:|---:|---|\n"
-     << table2_row("this model", last.map)
-     << table2_row("before fine-tuning (`" + s.init + "`)", before)
-     << table2_row("no learning: per-cell frequency prior", prior)
-     << table2_row("no learning: the truth where observed, the prior elsewhere", ceiling) << "\n"
-     << "Final training loss " << last.train_loss << ", validation loss " << last.val_loss
-     << ". It starts from `" << s.init
+     << r.table_md << " It starts from `" << s.init
      << "` (trained on synthetic partial maps; its card is beside it) and keeps its segmenter.\n";
   std::ostringstream data;
   data << "- Training data: " << train.size() << " rendered steps (every " << o.every << " of "
@@ -384,7 +386,7 @@ void train_finetune_command(const FinetuneOptions& o, CompletionTrainSettings s,
        {"lr", s.learning_rate},
        {"batch", s.batch},
        {"threads", s.threads}},
-      data.str(), seconds_since(start), log.epoch_seconds(), md.str());
+      data.str(), seconds_since(start), r.epoch_seconds, md.str());
 }
 
 void add_settings(CLI::App* cmd, std::string& out, TrainSettings& s) {
