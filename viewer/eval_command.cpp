@@ -35,6 +35,7 @@ std::string mapper_label(const std::string& preset) {
   if (preset == "mapgen-nomaps+pointpred+pointnav") return "LSTM (no maps)";
   if (preset == "mapgen+pointpred+pointnav") return "LSTM (ours)";
   if (preset == "gtmaps+pointpred+pointnav") return "GT maps";
+  if (preset == "anticipation+pointpred+pointnav") return "Anticipation (beyond the paper)";
   return preset;
 }
 
@@ -156,8 +157,10 @@ void evaluate(const EvalOptions& o, const std::string& command_line) {
   // Table 2: the mappers' mIoU and per-class pixel accuracy; and the point error.
   Table maps;
   maps.caption = "Map generation (percent, over every crop cell of every type and step).";
-  maps.header = {"Mapper",         "mIoU", "Class-1 (outside)", "Class-2 (house, not room)",
-                 "Class-3 (room)", "Avg"};
+  // Per-class pixel accuracy as the paper's Table 2, and the room class's IoU, which the
+  // paper does not give but which says how well the rare class is found, not just covered.
+  maps.header = {"Mapper", "mIoU", "Class-1 (outside)", "Class-2 (house, not room)",
+                 "Class-3 (room)", "Avg", "Class-3 IoU"};
   Table points;
   points.caption =
       "Point prediction error: distance from the predicted point to P_GT, metres (mean [95% "
@@ -185,6 +188,13 @@ void evaluate(const EvalOptions& o, const std::string& command_line) {
         row.push_back(fixed(accuracy, 2));
       }
       row.push_back(fixed(avg, 2));
+      double room_predicted = 0, room_true = 0;
+      for (int k = 0; k < 3; ++k) {
+        room_predicted += static_cast<double>(confusion[k * 3 + 2]);
+        room_true += static_cast<double>(confusion[2 * 3 + k]);
+      }
+      const double room_union = room_predicted + room_true - static_cast<double>(confusion[8]);
+      row.push_back(fixed(room_union > 0 ? 100 * confusion[8] / room_union : 0, 2));
       maps.rows.push_back(row);
     }
     if (!errors.empty() && preset != "gtpoint+pointnav" && preset != "shortest-path")

@@ -256,6 +256,12 @@ CompletionResult train_completion_reported(const std::vector<CompletionSample>& 
   };
   CompletionResult result;
   result.last = train_completion(train, val, s, hooks);
+  if (result.last.train_loss == 0) {
+    // Nothing was left to train: the losses are the last logged epoch's.
+    const json last = log.last();
+    result.last.train_loss = last.value("train_loss", 0.0);
+    result.last.val_loss = last.value("val_loss", 0.0);
+  }
   std::ostringstream md;
   md << "| | mIoU | IoU 1 | IoU 2 | IoU 3 (room) | pixel accuracy "
         "|\n|---|---:|---:|---:|---:|---|\n"

@@ -48,6 +48,17 @@ class EpochLog {
     text_ += line.dump() + "\n";
     write_file_atomic(path_, text_);
   }
+  // The last entry (an empty object when there is none): what a resumed run that had no
+  // epoch left to train reports.
+  nlohmann::json last() const {
+    nlohmann::json found = nlohmann::json::object();
+    std::istringstream lines(text_);
+    for (std::string line; std::getline(lines, line);) {
+      nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+      if (j.is_object()) found = std::move(j);
+    }
+    return found;
+  }
   // The epochs' seconds over every run the log holds (a resumed training's earlier runs too).
   double epoch_seconds() const {
     double total = 0;
