@@ -323,9 +323,9 @@ TrainingData synthetic_trajectories(int episodes, int steps) {
 
 std::string bench_model(const std::string& name) {
   static const std::string dir = [] {
-    const std::string d = (std::filesystem::temp_directory_path() /
-                           ("unscene-bench-" + std::to_string(::getpid())))
-                              .string();
+    const std::string d =
+        (std::filesystem::temp_directory_path() / ("unscene-bench-" + std::to_string(::getpid())))
+            .string();
     make_directories(d);
     return d;
   }();
@@ -360,24 +360,24 @@ void BM_TrainPoint(benchmark::State& state) {
 }
 BENCHMARK(BM_TrainPoint)->Unit(benchmark::kMillisecond)->Iterations(1);
 
-// Per-step inference of the paper's agent at the default sizes on one core: the mapper's
-// update and the point predictor on its maps (run after the training benchmarks, whose
-// models it loads), from a 256 x 256 observation. Counters split the two.
-void BM_LearnedStep(benchmark::State& state) {
-  if (!std::filesystem::exists(bench_model("mapper.pt")) ||
-      !std::filesystem::exists(bench_model("point.pt"))) {
-    state.SkipWithError("run with BM_TrainMapper and BM_TrainPoint, which write the models");
-    return;
-  }
-  LearnedMapper mapper(bench_model("mapper.pt"), 1);
-  LearnedPointPredictor point(bench_model("point.pt"));
-  mapper.reset();
+// A random 256 x 256 view (depth 0.5-6 m), as the per-step benchmarks feed their agents.
+Observation random_view() {
   Observation o;
   o.width = o.height = 256;
   o.rgb.resize(256 * 256 * 3);
+  o.depth.resize(256 * 256);
   Rng rng(2);
   for (uint8_t& v : o.rgb) v = static_cast<uint8_t>(rng.next() & 255);
+  for (float& d : o.depth) d = static_cast<float>(rng.uniform(0.05, 0.6));
   o.previous_action = Action::move_forward;
+  return o;
+}
+
+// Times a mapper's update and the point predictor on its maps per step; counters split
+// the two. The agent walks on 0.25 m a step, so a map that accumulates keeps growing.
+void time_mapper_and_point(benchmark::State& state, Mapper& mapper, PointPredictor& point) {
+  mapper.reset();
+  Observation o = random_view();
   double map_ms = 0, point_ms = 0;
   for (auto _ : state) {
     auto t0 = std::chrono::steady_clock::now();
@@ -386,16 +386,30 @@ void BM_LearnedStep(benchmark::State& state) {
     t0 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(point.predict(o, &maps));
     point_ms += elapsed_ms(t0);
+    o.gps.x() += 0.25;
   }
   const double n = static_cast<double>(state.iterations());
   state.counters["mapper_ms"] = map_ms / n;
   state.counters["point_ms"] = point_ms / n;
 }
+
+// Per-step inference of the paper's agent at the default sizes on one core (run after the
+// training benchmarks, whose models it loads).
+void BM_LearnedStep(benchmark::State& state) {
+  if (!std::filesystem::exists(bench_model("mapper.pt")) ||
+      !std::filesystem::exists(bench_model("point.pt"))) {
+    state.SkipWithError("run with BM_TrainMapper and BM_TrainPoint, which write the models");
+    return;
+  }
+  LearnedMapper mapper(bench_model("mapper.pt"), 1);
+  LearnedPointPredictor point(bench_model("point.pt"));
+  time_mapper_and_point(state, mapper, point);
+}
 BENCHMARK(BM_LearnedStep)->Unit(benchmark::kMillisecond);
 
 // Per-step inference of the anticipation preset on one core, with the shipped models: the
 // mapper's update (segmentation, projection into the evidence map, the egocentric crop and
-// the completion U-Net) and the point predictor on its maps, from a 256 x 256 observation.
+// the completion U-Net) and the point predictor on its maps.
 void BM_AnticipationStep(benchmark::State& state) {
   AgentOptions options("anticipation+pointpred+pointnav", "planner");
   const PresetModels models = preset_models(options);
@@ -405,27 +419,7 @@ void BM_AnticipationStep(benchmark::State& state) {
   }
   AnticipationMapper mapper(models.mapper);
   LearnedPointPredictor point(models.point);
-  mapper.reset();
-  Observation o;
-  o.width = o.height = 256;
-  o.rgb.resize(256 * 256 * 3);
-  o.depth.resize(256 * 256);
-  Rng rng(2);
-  for (uint8_t& v : o.rgb) v = static_cast<uint8_t>(rng.next() & 255);
-  for (float& d : o.depth) d = static_cast<float>(rng.uniform(0.05, 0.6));
-  double map_ms = 0, point_ms = 0;
-  for (auto _ : state) {
-    auto t0 = std::chrono::steady_clock::now();
-    const BeliefMaps maps = mapper.update(o);
-    map_ms += elapsed_ms(t0);
-    t0 = std::chrono::steady_clock::now();
-    benchmark::DoNotOptimize(point.predict(o, &maps));
-    point_ms += elapsed_ms(t0);
-    o.gps.x() += 0.25;  // the agent walks on, so the evidence map keeps growing
-  }
-  const double n = static_cast<double>(state.iterations());
-  state.counters["mapper_ms"] = map_ms / n;
-  state.counters["point_ms"] = point_ms / n;
+  time_mapper_and_point(state, mapper, point);
 }
 BENCHMARK(BM_AnticipationStep)->Unit(benchmark::kMillisecond);
 
