@@ -1,7 +1,10 @@
 #include "agent/dataset.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 
+#include "agent/mapper.h"
 #include "agent/presets.h"
 #include "sim/env.h"
 #include "sim/episode_frame.h"
@@ -12,7 +15,9 @@
 namespace unscene {
 namespace {
 
-constexpr char kMagic[] = "USTRAJ1\n";
+constexpr char kMagic[] = "USTRAJ2\n";
+constexpr char kOldMagic[] = "USTRAJ1\n";
+constexpr size_t kMapBytes = 3 * kCropCells * kCropCells;
 constexpr size_t kCropBytes = kCropCells * kCropCells / 4;
 
 class Writer {
@@ -34,7 +39,8 @@ class Writer {
 
 class Reader {
  public:
-  Reader(const std::string& bytes, std::string source) : bytes_(bytes), source_(std::move(source)) {}
+  Reader(const std::string& bytes, std::string source)
+      : bytes_(bytes), source_(std::move(source)) {}
   template <typename T>
   T get() {
     T value;
@@ -98,25 +104,31 @@ std::vector<uint8_t> model_image(const Observation& o) {
       int sum[3] = {0, 0, 0};
       for (int yy = y0; yy < y1; ++yy)
         for (int xx = x0; xx < x1; ++xx)
-          for (int c = 0; c < 3; ++c) sum[c] += o.rgb[(static_cast<size_t>(yy) * o.width + xx) * 3 + c];
+          for (int c = 0; c < 3; ++c)
+            sum[c] += o.rgb[(static_cast<size_t>(yy) * o.width + xx) * 3 + c];
       const int area = (y1 - y0) * (x1 - x0);
       for (int c = 0; c < 3; ++c)
-        out[(static_cast<size_t>(y) * n + x) * 3 + c] = static_cast<uint8_t>((sum[c] + area / 2) / area);
+        out[(static_cast<size_t>(y) * n + x) * 3 + c] =
+            static_cast<uint8_t>((sum[c] + area / 2) / area);
     }
   }
   return out;
 }
 
-Trajectory record_shortest_path(const House& house, const Episode& e, Sensors& sensors) {
+Trajectory record_shortest_path(const House& house, const Episode& e, Sensors& sensors,
+                                Mapper* mapper) {
   Env env(house, &sensors);
   Observation o = env.reset(e);
   auto agent = make_agent({"shortest-path", "oracle"}, env.ground_truth(), 0);
   agent->reset(o);
+  if (mapper) mapper->reset();
   Trajectory t;
   t.house_id = e.scene_id;
   t.episode_id = e.episode_id;
   t.target = e.target;
   t.goal = EpisodeFrame(e.start_pose()).from_world(e.goal_position());
+  t.aim = EpisodeFrame(e.start_pose()).from_world(e.aim_position);
+  const int target = index_of(e.target);
   while (!env.done()) {
     TrainingStep s;
     s.rgb = model_image(o);
@@ -124,6 +136,14 @@ Trajectory record_shortest_path(const House& house, const Episode& e, Sensors& s
     s.gps = o.gps;
     s.compass = o.compass;
     s.crops = env.ground_truth().ego_crops(env.pose());
+    if (mapper) {
+      const BeliefMaps maps = mapper->update(o);
+      require(maps.size == kCropCells, "the mapper's belief maps are not 64 x 64");
+      s.maps.resize(kMapBytes);
+      const float* p = maps.probability.data() + static_cast<size_t>(target) * kMapBytes;
+      for (size_t i = 0; i < kMapBytes; ++i)
+        s.maps[i] = static_cast<uint8_t>(std::lround(std::clamp(p[i], 0.f, 1.f) * 255));
+    }
     t.steps.push_back(std::move(s));
     o = env.step(agent->act(o));
   }
@@ -134,6 +154,7 @@ void write_training_data(const std::filesystem::path& dir, const TrainingData& d
                          const std::string& manifest_json) {
   Writer w;
   w.bytes() = kMagic;
+  w.put<uint8_t>(data.has_maps ? 1 : 0);
   w.put<uint32_t>(static_cast<uint32_t>(data.trajectories.size()));
   for (const Trajectory& t : data.trajectories) {
     w.put(t.house_id);
@@ -141,15 +162,22 @@ void write_training_data(const std::filesystem::path& dir, const TrainingData& d
     w.put<int32_t>(index_of(t.target));
     w.put<float>(static_cast<float>(t.goal.x()));
     w.put<float>(static_cast<float>(t.goal.y()));
+    w.put<float>(static_cast<float>(t.aim.x()));
+    w.put<float>(static_cast<float>(t.aim.y()));
     w.put<uint32_t>(static_cast<uint32_t>(t.steps.size()));
     for (const TrainingStep& s : t.steps) {
-      require(s.rgb.size() == kModelImageSize * kModelImageSize * 3, "a step's image has the wrong size");
+      require(s.rgb.size() == kModelImageSize * kModelImageSize * 3,
+              "a step's image has the wrong size");
       w.put<int8_t>(static_cast<int8_t>(s.previous_action));
       w.put<float>(static_cast<float>(s.gps.x()));
       w.put<float>(static_cast<float>(s.gps.y()));
       w.put<float>(static_cast<float>(s.compass));
       w.put(s.rgb.data(), s.rgb.size());
       for (const auto& crop : s.crops) pack_crop(crop, w);
+      if (data.has_maps) {
+        require(s.maps.size() == kMapBytes, "a step's recorded maps have the wrong size");
+        w.put(s.maps.data(), s.maps.size());
+      }
     }
   }
   make_directories(dir);
@@ -166,9 +194,15 @@ TrainingData read_training_data(const std::filesystem::path& dir) {
     throw Error(manifest.string() + ": missing (not a finished `unscene train collect` directory)");
   const std::string bytes = gzip_decompress(read_file(file), file.string());
   Reader r(bytes, file.string());
+  if (bytes.compare(0, sizeof kOldMagic - 1, kOldMagic) == 0)
+    r.fail(
+        "trajectories of format 1 (no aim point): collect them again with `unscene train collect`");
   if (bytes.compare(0, sizeof kMagic - 1, kMagic) != 0) r.fail("not an unscene trajectory file");
   r.take(sizeof kMagic - 1);
   TrainingData data;
+  const uint8_t has_maps = r.get<uint8_t>();
+  if (has_maps > 1) r.fail("a maps flag other than 0 or 1");
+  data.has_maps = has_maps == 1;
   const uint32_t count = r.get<uint32_t>();
   for (uint32_t i = 0; i < count; ++i) {
     Trajectory t;
@@ -179,6 +213,9 @@ TrainingData read_training_data(const std::filesystem::path& dir) {
     t.target = static_cast<RoomType>(target);
     t.goal.x() = r.get<float>();
     t.goal.y() = r.get<float>();
+    t.aim.x() = r.get<float>();
+    t.aim.y() = r.get<float>();
+    if (!t.goal.allFinite() || !t.aim.allFinite()) r.fail("a point that is not finite");
     const uint32_t steps = r.get<uint32_t>();
     if (steps > 100000) r.fail("an episode of over 100000 steps");
     t.steps.resize(steps);
@@ -192,6 +229,10 @@ TrainingData read_training_data(const std::filesystem::path& dir) {
       const char* rgb = r.take(n);
       s.rgb.assign(rgb, rgb + n);
       for (auto& crop : s.crops) crop = unpack_crop(r.take(kCropBytes), r);
+      if (data.has_maps) {
+        const char* maps = r.take(kMapBytes);
+        s.maps.assign(maps, maps + kMapBytes);
+      }
     }
     data.trajectories.push_back(std::move(t));
   }

@@ -1,11 +1,14 @@
 // Training data for the learned mapper and point predictor: shortest-path trajectories,
 // one record per step with what the agent saw (its RGB view, downsampled to the models'
 // input size), the previous action, GPS and compass, and the ground truth it is trained
-// on (the five egocentric 3-class crops, and P_GT in the episode frame).
+// on (the five egocentric 3-class crops, P_GT and the aim point in the episode frame), and,
+// when a mapper rode along, the belief maps of the target type it gave at each step (what a
+// point predictor for that mapper learns from; the anticipation mapper needs depth, which
+// the records do not keep).
 //
 // On disk (docs/formats.md): DIR/manifest.json and DIR/trajectories.bin.gz, a gzipped
-// little-endian stream of episodes (magic "USTRAJ1\n", then per episode its ids, target,
-// P_GT and steps; crops packed four cells to a byte).
+// little-endian stream of episodes (magic "USTRAJ2\n", whether maps are recorded, then per
+// episode its ids, target, P_GT, aim point and steps; crops packed four cells to a byte).
 #pragma once
 
 #include <array>
@@ -30,6 +33,9 @@ struct TrainingStep {
   double compass = 0;
   // The five types' crops, kCropCells^2 each, classes 0..2.
   std::array<std::vector<uint8_t>, kNumTargetTypes> crops;
+  // The mapper's belief maps of the target type, 3 x kCropCells^2 probabilities scaled to
+  // 0..255; empty when no mapper rode along.
+  std::vector<uint8_t> maps;
 };
 
 struct Trajectory {
@@ -37,19 +43,25 @@ struct Trajectory {
   std::string episode_id;
   RoomType target = RoomType::bathroom;
   Eigen::Vector2d goal = Eigen::Vector2d::Zero();  // P_GT in the episode frame
+  Eigen::Vector2d aim = Eigen::Vector2d::Zero();   // the aim point (P_GT 0.5 m inside)
   std::vector<TrainingStep> steps;
 };
 
 struct TrainingData {
   std::vector<Trajectory> trajectories;
+  bool has_maps = false;  // every step carries `maps`
   size_t step_count() const;
 };
+
+class Mapper;
 
 // The models' RGB input: a box-filtered downsample of an observation's image.
 std::vector<uint8_t> model_image(const Observation& observation);
 
-// One episode walked by the shortest-path oracle, recorded as the models see it.
-Trajectory record_shortest_path(const House& house, const Episode& episode, Sensors& sensors);
+// One episode walked by the shortest-path oracle, recorded as the models see it; with a
+// `mapper`, also the target type's belief maps it gives at every step.
+Trajectory record_shortest_path(const House& house, const Episode& episode, Sensors& sensors,
+                                Mapper* mapper = nullptr);
 
 // Writes DIR/trajectories.bin.gz and DIR/manifest.json (with `manifest` merged in) atomically.
 void write_training_data(const std::filesystem::path& dir, const TrainingData& data,

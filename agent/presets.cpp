@@ -129,6 +129,11 @@ bool agent_needs_images(const AgentOptions& o) {
   return o.nav == "planner" || !models.mapper.empty() || !models.point.empty();
 }
 
+std::unique_ptr<Mapper> make_model_mapper(const std::string& path, uint64_t episode_seed) {
+  if (is_anticipation_model(path)) return std::make_unique<AnticipationMapper>(path);
+  return std::make_unique<LearnedMapper>(path, episode_seed);
+}
+
 std::unique_ptr<Agent> make_agent(const AgentOptions& o, const GroundTruth& truth,
                                   uint64_t episode_seed) {
   check_agent_options(o);
@@ -139,10 +144,8 @@ std::unique_ptr<Agent> make_agent(const AgentOptions& o, const GroundTruth& trut
   std::unique_ptr<Mapper> mapper;
   if (parts.mapper == "gt")
     mapper = std::make_unique<GroundTruthMapper>(truth);
-  else if (!parts.mapper.empty() && is_anticipation_model(models.mapper))
-    mapper = std::make_unique<AnticipationMapper>(models.mapper);
   else if (!parts.mapper.empty())
-    mapper = std::make_unique<LearnedMapper>(models.mapper, episode_seed);
+    mapper = make_model_mapper(models.mapper, episode_seed);
   std::unique_ptr<PointPredictor> point;
   if (parts.point == "gt")
     point = std::make_unique<OraclePointPredictor>(truth);
@@ -166,7 +169,8 @@ std::string paper_label(const std::string& preset) {
        "Ablation: LSTM (no maps) mapper + Point prediction + PointNav"},
       {"gtmaps+pointpred+pointnav", "Oracle: GT maps + Point prediction + PointNav"},
       {"gtpoint+pointnav", "Oracle: GT point selection + PointNav"},
-      {"anticipation+pointpred+pointnav", "Ours (beyond the paper): Anticipation mapper + Point prediction + PointNav"},
+      {"anticipation+pointpred+pointnav",
+       "Ours (beyond the paper): Anticipation mapper + Point prediction + PointNav"},
       {"shortest-path", "Oracle: shortest path"}};
   for (const auto& [name, label] : labels)
     if (name == preset) return label;

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "agent/agent.h"
+#include "agent/mapper.h"
 #include "sim/ground_truth.h"
 
 namespace unscene {
@@ -55,6 +56,9 @@ PresetModels preset_models(const AgentOptions& options);
 void check_agent_options(const AgentOptions& options);
 // Whether the agent reads the observations' images (learned models, the depth planner).
 bool agent_needs_images(const AgentOptions& options);
+// The mapper a model file holds: the anticipation mapper or the paper's learned mapper
+// (whose first step's random input map `episode_seed` draws).
+std::unique_ptr<Mapper> make_model_mapper(const std::string& path, uint64_t episode_seed);
 // One agent for one episode. `truth` is passed to oracle presets and oracle navigators only.
 std::unique_ptr<Agent> make_agent(const AgentOptions& options, const GroundTruth& truth,
                                   uint64_t episode_seed);

@@ -26,13 +26,16 @@ struct Tensors {
   torch::Tensor crops;          // [N, 5, 64, 64] uint8
   torch::Tensor actions;        // [N] long, -1 for none
   torch::Tensor targets;        // [N] long
-  torch::Tensor points;         // [N, 2] float: P_GT in the agent's frame / kPointScale
+  torch::Tensor points;         // [N, 2] float: the label in the agent's frame / kPointScale
+  torch::Tensor goals;          // [N, 2] float: P_GT in the agent's frame, metres
   torch::Tensor reach;          // [N] float: distance to P_GT, metres
+  torch::Tensor maps;           // [N, 3, 64, 64] uint8: the recorded maps, if the data has them
   std::vector<int64_t> first;   // per trajectory, its first step's index
   std::vector<int64_t> length;  // per trajectory, its step count
 };
 
-Tensors to_tensors(const TrainingData& data) {
+// `label` is the point a point predictor learns: "goal" (P_GT) or "aim" (the aim point).
+Tensors to_tensors(const TrainingData& data, const std::string& label = "goal") {
   const int64_t n = static_cast<int64_t>(data.step_count());
   Tensors t;
   t.rgb = torch::empty({n, kImage, kImage, 3}, torch::kUInt8);
@@ -40,9 +43,12 @@ Tensors to_tensors(const TrainingData& data) {
   t.actions = torch::empty({n}, torch::kLong);
   t.targets = torch::empty({n}, torch::kLong);
   t.points = torch::empty({n, 2}, torch::kFloat);
+  t.goals = torch::empty({n, 2}, torch::kFloat);
   t.reach = torch::empty({n}, torch::kFloat);
+  if (data.has_maps) t.maps = torch::empty({n, 3, kCells, kCells}, torch::kUInt8);
   uint8_t* rgb = t.rgb.data_ptr<uint8_t>();
   uint8_t* crops = t.crops.data_ptr<uint8_t>();
+  uint8_t* maps = data.has_maps ? t.maps.data_ptr<uint8_t>() : nullptr;
   int64_t i = 0;
   for (const Trajectory& traj : data.trajectories) {
     t.first.push_back(i);
@@ -54,10 +60,15 @@ Tensors to_tensors(const TrainingData& data) {
                   crops + (i * kNumTargetTypes + r) * kCells * kCells);
       t.actions[i] = s.previous_action;
       t.targets[i] = index_of(traj.target);
-      const Eigen::Vector2d local = to_agent_frame(s.gps, s.compass, traj.goal);
-      t.points[i][0] = static_cast<float>(local.x() / nets::kPointScale);
-      t.points[i][1] = static_cast<float>(local.y() / nets::kPointScale);
-      t.reach[i] = static_cast<float>(local.norm());
+      if (maps) std::copy(s.maps.begin(), s.maps.end(), maps + i * 3 * kCells * kCells);
+      const Eigen::Vector2d goal = to_agent_frame(s.gps, s.compass, traj.goal);
+      const Eigen::Vector2d point =
+          label == "aim" ? to_agent_frame(s.gps, s.compass, traj.aim) : goal;
+      t.points[i][0] = static_cast<float>(point.x() / nets::kPointScale);
+      t.points[i][1] = static_cast<float>(point.y() / nets::kPointScale);
+      t.goals[i][0] = static_cast<float>(goal.x());
+      t.goals[i][1] = static_cast<float>(goal.y());
+      t.reach[i] = static_cast<float>(goal.norm());
       ++i;
     }
   }
@@ -321,10 +332,11 @@ torch::Tensor target_crops_one_hot(const Tensors& t, const torch::Tensor& index)
 }
 
 // The maps a point predictor learns from, per step, the target type's three channels:
-// [N, 3, 64, 64] uint8 probabilities scaled to 255 from the mapper for "predicted";
-// undefined for "gt" (one-hot crops built per batch) and "none".
+// [N, 3, 64, 64] uint8 probabilities scaled to 255 from the mapper for "predicted", from the
+// data for "recorded"; undefined for "gt" (one-hot crops built per batch) and "none".
 torch::Tensor point_input_maps(const PointTrainSettings& s, const Tensors& t) {
   const int64_t n = t.crops.size(0);
+  if (s.maps == "recorded") return t.maps;
   if (s.maps != "predicted") return {};
   nets::MapperNet mapper = nets::load_mapper(s.mapper);
   torch::NoGradGuard no_grad;
@@ -400,9 +412,13 @@ struct PointErrors {
 EpochReport train_point(const TrainingData& train_data, const TrainingData& val_data,
                         const PointTrainSettings& s, const TrainHooks& hooks) {
   check_settings(s, train_data, val_data);
-  require(s.maps == "predicted" || s.maps == "gt" || s.maps == "none",
-          "--maps must be predicted, gt or none, not '" + s.maps + "'");
+  require(s.maps == "predicted" || s.maps == "recorded" || s.maps == "gt" || s.maps == "none",
+          "--maps must be predicted, recorded, gt or none, not '" + s.maps + "'");
   require(s.maps != "predicted" || !s.mapper.empty(), "--maps predicted needs --mapper MODEL");
+  require(s.maps != "recorded" || (train_data.has_maps && val_data.has_maps),
+          "--maps recorded needs data collected with `train collect --mapper`");
+  require(s.label == "aim" || s.label == "goal",
+          "--label must be aim or goal, not '" + s.label + "'");
   require(s.decode == "auto" || s.decode == "argmax" || s.decode == "mean",
           "--decode must be auto, argmax or mean, not '" + s.decode + "'");
   require(s.width >= 1 && s.width <= 1024, "--width must be in [1, 1024]");
@@ -429,7 +445,7 @@ EpochReport train_point(const TrainingData& train_data, const TrainingData& val_
     if (!extra.empty() && std::sscanf(extra.c_str(), "%lf %d", &best, &best_epoch) != 2)
       throw Error(checkpoint_path(s) + ": unreadable best-epoch record '" + extra + "'");
   }
-  const Tensors train = to_tensors(train_data), val = to_tensors(val_data);
+  const Tensors train = to_tensors(train_data, s.label), val = to_tensors(val_data, s.label);
   const torch::Tensor train_maps = point_input_maps(s, train), val_maps = point_input_maps(s, val);
   const int64_t n = train.rgb.size(0);
   // The validation metrics, and the decoding (for "auto") the saved model uses.
@@ -444,9 +460,11 @@ EpochReport train_point(const TrainingData& train_data, const TrainingData& val_
       const torch::Tensor logits =
           net->forward(as_input(val.rgb.index_select(0, index)),
                        batch_maps(s, val, val_maps, index), val.targets.index_select(0, index));
-      const torch::Tensor truth = val.points.index_select(0, index) * nets::kPointScale;
+      // The loss against the label, the errors against P_GT (the paper's metric).
+      const torch::Tensor label = val.points.index_select(0, index) * nets::kPointScale;
+      const torch::Tensor truth = val.goals.index_select(0, index);
       const torch::Tensor reach = val.reach.index_select(0, index);
-      loss += heatmap_loss(logits, truth).item<double>() * static_cast<double>(index.size(0));
+      loss += heatmap_loss(logits, label).item<double>() * static_cast<double>(index.size(0));
       by_argmax.add(nets::argmax_points(logits), truth, reach);
       by_mean.add(nets::mean_points(logits), truth, reach);
     }
@@ -547,8 +565,28 @@ PointMetrics evaluate_nearest_cell_rule(const TrainingData& val_data) {
     const torch::Tensor nearest = cells.index_select(0, masked.argmin(1));
     const torch::Tensor any = in_room.any(1).unsqueeze(1);
     const torch::Tensor predicted = torch::where(any, nearest, torch::zeros_like(nearest));
-    errors.add(predicted, val.points.index_select(0, index) * nets::kPointScale,
-               val.reach.index_select(0, index));
+    errors.add(predicted, val.goals.index_select(0, index), val.reach.index_select(0, index));
+  }
+  return errors.metrics();
+}
+
+PointMetrics evaluate_belief_rule(const TrainingData& val_data) {
+  require(val_data.has_maps, "the belief-map rule needs data with recorded maps");
+  const Tensors val = to_tensors(val_data);
+  const torch::Tensor cells = nets::crop_cell_points();  // [4096, 2]
+  const torch::Tensor distance = cells.norm(2, 1);
+  PointErrors errors;
+  const int64_t m = val.maps.size(0);
+  for (int64_t i = 0; i < m; i += 512) {
+    const torch::Tensor index = torch::arange(i, std::min(m, i + 512));
+    const torch::Tensor room =
+        val.maps.index_select(0, index).select(1, 2).reshape({index.size(0), -1});  // [B, 4096]
+    const torch::Tensor likely = room.ge(128);
+    const torch::Tensor masked = torch::where(likely, distance.unsqueeze(0), torch::full({}, 1e9));
+    const torch::Tensor nearest = cells.index_select(0, masked.argmin(1));
+    const torch::Tensor best = cells.index_select(0, room.argmax(1));
+    const torch::Tensor predicted = torch::where(likely.any(1).unsqueeze(1), nearest, best);
+    errors.add(predicted, val.goals.index_select(0, index), val.reach.index_select(0, index));
   }
   return errors.metrics();
 }

@@ -40,8 +40,8 @@ struct EpochReport {
   double val_loss = 0;
   double samples_per_second = 0;
   double seconds = 0;
-  MapMetrics map;      // mapper training
-  PointMetrics point;  // point training, by the decoding the saved model uses
+  MapMetrics map;                         // mapper training
+  PointMetrics point;                     // point training, by the decoding the saved model uses
   std::string point_decode;               // that decoding: "argmax" or "mean"
   PointMetrics point_argmax, point_mean;  // both decodings of the heatmap
   int best_epoch = 0;  // point training: the epoch, so far, whose weights the model file holds
@@ -75,9 +75,14 @@ struct MapperTrainSettings : TrainSettings {
 struct PointTrainSettings : TrainSettings {
   // One LibTorch thread: on the 2-core development machine two made updates 12x slower.
   PointTrainSettings() { threads = 1; }
-  std::string maps = "predicted";  // the maps it learns from: predicted, gt or none
-  std::string mapper;              // the mapper model that predicts them, for "predicted"
-  int width = 32;                  // channels of the heatmap's convolutions
+  // The maps it learns from: predicted (by `mapper`, run over the data), recorded (the maps
+  // the data's collection recorded from its mapper: `train collect --mapper`), gt or none.
+  std::string maps = "predicted";
+  std::string mapper;  // the mapper model that predicts them, for "predicted"
+  // The point it learns to predict: "aim", the aim point (P_GT moved 0.5 m into its room,
+  // where stopping succeeds), or "goal", P_GT itself (the paper's label, on the room's edge).
+  std::string label = "aim";
+  int width = 32;  // channels of the heatmap's convolutions
   // Image features broadcast to every cell; 0: no image; -1: none with ground-truth maps
   // (the view adds little to true maps, and overfits), else 8.
   int image_features = -1;
@@ -108,6 +113,9 @@ MapMetrics evaluate_mapper(const std::string& model, const TrainingData& data, u
 // crop nearest to the agent (the agent's own position where the crop holds none), scored
 // against P_GT like the point predictor.
 PointMetrics evaluate_nearest_cell_rule(const TrainingData& val);
+// The rule for recorded (predicted) maps: the nearest cell the maps give even odds or
+// better of being the target type, else their likeliest cell.
+PointMetrics evaluate_belief_rule(const TrainingData& val);
 // The per-class frequency prior: at every crop cell and type, the class most frequent there
 // in `train`, scored on `val`.
 MapMetrics evaluate_frequency_prior(const TrainingData& train, const TrainingData& val);

@@ -46,19 +46,6 @@ constexpr int kMaxThreads = 256;
 constexpr const char* kRunFormat = "unscene.run";
 constexpr int kRunVersion = 1;
 
-std::string sha256_hex(const std::string& bytes) {
-  std::unique_ptr<AVSHA, void (*)(void*)> sha(av_sha_alloc(), av_free);
-  if (!sha) throw Error("out of memory (SHA-256)");
-  av_sha_init(sha.get(), 256);
-  av_sha_update(sha.get(), reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
-  uint8_t digest[32];
-  av_sha_final(sha.get(), digest);
-  static const char* kHex = "0123456789abcdef";
-  std::string hex;
-  for (uint8_t b : digest) hex += {kHex[b >> 4], kHex[b & 15]};
-  return hex;
-}
-
 // Presets that never consult a point navigator: --nav changes nothing for them.
 bool uses_navigator(const std::string& preset) {
   return preset != "random" && preset != "shortest-path";
@@ -316,6 +303,19 @@ std::array<int64_t, 9> belief_confusion(
 }
 
 }  // namespace
+
+std::string sha256_hex(const std::string& bytes) {
+  std::unique_ptr<AVSHA, void (*)(void*)> sha(av_sha_alloc(), av_free);
+  if (!sha) throw Error("out of memory (SHA-256)");
+  av_sha_init(sha.get(), 256);
+  av_sha_update(sha.get(), reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
+  uint8_t digest[32];
+  av_sha_final(sha.get(), digest);
+  static const char* kHex = "0123456789abcdef";
+  std::string hex;
+  for (uint8_t b : digest) hex += {kHex[b >> 4], kHex[b & 15]};
+  return hex;
+}
 
 EpisodeRecord run_episode(const House& house, const Episode& e, const AgentOptions& options,
                           uint64_t seed, Sensors* sensors) {

@@ -62,6 +62,9 @@ struct RunSummary {
 
 RunSummary run_episodes(const RunConfig& config);
 
+// The SHA-256 of bytes, in lowercase hex.
+std::string sha256_hex(const std::string& bytes);
+
 // Everything that changes a run's results, as named fields in a fixed order: the preset,
 // the navigator (where the preset has one), the model files and the episodes file and the
 // house plans it uses by SHA-256 of their bytes, the renderer and sensor resolution, the

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <exception>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -19,7 +20,9 @@
 #include "sim/error.h"
 #include "sim/house_plan.h"
 #include "sim/io.h"
+#include "sim/random.h"
 #include "viewer/progress.h"
+#include "viewer/run_driver.h"
 #include "viewer/train_all_command.h"
 #include "viewer/train_anticipation_command.h"
 #include "viewer/train_support.h"
@@ -39,6 +42,7 @@ struct CollectOptions {
   std::string renderer = "gl";
   int resolution = 256;
   int threads = 1;
+  std::string mapper;  // a mapper model whose maps are recorded at every step
 };
 
 void collect(const CollectOptions& o, const std::string& command_line) {
@@ -57,8 +61,10 @@ void collect(const CollectOptions& o, const std::string& command_line) {
     if (load_house_plan(houses.dir() / (id + ".house.json")).split == *split) ids.push_back(id);
   if (ids.empty()) throw Error(o.houses + ": no " + o.split + " houses");
   const std::vector<Episode> episodes = generate_episodes(houses, ids, o.episodes, o.seed);
+  if (!o.mapper.empty()) make_model_mapper(o.mapper, 0);  // a bad file fails before any work
 
   TrainingData data;
+  data.has_maps = !o.mapper.empty();
   data.trajectories.resize(episodes.size());
   Progress progress("collect", static_cast<long>(episodes.size()));
   std::atomic<size_t> next{0};
@@ -69,7 +75,9 @@ void collect(const CollectOptions& o, const std::string& command_line) {
       for (size_t i = next++; i < episodes.size(); i = next++) {
         const House& house = houses.get(episodes[i].scene_id);
         RendererSensors sensors(make_renderer(o.renderer, house.scene, camera));
-        data.trajectories[i] = record_shortest_path(house, episodes[i], sensors);
+        std::unique_ptr<Mapper> mapper;
+        if (!o.mapper.empty()) mapper = make_model_mapper(o.mapper, mix64(o.seed + i));
+        data.trajectories[i] = record_shortest_path(house, episodes[i], sensors, mapper.get());
         progress.advance();
       }
     } catch (...) {
@@ -84,18 +92,22 @@ void collect(const CollectOptions& o, const std::string& command_line) {
   if (failure) std::rethrow_exception(failure);
   progress.finish();
 
-  const json manifest = {{"format", "unscene-trajectories/1"},
-                         {"command", command_line},
-                         {"houses", fs::absolute(o.houses).string()},
-                         {"house_ids", ids},
-                         {"split", o.split},
-                         {"episodes", episodes.size()},
-                         {"steps", data.step_count()},
-                         {"seed", o.seed},
-                         {"renderer", o.renderer},
-                         {"resolution", o.resolution},
-                         {"image_size", kModelImageSize},
-                         {"crop_cells", kCropCells}};
+  json manifest = {{"format", "unscene-trajectories/2"},
+                   {"command", command_line},
+                   {"houses", fs::absolute(o.houses).string()},
+                   {"house_ids", ids},
+                   {"split", o.split},
+                   {"episodes", episodes.size()},
+                   {"steps", data.step_count()},
+                   {"seed", o.seed},
+                   {"renderer", o.renderer},
+                   {"resolution", o.resolution},
+                   {"image_size", kModelImageSize},
+                   {"crop_cells", kCropCells}};
+  if (!o.mapper.empty()) {
+    manifest["mapper"] = fs::absolute(o.mapper).string();
+    manifest["mapper_sha256"] = sha256_hex(read_file(o.mapper));
+  }
   write_training_data(o.out, data, manifest.dump(2) + "\n");
   std::printf("wrote %zu trajectories, %zu steps, from %zu %s houses to %s\n",
               data.trajectories.size(), data.step_count(), ids.size(), o.split.c_str(),
@@ -119,10 +131,12 @@ struct TrainCommon {
 
 void add_common(CLI::App* cmd, TrainCommon& c, TrainSettings& s) {
   cmd->add_option("--data", c.data, "training data from `unscene train collect`")->required();
-  cmd->add_option("--val", c.val, "validation data, collected in other (held-out) houses")->required();
+  cmd->add_option("--val", c.val, "validation data, collected in other (held-out) houses")
+      ->required();
   cmd->add_option("--out", c.out, "the model file to write, MODEL.pt")->required();
   cmd->add_option("--epochs", s.epochs, "passes over the data")->capture_default_str();
-  cmd->add_option("--seed", s.seed, "seed of weights, shuffling and sampling")->capture_default_str();
+  cmd->add_option("--seed", s.seed, "seed of weights, shuffling and sampling")
+      ->capture_default_str();
   cmd->add_option("--lr", s.learning_rate, "Adam learning rate")->capture_default_str();
   cmd->add_option("--batch", s.batch, "episodes (mapper) or steps (point) per batch")
       ->capture_default_str();
@@ -143,8 +157,8 @@ void write_model_card(const std::string& model, const std::string& title,
      << data.value("steps", 0) << " steps, in " << data["house_ids"].size() << " "
      << data.value("split", "") << " houses (`" << data.value("command", "") << "`)\n"
      << "- Validation data: " << val.value("episodes", 0) << " episodes, " << val.value("steps", 0)
-     << " steps, in " << val["house_ids"].size() << " " << val.value("split", "")
-     << " houses (`" << val.value("command", "") << "`)\n"
+     << " steps, in " << val["house_ids"].size() << " " << val.value("split", "") << " houses (`"
+     << val.value("command", "") << "`)\n"
      << "- Training time: " << static_cast<int>(seconds + 0.5) << " s on this machine ("
      << std::thread::hardware_concurrency() << " hardware threads)\n"
      << "- File: " << fs::file_size(model) << " bytes (half-precision weights)\n\n"
@@ -166,23 +180,26 @@ void train_mapper_command(const TrainCommon& c, MapperTrainSettings s, const std
   hooks.progress = bar.hook();
   hooks.epoch_done = [&](const EpochReport& r) {
     bar.finish();
-    std::printf("epoch %d/%d  loss %.4f  val loss %.4f  val %s  %.0f samples/s  %.0f s\n",
-                r.epoch, r.epochs, r.train_loss, r.val_loss, map_line(r.map).c_str(),
-                r.samples_per_second, r.seconds);
+    std::printf("epoch %d/%d  loss %.4f  val loss %.4f  val %s  %.0f samples/s  %.0f s\n", r.epoch,
+                r.epochs, r.train_loss, r.val_loss, map_line(r.map).c_str(), r.samples_per_second,
+                r.seconds);
     std::fflush(stdout);
-    log.add({{"epoch", r.epoch}, {"train_loss", r.train_loss}, {"val_loss", r.val_loss},
-             {"val", map_json(r.map)}, {"samples_per_second", r.samples_per_second},
+    log.add({{"epoch", r.epoch},
+             {"train_loss", r.train_loss},
+             {"val_loss", r.val_loss},
+             {"val", map_json(r.map)},
+             {"samples_per_second", r.samples_per_second},
              {"seconds", r.seconds}});
   };
   const EpochReport last = train_mapper(train, val, s, hooks);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::ostringstream md;
   md << "| | mIoU | class 1 (outside) | class 2 (inside, other) | class 3 (in room) | avg |\n"
      << "|---|---|---|---|---|---|\n"
      << "| this mapper (" << s.variant << ") | " << percent(last.map.miou) << " | "
-     << percent(last.map.class_accuracy[0]) << " | " << percent(last.map.class_accuracy[1])
-     << " | " << percent(last.map.class_accuracy[2]) << " | " << percent(last.map.mean_accuracy)
-     << " |\n"
+     << percent(last.map.class_accuracy[0]) << " | " << percent(last.map.class_accuracy[1]) << " | "
+     << percent(last.map.class_accuracy[2]) << " | " << percent(last.map.mean_accuracy) << " |\n"
      << "| per-class frequency prior | " << percent(prior.miou) << " | "
      << percent(prior.class_accuracy[0]) << " | " << percent(prior.class_accuracy[1]) << " | "
      << percent(prior.class_accuracy[2]) << " | " << percent(prior.mean_accuracy) << " |\n\n"
@@ -191,10 +208,17 @@ void train_mapper_command(const TrainCommon& c, MapperTrainSettings s, const std
      << ".\n";
   write_model_card(c.out, "Mapper `" + s.variant + "`: " + fs::path(c.out).filename().string(),
                    command,
-                   {{"variant", s.variant}, {"width", s.width}, {"feature", s.feature},
-                    {"fuse", s.fuse}, {"hidden", s.hidden}, {"epochs", s.epochs},
-                    {"seed", s.seed}, {"lr", s.learning_rate}, {"batch", s.batch},
-                    {"teacher_forcing", s.teacher_forcing}, {"prior_init", s.prior_init}},
+                   {{"variant", s.variant},
+                    {"width", s.width},
+                    {"feature", s.feature},
+                    {"fuse", s.fuse},
+                    {"hidden", s.hidden},
+                    {"epochs", s.epochs},
+                    {"seed", s.seed},
+                    {"lr", s.learning_rate},
+                    {"batch", s.batch},
+                    {"teacher_forcing", s.teacher_forcing},
+                    {"prior_init", s.prior_init}},
                    data_manifest, val_manifest, seconds, md.str());
 }
 
@@ -223,6 +247,12 @@ void train_point_command(const TrainCommon& c, PointTrainSettings s, const std::
   const PointMetrics rule = evaluate_nearest_cell_rule(val);
   std::printf("nearest-cell rule (GT crops) on validation: point error %.2f m (%.1f%%)\n",
               rule.error_m, rule.relative_error);
+  std::optional<PointMetrics> belief_rule;
+  if (val.has_maps) {
+    belief_rule = evaluate_belief_rule(val);
+    std::printf("belief-map rule (recorded maps) on validation: point error %.2f m (%.1f%%)\n",
+                belief_rule->error_m, belief_rule->relative_error);
+  }
   EpochLog log(c.out, s.resume);
   EpochBar bar;
   TrainHooks hooks;
@@ -258,7 +288,12 @@ void train_point_command(const TrainCommon& c, PointTrainSettings s, const std::
                   last.point)
      << point_row("its heatmap's argmax cell", last.point_argmax)
      << point_row("its heatmap's mean", last.point_mean)
-     << point_row("no learning: the nearest target-type cell of the GT crop", rule) << "\n"
+     << point_row("no learning: the nearest target-type cell of the GT crop", rule)
+     << (belief_rule ? point_row("no learning: the nearest cell of the recorded maps with "
+                                 "P(target type) >= 0.5, else their likeliest",
+                                 *belief_rule)
+                     : std::string())
+     << "\n"
      << "Over " << last.point.samples
      << " validation steps. Relative error: the distance from the predicted to the true P_GT "
         "over the distance from the agent to P_GT (at least 1 m). Epochs "
@@ -272,7 +307,8 @@ void train_point_command(const TrainCommon& c, PointTrainSettings s, const std::
                    "Point predictor (maps: " + s.maps + "): " + fs::path(c.out).filename().string(),
                    command,
                    {{"maps", s.maps},
-                    {"mapper", s.mapper},
+                    {"mapper", s.maps == "recorded" ? data_manifest.value("mapper", "") : s.mapper},
+                    {"label", s.label},
                     {"width", s.width},
                     {"image_features", s.resolved_image_features()},
                     {"decode", s.decode},
@@ -310,6 +346,9 @@ void add_train_command(CLI::App& app, const std::string& command_line) {
       ->capture_default_str();
   collect_cmd->add_option("--threads", co->threads, "episodes recorded in parallel")
       ->capture_default_str();
+  collect_cmd->add_option("--mapper", co->mapper,
+                          "a mapper model whose belief maps of the target are recorded at "
+                          "every step (for `train point --maps recorded`)");
   collect_cmd->callback([co, command_line] { collect(*co, command_line); });
 
   auto mc = std::make_shared<TrainCommon>();
@@ -321,12 +360,15 @@ void add_train_command(CLI::App& app, const std::string& command_line) {
   add_common(mapper_cmd, *mc, *ms);
   mapper_cmd->add_option("--variant", ms->variant, "lstm (the paper's), lstm-nomaps or cnn")
       ->capture_default_str();
-  mapper_cmd->add_option("--width", ms->width, "encoders' first-layer channels")->capture_default_str();
-  mapper_cmd->add_option("--feature", ms->feature, "image and map feature size")->capture_default_str();
+  mapper_cmd->add_option("--width", ms->width, "encoders' first-layer channels")
+      ->capture_default_str();
+  mapper_cmd->add_option("--feature", ms->feature, "image and map feature size")
+      ->capture_default_str();
   mapper_cmd->add_option("--fuse", ms->fuse, "LSTM input size")->capture_default_str();
   mapper_cmd->add_option("--hidden", ms->hidden, "LSTM hidden units")->capture_default_str();
-  mapper_cmd->add_option("--teacher-forcing", ms->teacher_forcing,
-                         "probability of the ground-truth previous map in training")
+  mapper_cmd
+      ->add_option("--teacher-forcing", ms->teacher_forcing,
+                   "probability of the ground-truth previous map in training")
       ->capture_default_str();
   mapper_cmd->add_flag("--no-prior-init{false}", ms->prior_init,
                        "start the cell prior at zero, not at the crops' log class frequencies");
@@ -339,7 +381,14 @@ void add_train_command(CLI::App& app, const std::string& command_line) {
   ps->learning_rate = 1e-3;
   CLI::App* point_cmd = train->add_subcommand("point", "Train the point predictor f_point");
   add_common(point_cmd, *pc, *ps);
-  point_cmd->add_option("--maps", ps->maps, "maps it learns from: predicted, gt or none")
+  point_cmd
+      ->add_option("--maps", ps->maps,
+                   "maps it learns from: predicted (by --mapper), recorded (by the data's "
+                   "`collect --mapper`), gt or none")
+      ->capture_default_str();
+  point_cmd
+      ->add_option("--label", ps->label,
+                   "the point it learns: aim (P_GT 0.5 m inside its room) or goal (P_GT)")
       ->capture_default_str();
   point_cmd->add_option("--mapper", ps->mapper, "the mapper model that predicts them");
   point_cmd->add_option("--width", ps->width, "channels of the heatmap's convolutions")

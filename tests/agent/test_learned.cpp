@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 
 #include "agent/learned.h"
@@ -30,6 +31,15 @@ nets::MapperConfig small_mapper(const std::string& variant) {
   return c;
 }
 
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
 TEST(Nets, MapperAndPointShapes) {
   torch::manual_seed(0);
   torch::Generator generator = at::detail::createCPUGenerator(1);
@@ -41,7 +51,8 @@ TEST(Nets, MapperAndPointShapes) {
     EXPECT_EQ(features.sizes(), (std::vector<int64_t>{3, 32}));
     nets::LstmState state;
     const torch::Tensor actions = torch::tensor({-1, 0, 3}, torch::kLong);
-    const torch::Tensor logits = net->step(features, actions, nets::random_maps(3, generator), state);
+    const torch::Tensor logits =
+        net->step(features, actions, nets::random_maps(3, generator), state);
     EXPECT_EQ(logits.sizes(), (std::vector<int64_t>{3, 5, 3, 64, 64}));
     EXPECT_EQ(state.h.defined(), std::string(variant) != "cnn");
   }
@@ -117,6 +128,74 @@ TEST(Dataset, RoundTripsAndRejectsATruncatedFile) {
     EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos) << e.what();
   }
   EXPECT_THROW(read_training_data(testing::scratch_dir("dataset-empty")), Error);
+}
+
+// A mapper that rides along a collection: its maps say, in class 0, which step it is.
+class StepCountingMapper : public Mapper {
+ public:
+  void reset() override { step_ = 0; }
+  BeliefMaps update(const Observation&) override {
+    BeliefMaps maps(kCropCells);
+    const float p = static_cast<float>(std::min(step_++, 100)) / 100;
+    for (int type = 0; type < kNumTargetTypes; ++type)
+      for (int cell = 0; cell < kCropCells * kCropCells; ++cell) {
+        maps.at(type, 0, cell / kCropCells, cell % kCropCells) = p;
+        maps.at(type, 2, cell / kCropCells, cell % kCropCells) = 1 - p;
+      }
+    return maps;
+  }
+
+ private:
+  int step_ = 0;
+};
+
+// The recorded maps are the mapper's at each step, kept in order and through a file; the
+// aim point lies deeper in the target room than P_GT.
+TEST(Dataset, RecordsARidingMappersMapsAndTheAimPoint) {
+  const std::string dir = testing::write_plans("recorded-houses", {testing::two_room_plan()});
+  const HouseSet houses(dir);
+  EpisodeSettings settings;
+  settings.min_geodesic = 2;
+  const Episode e = generate_episodes(houses, houses.ids(), 1, 5, settings).at(0);
+  CameraSettings camera;
+  camera.width = camera.height = 64;
+  RendererSensors sensors(make_renderer("embree", houses.get(e.scene_id).scene, camera));
+  StepCountingMapper mapper;
+  TrainingData data;
+  data.has_maps = true;
+  data.trajectories.push_back(record_shortest_path(houses.get(e.scene_id), e, sensors, &mapper));
+  const Trajectory& t = data.trajectories[0];
+  ASSERT_GT(t.steps.size(), 3u);
+  for (size_t k = 0; k < t.steps.size(); ++k) {
+    ASSERT_EQ(t.steps[k].maps.size(), 3u * 64 * 64);
+    const int expected = static_cast<int>(std::lround(std::min<double>(k, 100) / 100 * 255));
+    EXPECT_EQ(t.steps[k].maps[0], expected) << k;                       // class 0
+    EXPECT_NEAR(t.steps[k].maps[2 * 64 * 64], 255 - expected, 1) << k;  // class 2, rounded
+  }
+  EXPECT_GT((t.aim - t.goal).norm(), 0.1);
+  const House& house = houses.get(e.scene_id);
+  const Vec3 aim = EpisodeFrame(e.start_pose()).to_world(t.aim);
+  EXPECT_TRUE(house.scene.in_room_of_type(aim, e.target, 0.4));
+
+  const std::string out = testing::scratch_dir("dataset-recorded");
+  write_training_data(out, data, "{}\n");
+  const TrainingData back = read_training_data(out);
+  EXPECT_TRUE(back.has_maps);
+  EXPECT_EQ(back.trajectories[0].steps.back().maps, t.steps.back().maps);
+  EXPECT_NEAR((back.trajectories[0].aim - t.aim).norm(), 0, 1e-5);
+}
+
+// Data whose recorded maps are the true crops (one-hot): training on them is training on
+// ground-truth maps, and the belief-map rule is the nearest-cell rule.
+TrainingData with_true_crops_recorded(TrainingData data) {
+  data.has_maps = true;
+  for (Trajectory& t : data.trajectories)
+    for (TrainingStep& step : t.steps) {
+      const std::vector<uint8_t>& crop = step.crops[index_of(t.target)];
+      step.maps.assign(3 * crop.size(), 0);
+      for (size_t i = 0; i < crop.size(); ++i) step.maps[crop[i] * crop.size() + i] = 255;
+    }
+  return data;
 }
 
 TEST(Training, ATinyMapperRunOnTwoHousesHalvesItsLoss) {
@@ -228,6 +307,24 @@ TEST(Training, TheHeatmapPointNetLearnsFiftyStepsWithGroundTruthMaps) {
   EXPECT_TRUE(losses.empty());
 }
 
+// `--maps recorded` learns from the data's recorded maps: with the true crops recorded, it
+// learns fifty steps as the ground-truth run does, and its rule is the nearest-cell rule.
+TEST(Training, TheHeatmapLearnsFromRecordedMaps) {
+  const TrainingData train = with_true_crops_recorded(split_steps(two_house_data(), 50).first);
+  const PointMetrics rule = evaluate_nearest_cell_rule(train);
+  const PointMetrics belief_rule = evaluate_belief_rule(train);
+  EXPECT_NEAR(belief_rule.error_m, rule.error_m, 1e-6);
+  PointTrainSettings s = small_point_run("recorded-point", "recorded");
+  s.epochs = 16;
+  s.mirror = false;
+  const EpochReport last = train_point(train, train, s);
+  EXPECT_LT(last.point.error_m, 0.3);
+  // Without recorded maps the option is refused, naming what is missing.
+  s.out = scratch_model("recorded-missing");
+  const std::string e = error_of([&] { train_point(two_house_data(), two_house_data(), s); });
+  EXPECT_NE(e.find("train collect --mapper"), std::string::npos) << e;
+}
+
 // On held-out steps, a short run with ground-truth maps beats the same run without maps
 // (the per-type spatial prior).
 TEST(Training, WithMapsTheHeatmapBeatsThePriorOnHeldOutSteps) {
@@ -308,15 +405,6 @@ TEST(LearnedModels, SeededInferenceIsDeterministic) {
   EXPECT_NEAR(sum, 1, 1e-5);  // probabilities over the three classes
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
 TEST(LearnedModels, BadWeightFilesAreOneLineErrorsNamingTheFile) {
   const std::string dir = testing::scratch_dir("bad-models");
   const std::string missing = dir + "/missing.pt";
@@ -341,8 +429,9 @@ TEST(LearnedModels, BadWeightFilesAreOneLineErrorsNamingTheFile) {
   nets::MapperNet small(small_mapper("lstm"));
   torch::serialize::OutputArchive archive;
   archive.write("kind", c10::IValue(std::string("mapper")));
-  archive.write("config", c10::IValue(std::string(
-                              R"({"variant":"lstm","width":8,"feature":32,"fuse":32,"hidden":64})")));
+  archive.write("config",
+                c10::IValue(std::string(
+                    R"({"variant":"lstm","width":8,"feature":32,"fuse":32,"hidden":64})")));
   for (const auto& p : small->named_parameters()) {
     std::string key = p.key();
     for (char& ch : key)
