@@ -5,7 +5,7 @@ unscene_module(agent
     mapper.h mapper.cpp point_predictor.h room_nav_agent.h
     dataset.h dataset.cpp nets.h nets.cpp learned.h learned.cpp training.h training.cpp
     presets.h presets.cpp
-    model_file.h model_file.cpp evidence_map.h evidence_map.cpp
+    model_header.h model_header.cpp model_file.h model_file.cpp evidence_map.h evidence_map.cpp
     completion_data.h completion_data.cpp anticipation.h anticipation.cpp
   MODULES sim
   PRIVATE_LIBS ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json)

@@ -68,15 +68,7 @@ nlohmann::json open(const std::string& path, const std::string& kind,
   if (!archive.try_read("kind", stored_kind) || !stored_kind.isString() ||
       !archive.try_read("config", config) || !config.isString())
     throw Error(path + ": not an unscene model file (no kind and config)");
-  if (!kind.empty() && stored_kind.toStringRef() != kind)
-    throw Error(path + ": is a " + stored_kind.toStringRef() + " model, not a " + kind + " model");
-  try {
-    nlohmann::json j = nlohmann::json::parse(config.toStringRef());
-    j["kind"] = stored_kind.toStringRef();
-    return j;
-  } catch (const std::exception& e) {
-    throw Error(path + ": unreadable model config (" + first_line(e.what()) + ")");
-  }
+  return parse_header(stored_kind.toStringRef(), config.toStringRef(), kind, path);
 }
 
 void load_into(torch::nn::Module& net, torch::serialize::InputArchive& archive,

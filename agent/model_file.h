@@ -9,6 +9,7 @@
 
 #include <string>
 
+#include "agent/model_header.h"
 #include "sim/error.h"
 
 namespace unscene::model_file {
@@ -38,19 +39,5 @@ void save_checkpoint(torch::nn::Module& net, torch::optim::Adam& optimizer, int 
                      const std::string& path, const std::string& extra = "");
 int load_checkpoint(torch::nn::Module& net, torch::optim::Adam& optimizer, const std::string& path,
                     std::string* extra = nullptr);
-
-// The first line of a library's message.
-inline std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
-
-// A config field, or `fallback` when absent; a field of the wrong type names the file.
-template <typename T>
-T field(const nlohmann::json& j, const char* name, const T& fallback, const std::string& path) {
-  if (!j.contains(name)) return fallback;
-  try {
-    return j.at(name).get<T>();
-  } catch (const std::exception&) {
-    throw Error(path + ": model config field '" + name + "' has the wrong type");
-  }
-}
 
 }  // namespace unscene::model_file

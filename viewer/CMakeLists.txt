@@ -14,7 +14,7 @@ unscene_module(viewer
     cli.h cli.cpp cli_options.h progress.h progress.cpp
     houses_command.h houses_command.cpp demo_command.h demo_command.cpp
     bench_command.h bench_command.cpp
-    run_driver.h run_driver.cpp task_commands.h task_commands.cpp
+    run_driver.h run_driver.cpp run_files.h run_files.cpp task_commands.h task_commands.cpp
     snapshot_command.h snapshot_command.cpp train_command.h train_command.cpp
     train_support.h train_anticipation_command.h train_anticipation_command.cpp
     train_all_command.h train_all_command.cpp

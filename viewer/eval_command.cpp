@@ -10,6 +10,7 @@
 #include "sim/metrics.h"
 #include "viewer/cli_options.h"
 #include "viewer/run_driver.h"
+#include "viewer/run_files.h"
 #include "viewer/tables.h"
 
 namespace unscene {
@@ -46,19 +47,9 @@ struct EpisodeLine {
 
 std::vector<EpisodeLine> read_metrics(const fs::path& run) {
   const fs::path path = run / "metrics.jsonl";
-  std::istringstream in(read_file(path));
   std::vector<EpisodeLine> lines;
-  std::string line;
-  int number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    if (line.empty()) continue;
-    const std::string where = path.string() + ":" + std::to_string(number);
-    const EpisodeMetrics metrics = metrics_from_json_line(line, where);
-    const auto target = parse_room_type(json::parse(line).value("target_room_type", ""));
-    if (!target) throw Error(where + ": unknown target_room_type");
-    lines.push_back({*target, metrics});
-  }
+  for (const MetricsLine& m : parse_metrics_lines(read_file(path), path.string()))
+    lines.push_back({m.target, m.metrics});
   return lines;
 }
 
@@ -159,8 +150,8 @@ void evaluate(const EvalOptions& o, const std::string& command_line) {
   maps.caption = "Map generation (percent, over every crop cell of every type and step).";
   // Per-class pixel accuracy as the paper's Table 2, and the room class's IoU, which the
   // paper does not give but which says how well the rare class is found, not just covered.
-  maps.header = {"Mapper", "mIoU", "Class-1 (outside)", "Class-2 (house, not room)",
-                 "Class-3 (room)", "Avg", "Class-3 IoU"};
+  maps.header = {"Mapper",         "mIoU", "Class-1 (outside)", "Class-2 (house, not room)",
+                 "Class-3 (room)", "Avg",  "Class-3 IoU"};
   Table points;
   points.caption =
       "Point prediction error: distance from the predicted point to P_GT, metres (mean [95% "

@@ -331,11 +331,8 @@ void save_record(const EpisodeRecord& r, const fs::path& dir, const std::string&
   write_file_atomic(dir / "episode.json", j.dump() + "\n");
 }
 
-EpisodeRecord load_record(const fs::path& dir) {
+EpisodeRecord parse_episode_file(const std::string& text, const std::string& source) {
   EpisodeRecord r;
-  const fs::path episode_path = dir / "episode.json";
-  const std::string source = episode_path.string();
-  const std::string text = read_file(episode_path);
   const json j = parse_json(text, source);
   const Fields f{j, source};
   const json& format = f.at("format");
@@ -352,23 +349,33 @@ EpisodeRecord load_record(const fs::path& dir) {
   if (r.renderer != "gl" && r.renderer != "embree")
     f.fail("field 'renderer' must be gl or embree, not '" + r.renderer + "'");
   r.metrics = read_metrics(f.at("metrics"), source + ": metrics");
+  return r;
+}
 
-  const fs::path steps_path = dir / "steps.jsonl";
-  const std::string steps = read_file(steps_path);
+std::vector<StepRecord> parse_steps(const std::string& text, const std::string& source) {
+  std::vector<StepRecord> steps;
   size_t start = 0;
   int line_number = 0;
-  while (start < steps.size()) {
-    const size_t end = steps.find('\n', start);
+  while (start < text.size()) {
+    const size_t end = text.find('\n', start);
     const std::string line =
-        steps.substr(start, end == std::string::npos ? std::string::npos : end - start);
-    start = end == std::string::npos ? steps.size() : end + 1;
+        text.substr(start, end == std::string::npos ? std::string::npos : end - start);
+    start = end == std::string::npos ? text.size() : end + 1;
     ++line_number;
     if (line.empty()) continue;
-    const std::string where = steps_path.string() + ":" + std::to_string(line_number);
-    if (static_cast<int>(r.steps.size()) > kMaxSteps) throw Error(where + ": too many steps");
-    r.steps.push_back(read_step(parse_json(line, where), static_cast<int>(r.steps.size()), where));
+    const std::string where = source + ":" + std::to_string(line_number);
+    if (static_cast<int>(steps.size()) > kMaxSteps) throw Error(where + ": too many steps");
+    steps.push_back(read_step(parse_json(line, where), static_cast<int>(steps.size()), where));
   }
-  if (r.steps.empty()) throw Error(steps_path.string() + ": no steps");
+  if (steps.empty()) throw Error(source + ": no steps");
+  return steps;
+}
+
+EpisodeRecord load_record(const fs::path& dir) {
+  const fs::path episode_path = dir / "episode.json";
+  EpisodeRecord r = parse_episode_file(read_file(episode_path), episode_path.string());
+  const fs::path steps_path = dir / "steps.jsonl";
+  r.steps = parse_steps(read_file(steps_path), steps_path.string());
   std::error_code ec;
   if (fs::exists(dir / "beliefs.bin", ec)) {
     r.beliefs = decode_beliefs(read_file(dir / "beliefs.bin"), (dir / "beliefs.bin").string());

@@ -62,4 +62,10 @@ void save_record(const EpisodeRecord& record, const std::filesystem::path& dir,
 // and the problem.
 EpisodeRecord load_record(const std::filesystem::path& dir);
 
+// The parts of load_record, on text already read (for the fuzzers and the corpus test):
+// episode.json into the episode, renderer and metrics of a record; steps.jsonl into its
+// steps. `source` names the file in errors.
+EpisodeRecord parse_episode_file(const std::string& text, const std::string& source);
+std::vector<StepRecord> parse_steps(const std::string& text, const std::string& source);
+
 }  // namespace unscene

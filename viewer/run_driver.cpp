@@ -30,6 +30,7 @@ extern "C" {
 #include "viewer/progress.h"
 #include "viewer/record.h"
 #include "viewer/render_episode.h"
+#include "viewer/run_files.h"
 #include "viewer/video_writer.h"
 
 namespace unscene {
@@ -103,21 +104,23 @@ std::string shown(const std::string& field, const std::string& value) {
 
 // The first field in which the run in `run_json` differs from `b`, described; or nullopt.
 std::optional<std::string> binding_difference(const fs::path& run_json, const RunBinding& b) {
-  json stored;
+  RunFile stored;
   try {
-    stored = json::parse(read_file(run_json));
-  } catch (const json::exception&) {
-    return std::string("its run.json is not valid JSON");
+    stored = parse_run_file(read_file(run_json), run_json.string());
+  } catch (const Error& e) {
+    return std::string("its run.json is unreadable (") + e.what() + ")";
   }
-  if (!stored.is_object() || !stored.contains("binding") || !stored["binding"].is_object())
+  if (!stored.binding)
     return std::string("its run.json has no configuration binding (an older unscene's run)");
-  const json& there = stored["binding"];
   for (const auto& [field, value] : b.fields) {
-    if (!there.contains(field) || !there[field].is_string())
+    const auto there = std::find_if(
+        stored.binding->begin(), stored.binding->end(),
+        [&field = field](const auto& stored_field) { return stored_field.first == field; });
+    if (there == stored.binding->end())
       return field + " is missing there, " + shown(field, value) + " here";
-    const std::string old = there[field].get<std::string>();
-    if (old != value)
-      return field + " is " + shown(field, old) + " there, " + shown(field, value) + " here";
+    if (there->second != value)
+      return field + " is " + shown(field, there->second) + " there, " + shown(field, value) +
+             " here";
   }
   return std::nullopt;
 }
@@ -583,36 +586,32 @@ namespace unscene {
 
 namespace {
 
-nlohmann::json run_config(const std::filesystem::path& run_dir) {
+RunFile run_file(const std::filesystem::path& run_dir) {
   const std::filesystem::path path = run_dir / "run.json";
   if (!std::filesystem::is_regular_file(path))
     throw Error(run_dir.string() + ": not a run directory (no run.json)");
-  try {
-    return nlohmann::json::parse(read_file(path)).at("config");
-  } catch (const nlohmann::json::exception&) {
-    throw Error(path.string() + ": no config");
-  }
+  return parse_run_file(read_file(path), path.string());
 }
 
-std::string config_string(const std::filesystem::path& run_dir, const char* field) {
-  const nlohmann::json config = run_config(run_dir);
-  if (!config.contains(field) || !config[field].is_string())
-    throw Error((run_dir / "run.json").string() + ": no config." + field);
-  return config[field].get<std::string>();
+std::string config_string(const std::filesystem::path& run_dir,
+                          std::optional<std::string> RunFile::*field, const char* name) {
+  const RunFile run = run_file(run_dir);
+  if (!(run.*field)) throw Error((run_dir / "run.json").string() + ": no config." + name);
+  return *(run.*field);
 }
 
 }  // namespace
 
 std::string run_houses_dir(const std::filesystem::path& run_dir) {
-  return config_string(run_dir, "houses");
+  return config_string(run_dir, &RunFile::houses, "houses");
 }
 
 std::string run_preset(const std::filesystem::path& run_dir) {
-  return config_string(run_dir, "agent");
+  return config_string(run_dir, &RunFile::agent, "agent");
 }
 
 EpisodeRecord load_run_record(const std::filesystem::path& run_dir, const std::string& episode_id) {
-  run_config(run_dir);
+  run_file(run_dir);
   const std::filesystem::path episodes = run_dir / "episodes";
   if (!episode_id.empty() && episode_id.find('/') == std::string::npos &&
       std::filesystem::is_regular_file(episodes / episode_id / "episode.json"))
