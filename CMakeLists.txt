@@ -16,23 +16,14 @@ if(UNSCENE_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+option(UNSCENE_FUZZ "Build only the libFuzzer targets of tests/fuzz (clang; make fuzz)" OFF)
+
+# What sim needs: enough for the fuzz build.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(spdlog REQUIRED)
-find_package(CLI11 REQUIRED)
 find_package(TinyGLTF REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs freetype)
-find_package(benchmark REQUIRED)
-find_package(GTest REQUIRED)
-find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
-find_package(embree 3 REQUIRED)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
-pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
-
 # Recast/Detour ship neither a CMake config nor a pkg-config file on Debian.
 find_path(RECAST_INCLUDE_DIR Recast.h PATH_SUFFIXES recastnavigation REQUIRED)
 find_library(RECAST_LIBRARY Recast REQUIRED)
@@ -40,6 +31,34 @@ find_library(DETOUR_LIBRARY Detour REQUIRED)
 add_library(recastnavigation INTERFACE)
 target_include_directories(recastnavigation SYSTEM INTERFACE ${RECAST_INCLUDE_DIR})
 target_link_libraries(recastnavigation INTERFACE ${DETOUR_LIBRARY} ${RECAST_LIBRARY})
+
+# The fuzz build: sim and the torch-free parsers under ASan, UBSan and libFuzzer's coverage
+# instrumentation, and one executable per tests/fuzz/fuzz_*.cpp; nothing else.
+if(UNSCENE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "UNSCENE_FUZZ needs clang (CXX=clang++), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  # A UBSan report must stop the run, so that libFuzzer keeps the input as a crash.
+  add_compile_options(-fsanitize=address,undefined,fuzzer-no-link -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+  include(cmake/modules.cmake)
+  add_subdirectory(sim)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
+
+find_package(CLI11 REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs freetype)
+find_package(benchmark REQUIRED)
+find_package(GTest REQUIRED)
+find_package(Threads REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 
 # LibTorch (Debian's libtorch-dev, CPU): kept inside agent/.
 find_package(Torch REQUIRED)

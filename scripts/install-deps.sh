@@ -1,7 +1,15 @@
 #!/usr/bin/env bash
 # Installs every Debian package unscene needs. Idempotent and non-interactive: when all
 # packages are already present it only checks and returns. Run as root (or with sudo).
+# `install-deps.sh fuzz` adds clang and libFuzzer for `make fuzz` (tests/fuzz).
 set -euo pipefail
+
+fuzz=0
+case "${1:-}" in
+  "") ;;
+  fuzz) fuzz=1 ;;
+  *) echo "install-deps: usage: install-deps.sh [fuzz]" >&2; exit 2 ;;
+esac
 
 packages=(
   build-essential cmake pkg-config git clang-format
@@ -26,6 +34,9 @@ packages=(
   chromium
 
 )
+if [ "$fuzz" -eq 1 ]; then
+  packages+=(clang libfuzzer-14-dev)
+fi
 
 missing=()
 for p in "${packages[@]}"; do
