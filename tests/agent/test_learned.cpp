@@ -5,6 +5,7 @@
 #include <map>
 
 #include "agent/learned.h"
+#include "agent/model_header.h"
 #include "agent/nets.h"
 #include "agent/presets.h"
 #include "agent/training.h"
@@ -41,7 +42,8 @@ TEST(Nets, MapperAndPointShapes) {
     EXPECT_EQ(features.sizes(), (std::vector<int64_t>{3, 32}));
     nets::LstmState state;
     const torch::Tensor actions = torch::tensor({-1, 0, 3}, torch::kLong);
-    const torch::Tensor logits = net->step(features, actions, nets::random_maps(3, generator), state);
+    const torch::Tensor logits =
+        net->step(features, actions, nets::random_maps(3, generator), state);
     EXPECT_EQ(logits.sizes(), (std::vector<int64_t>{3, 5, 3, 64, 64}));
     EXPECT_EQ(state.h.defined(), std::string(variant) != "cnn");
   }
@@ -341,8 +343,9 @@ TEST(LearnedModels, BadWeightFilesAreOneLineErrorsNamingTheFile) {
   nets::MapperNet small(small_mapper("lstm"));
   torch::serialize::OutputArchive archive;
   archive.write("kind", c10::IValue(std::string("mapper")));
-  archive.write("config", c10::IValue(std::string(
-                              R"({"variant":"lstm","width":8,"feature":32,"fuse":32,"hidden":64})")));
+  archive.write("config",
+                c10::IValue(std::string(
+                    R"({"variant":"lstm","width":8,"feature":32,"fuse":32,"hidden":64})")));
   for (const auto& p : small->named_parameters()) {
     std::string key = p.key();
     for (char& ch : key)
@@ -388,6 +391,40 @@ TEST(ShippedWeights, EveryPresetLoadsThemAndTheyStayUnderTwentyMegabytes) {
   }
   EXPECT_GT(bytes, 0u);
   EXPECT_LT(bytes, 20u * 1000 * 1000);
+}
+
+}  // namespace
+}  // namespace unscene
+
+// Issue 15, section 4 (fuzz_model_header): a config integer beyond int was undefined
+// behaviour in get<int>() (UBSan: 9.22337e+20 is outside the range of type 'int').
+namespace unscene {
+namespace {
+
+TEST(ModelHeader, AConfigIntegerOutOfRangeIsAnErrorNamingTheFile) {
+  // The fuzzer's input, tests/fuzz/regressions/model_header/width-beyond-int.header.
+  const nlohmann::json j = model_file::parse_header(
+      "mapper",
+      R"({"feature":256,"fuse":512,"hidden":256,"vanar":"itlstm","width":922337203685477580816})",
+      "mapper", "m.pt");
+  for (const char* width : {"922337203685477580816", "1e21", "2147483648", "-2147483649", "2.5"}) {
+    const nlohmann::json config = nlohmann::json::parse(std::string("{\"width\":") + width + "}");
+    try {
+      model_file::field<int>(config, "width", 24, "m.pt");
+      ADD_FAILURE() << width << " was read as an int";
+    } catch (const Error& e) {
+      EXPECT_STREQ(e.what(),
+                   "m.pt: model config field 'width' must be an integer in "
+                   "[-2147483648, 2147483647]")
+          << width;
+    }
+  }
+  EXPECT_THROW(model_file::field<int>(j, "width", 24, "m.pt"), Error);
+  EXPECT_EQ(model_file::field<int>(j, "hidden", 0, "m.pt"), 256);
+  EXPECT_EQ(model_file::field<int>(nlohmann::json::parse(R"({"w":-7})"), "w", 0, "m.pt"), -7);
+  EXPECT_EQ(model_file::field<int>(j, "absent", 24, "m.pt"), 24);
+  EXPECT_THROW(model_file::parse_header("mapper", "[1, 2]", "", "m.pt"), Error);
+  EXPECT_THROW(model_file::parse_header("point", "{}", "mapper", "m.pt"), Error);
 }
 
 }  // namespace
