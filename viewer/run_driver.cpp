@@ -6,10 +6,12 @@ extern "C" {
 #include <libavutil/mem.h>
 #include <libavutil/sha.h>
 }
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -202,6 +204,46 @@ void replace_directory(const fs::path& work, const fs::path& out) {
     throw Error(out.string() + ": cannot move the new run into place: " + ec.message());
   }
   remove_tree(old);
+}
+
+// The process id a temporary's name carries: `<name>.tmp.<pid>` (sim/io.h) or
+// `<name>.tmp.<pid>.mp4` (viewer/video_writer.h); nullopt for any other name.
+std::optional<pid_t> temporary_owner(const std::string& name) {
+  const size_t tag = name.rfind(".tmp.");
+  if (tag == std::string::npos || tag == 0) return std::nullopt;
+  std::string digits = name.substr(tag + 5);
+  if (digits.size() > 4 && digits.compare(digits.size() - 4, 4, ".mp4") == 0)
+    digits.resize(digits.size() - 4);
+  if (digits.empty() || digits.size() > 9 ||
+      digits.find_first_not_of("0123456789") != std::string::npos)
+    return std::nullopt;
+  const long pid = std::stol(digits);
+  if (pid <= 0) return std::nullopt;
+  return static_cast<pid_t>(pid);
+}
+
+// Whether another process of this id runs (ours is not "another": a temporary named with
+// our id before our work started was left by a dead process whose id we were given).
+bool another_process_alive(pid_t pid) {
+  if (pid == ::getpid()) return false;
+  return ::kill(pid, 0) == 0 || errno == EPERM;
+}
+
+// Removes the temporaries under a run directory that a killed process left (a video being
+// encoded, a file being written): only those whose process is gone, never a live one's.
+void remove_dead_temporaries(const fs::path& run) {
+  std::error_code ec;
+  std::vector<fs::path> dead;
+  for (auto it = fs::recursive_directory_iterator(run, ec); !ec && it != fs::end(it);
+       it.increment(ec)) {
+    if (!it->is_regular_file(ec)) continue;
+    const auto owner = temporary_owner(it->path().filename().string());
+    if (owner && !another_process_alive(*owner)) dead.push_back(it->path());
+  }
+  for (const fs::path& path : dead) {
+    fs::remove(path, ec);
+    if (ec) throw Error(path.string() + ": cannot remove a dead run's temporary: " + ec.message());
+  }
 }
 
 uint64_t episode_seed(uint64_t run_seed, const std::string& episode_id) {
@@ -498,6 +540,7 @@ RunSummary run_into(const RunConfig& c, const fs::path& work, bool resume,
   std::vector<std::string> lines(episodes.size());
   std::vector<bool> done(episodes.size(), false);
   int resumed = 0;
+  if (resume) remove_dead_temporaries(work);
   if (resume)
     for (size_t i = 0; i < episodes.size(); ++i)
       if (auto line = finished_line(work / "episodes" / episodes[i].episode_id)) {

@@ -83,6 +83,7 @@ struct VideoWriter::State {
   AVStream* stream = nullptr;
   int width = 0, height = 0;
   int64_t next_pts = 0;
+  int64_t packets = 0;  // written to the muxer
 };
 
 const std::vector<std::string>& x264_presets() {
@@ -146,14 +147,19 @@ VideoWriter::VideoWriter(const std::filesystem::path& path, int width, int heigh
   st.stream->time_base = c->time_base;
   if ((rc = avio_open(&st.format.context->pb, temporary_.c_str(), AVIO_FLAG_WRITE)) < 0)
     throw Error(where + "cannot write: " + av_message(rc));
+  // Every fragment reaches the file as soon as it is muxed (not when libav's buffer fills),
+  // and the header at once: a killed run leaves a file that plays to its last fragment.
+  st.format.context->flags |= AVFMT_FLAG_FLUSH_PACKETS;
   AVDictionary* options = nullptr;
   av_dict_set(&options, "movflags", "frag_keyframe+empty_moov+default_base_moof", 0);
+  av_dict_set(&options, "flush_packets", "1", 0);
   rc = avformat_write_header(st.format.context, &options);
   av_dict_free(&options);
   if (rc < 0) {
     std::filesystem::remove(temporary_);
     throw Error(where + "cannot write the MP4 header: " + av_message(rc));
   }
+  avio_flush(st.format.context->pb);
   st.frame.frame->format = AV_PIX_FMT_YUV420P;
   st.frame.frame->width = width;
   st.frame.frame->height = height;
@@ -280,6 +286,13 @@ void VideoWriter::drain() {
     st.packet.packet->stream_index = st.stream->index;
     const int w = av_interleaved_write_frame(st.format.context, st.packet.packet);
     if (w < 0) throw Error(path.string() + ": cannot write: " + av_message(w));
+    // The first frame is a fragment of its own: the file plays from the first second on,
+    // not only once the second keyframe closes the first fragment.
+    if (st.packets++ == 0) {
+      const int f = av_write_frame(st.format.context, nullptr);
+      if (f < 0) throw Error(path.string() + ": cannot write: " + av_message(f));
+      avio_flush(st.format.context->pb);
+    }
   }
 }
 

@@ -1,8 +1,10 @@
-// H.264 video through libav and libx264: yuv420p, fragmented MP4 (a fragment per keyframe,
-// a keyframe every second), so a file cut short still plays up to its last fragment. The
-// file is written under a temporary name and renamed on close(); on error nothing is left
-// under the final name. Every libav object is owned by an RAII wrapper; libav errors are
-// reported with their text.
+// H.264 video through libav and libx264: yuv420p, fragmented MP4 (the first frame a
+// fragment of its own, then a fragment per keyframe, a keyframe every second). The header
+// and each fragment reach the file as soon as they are muxed, so a file cut short (a killed
+// run) still plays up to its last fragment. The file is written under a temporary name,
+// `<path>.tmp.<pid>.mp4`, and renamed on close(); on error nothing is left under the final
+// name, and `run --resume` removes the temporaries of processes that are gone. Every libav
+// object is owned by an RAII wrapper; libav errors are reported with their text.
 #pragma once
 
 #include <filesystem>

@@ -1,0 +1,225 @@
+// Issue 15, section 4: `unscene run --video` killed with SIGKILL at seeded random moments.
+// Every finished episode survives a kill byte for byte, the video being encoded plays up to
+// its last fragment, and --resume ends with the bytes of an uninterrupted run and no
+// temporary of a dead process left behind.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "sim/io.h"
+#include "viewer/video_writer.h"
+
+namespace unscene {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+fs::path scratch(const std::string& name) {
+  const fs::path dir = fs::path(UNSCENE_TEST_TMP) / "kill" / name;
+  fs::remove_all(dir);
+  make_directories(dir);
+  return dir;
+}
+
+// Starts `unscene` with `args`, its output discarded; returns the child's pid.
+pid_t start(const std::vector<std::string>& args) {
+  std::vector<std::string> argv_text = {UNSCENE_BINARY};
+  argv_text.insert(argv_text.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& a : argv_text) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  std::fflush(stdout);  // or the child's freopen writes our buffered output again
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    std::freopen("/dev/null", "w", stdout);
+    std::freopen("/dev/null", "w", stderr);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+// Waits for `pid`; its exit status, or -signal when a signal ended it.
+int finish(pid_t pid) {
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+}
+
+int run_to_end(const std::vector<std::string>& args) { return finish(start(args)); }
+
+// Every file of a run that a finished run and a resumed one must share, by relative path:
+// the episodes' records, metrics and videos, metrics.jsonl and the summaries (run.json
+// holds timings, so it differs).
+std::map<std::string, std::string> result_files(const fs::path& run) {
+  std::map<std::string, std::string> files;
+  for (const auto& entry : fs::recursive_directory_iterator(run)) {
+    if (!entry.is_regular_file()) continue;
+    const std::string relative = fs::relative(entry.path(), run).string();
+    if (relative != "run.json") files[relative] = read_file(entry.path());
+  }
+  return files;
+}
+
+// The files of the episodes finished so far (their metrics.json, the completion mark).
+std::map<std::string, std::string> finished_episodes(const fs::path& run) {
+  std::map<std::string, std::string> files;
+  std::error_code ec;
+  for (const auto& episode : fs::directory_iterator(run / "episodes", ec)) {
+    if (!fs::exists(episode.path() / "metrics.json")) continue;
+    for (const auto& entry : fs::directory_iterator(episode.path()))
+      if (entry.is_regular_file())
+        files[fs::relative(entry.path(), run).string()] = read_file(entry.path());
+  }
+  return files;
+}
+
+std::vector<fs::path> temporaries(const fs::path& run) {
+  std::vector<fs::path> found;
+  for (const auto& entry : fs::recursive_directory_iterator(run))
+    if (entry.path().filename().string().find(".tmp.") != std::string::npos)
+      found.push_back(entry.path());
+  return found;
+}
+
+// A video being encoded when the process died: a header at once (never the bare 28-byte
+// ftyp), then whole fragments; once a fragment is there, a decoder reads frames from it.
+// Returns the frames decoded.
+int expect_plays_to_last_fragment(const fs::path& video) {
+  const std::string bytes = read_file(video);
+  if (bytes.empty()) return 0;  // killed between creating the file and writing the header
+  EXPECT_NE(bytes.find("moov"), std::string::npos) << video << ": " << bytes.size() << " bytes";
+  VideoInfo info;
+  try {
+    info = probe_video(video);
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << e.what();
+    return 0;
+  }
+  EXPECT_EQ(info.codec, "h264");
+  if (bytes.find("moof") != std::string::npos) {
+    EXPECT_GT(info.frames, 0) << video << ": a fragment but no frame";
+  }
+  std::printf("  in-progress %s: %zu bytes, %d frames decoded\n",
+              fs::relative(video, video.parent_path().parent_path().parent_path()).c_str(),
+              bytes.size(), info.frames);
+  return info.frames;
+}
+
+TEST(KillTest, KilledVideoRunsKeepFinishedEpisodesAndResumeToIdenticalBytes) {
+  const fs::path dir = scratch("video");
+  const std::string houses = (dir / "houses").string(), episodes = (dir / "val.json.gz").string();
+  ASSERT_EQ(
+      run_to_end({"houses", "--split", "val", "--count", "1", "--seed", "5", "--out", houses}), 0);
+  ASSERT_EQ(run_to_end({"episodes", "--houses", houses, "--split", "val", "--count", "2", "--seed",
+                        "2", "--out", episodes}),
+            0);
+  auto run_args = [&](const fs::path& out, bool resume) {
+    std::vector<std::string> args = {"run",    "--houses",  houses,          "--episodes",
+                                     episodes, "--agent",   "shortest-path", "--video",
+                                     "--out",  out.string()};
+    if (resume) args.push_back("--resume");
+    return args;
+  };
+
+  const fs::path reference = dir / "reference";
+  const auto started = Clock::now();
+  ASSERT_EQ(run_to_end(run_args(reference, false)), 0);
+  const double reference_s = std::chrono::duration<double>(Clock::now() - started).count();
+  std::printf("uninterrupted run: %.2f s\n", reference_s);
+  const auto expected = result_files(reference);
+  ASSERT_TRUE(expected.count("episodes/0/video.mp4"));
+
+  // One run directory, killed again and again: each start resumes the last one's work.
+  const fs::path killed = dir / "killed";
+  std::mt19937 random(15);
+  std::uniform_real_distribution<double> moment(0.25, 0.8);
+  int kills = 0, videos_in_progress = 0, frames_seen = 0;
+  for (int trial = 0; trial < 3; ++trial) {
+    const auto before = finished_episodes(killed);
+    const pid_t pid = start(run_args(killed, trial > 0));
+    const double delay_s = moment(random) * reference_s;
+    std::this_thread::sleep_for(std::chrono::duration<double>(delay_s));
+    ::kill(pid, SIGKILL);
+    const int status = finish(pid);
+    if (status == -SIGKILL) ++kills;
+    // What was finished before stays as it was.
+    const auto after = finished_episodes(killed);
+    for (const auto& [file, bytes] : before) {
+      ASSERT_TRUE(after.count(file)) << "trial " << trial << ": " << file << " lost";
+      EXPECT_EQ(after.at(file), bytes) << "trial " << trial << ": " << file << " changed";
+    }
+    for (const fs::path& temporary : temporaries(killed)) {
+      const std::string name = temporary.filename().string();
+      if (name.find("video.mp4.tmp." + std::to_string(pid) + ".mp4") == 0) {
+        ++videos_in_progress;
+        frames_seen += expect_plays_to_last_fragment(temporary);
+      }
+    }
+    std::printf("trial %d: killed after %.2f s (exit %d); %zu files of finished episodes\n", trial,
+                delay_s, status, after.size());
+  }
+  EXPECT_GE(kills, 2);
+  EXPECT_GE(videos_in_progress, 1) << "no kill caught a video being encoded";
+  EXPECT_GT(frames_seen, 0) << "no killed video held a fragment";
+
+  ASSERT_EQ(run_to_end(run_args(killed, true)), 0);
+  EXPECT_TRUE(temporaries(killed).empty()) << temporaries(killed).front();
+  const auto resumed = result_files(killed);
+  for (const auto& [file, bytes] : expected) {
+    ASSERT_TRUE(resumed.count(file)) << file;
+    EXPECT_TRUE(resumed.at(file) == bytes) << file << " differs from the uninterrupted run's";
+  }
+  EXPECT_EQ(resumed.size(), expected.size());
+}
+
+// A temporary named by a live process (another run writing into the same directory) is
+// never removed by a resume; one of a dead process is.
+TEST(KillTest, ResumeRemovesOnlyTheTemporariesOfDeadProcesses) {
+  const fs::path dir = scratch("temporaries");
+  const std::string houses = (dir / "houses").string(), episodes = (dir / "val.json.gz").string();
+  ASSERT_EQ(
+      run_to_end({"houses", "--split", "val", "--count", "1", "--seed", "5", "--out", houses}), 0);
+  ASSERT_EQ(run_to_end({"episodes", "--houses", houses, "--split", "val", "--count", "1", "--seed",
+                        "2", "--out", episodes}),
+            0);
+  const fs::path out = dir / "run";
+  const std::vector<std::string> args = {"run",           "--houses", houses,
+                                         "--episodes",    episodes,   "--agent",
+                                         "shortest-path", "--out",    out.string()};
+  ASSERT_EQ(run_to_end(args), 0);
+
+  // A dead pid: a child that has exited and been reaped.
+  const pid_t dead = ::fork();
+  if (dead == 0) ::_exit(0);
+  finish(dead);
+  const pid_t alive = ::getppid();  // the test's parent (ctest or a shell) outlives the resume
+  const fs::path episode = out / "episodes" / "0";
+  const fs::path dead_video = episode / ("video.mp4.tmp." + std::to_string(dead) + ".mp4");
+  const fs::path dead_file = out / ("summary.json.tmp." + std::to_string(dead));
+  const fs::path live_video = episode / ("video.mp4.tmp." + std::to_string(alive) + ".mp4");
+  const fs::path other = episode / "notes.tmp.txt";  // not a temporary of ours
+  for (const fs::path& p : {dead_video, dead_file, live_video, other}) write_file_atomic(p, "x");
+
+  std::vector<std::string> resume = args;
+  resume.push_back("--resume");
+  ASSERT_EQ(run_to_end(resume), 0);
+  EXPECT_FALSE(fs::exists(dead_video));
+  EXPECT_FALSE(fs::exists(dead_file));
+  EXPECT_TRUE(fs::exists(live_video));
+  EXPECT_TRUE(fs::exists(other));
+}
+
+}  // namespace
+}  // namespace unscene
