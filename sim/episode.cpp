@@ -95,6 +95,10 @@ std::vector<Episode> episodes_from_json(const std::string& text, const std::stri
     j = json::parse(text);
   } catch (const json::parse_error& e) {
     throw Error(source + ": not valid JSON at byte " + std::to_string(e.byte));
+  } catch (const json::exception& e) {
+    // Numbers beyond a double (1e999) are out_of_range, not parse errors.
+    const std::string what = e.what();
+    throw Error(source + ": not valid JSON: " + what.substr(what.find("] ") + 2));
   }
   if (!j.is_object() || !j.contains("episodes") || !j["episodes"].is_array())
     throw Error(source + ": expected {\"episodes\": [...]}");

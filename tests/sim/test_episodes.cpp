@@ -209,3 +209,27 @@ TEST_F(Episodes, LoaderRefusesBadEpisodesNamingFileEpisodeAndField) {
 
 }  // namespace
 }  // namespace unscene
+
+// Issue 15, section 4 (fuzz_episodes_json): a number beyond a double escaped the loader as
+// nlohmann's out_of_range.406 ("terminate called after throwing ..." in the fuzzer), its
+// message without the file.
+namespace unscene {
+namespace {
+
+TEST(EpisodesFile, ANumberBeyondADoubleIsAnErrorNamingTheFile) {
+  // The fuzzer's input, tests/fuzz/regressions/episodes_json/number-overflow.json.
+  const std::string text = read_file(std::string(UNSCENE_TEST_DATA) +
+                                     "/../fuzz/regressions/episodes_json/number-overflow.json");
+  try {
+    episodes_from_json(text, "val.json.gz");
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "val.json.gz: not valid JSON: number overflow parsing '-1e999'");
+  }
+  const std::string path = testing::scratch_dir("episodes-overflow") + "/val.json.gz";
+  write_file_atomic(path, gzip_compress(text));
+  EXPECT_THROW(load_episodes(path), Error);
+}
+
+}  // namespace
+}  // namespace unscene
