@@ -118,12 +118,13 @@ int expect_plays_to_last_fragment(const fs::path& video) {
 }
 
 TEST(KillTest, KilledVideoRunsKeepFinishedEpisodesAndResumeToIdenticalBytes) {
+  constexpr int kEpisodes = 2;
   const fs::path dir = scratch("video");
   const std::string houses = (dir / "houses").string(), episodes = (dir / "val.json.gz").string();
   ASSERT_EQ(
       run_to_end({"houses", "--split", "val", "--count", "1", "--seed", "5", "--out", houses}), 0);
-  ASSERT_EQ(run_to_end({"episodes", "--houses", houses, "--split", "val", "--count", "2", "--seed",
-                        "2", "--out", episodes}),
+  ASSERT_EQ(run_to_end({"episodes", "--houses", houses, "--split", "val", "--count",
+                        std::to_string(kEpisodes), "--seed", "2", "--out", episodes}),
             0);
   auto run_args = [&](const fs::path& out, bool resume) {
     std::vector<std::string> args = {"run",    "--houses",  houses,          "--episodes",
@@ -144,12 +145,17 @@ TEST(KillTest, KilledVideoRunsKeepFinishedEpisodesAndResumeToIdenticalBytes) {
   // One run directory, killed again and again: each start resumes the last one's work.
   const fs::path killed = dir / "killed";
   std::mt19937 random(15);
-  std::uniform_real_distribution<double> moment(0.25, 0.8);
+  std::uniform_real_distribution<double> moment(0.55, 0.95);
   int kills = 0, videos_in_progress = 0, frames_seen = 0;
   for (int trial = 0; trial < 3; ++trial) {
     const auto before = finished_episodes(killed);
     const pid_t pid = start(run_args(killed, trial > 0));
-    const double delay_s = moment(random) * reference_s;
+    // A resume has only the unfinished episodes to do: a moment within its share.
+    size_t finished = 0;
+    for (const auto& [file, bytes] : before)
+      finished += file.size() > 12 && file.rfind("/metrics.json") == file.size() - 13;
+    const double share = (kEpisodes - static_cast<double>(finished)) / kEpisodes;
+    const double delay_s = moment(random) * reference_s * share;
     std::this_thread::sleep_for(std::chrono::duration<double>(delay_s));
     ::kill(pid, SIGKILL);
     const int status = finish(pid);
