@@ -6,10 +6,12 @@ extern "C" {
 #include <libavutil/mem.h>
 #include <libavutil/sha.h>
 }
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -30,6 +32,7 @@ extern "C" {
 #include "viewer/progress.h"
 #include "viewer/record.h"
 #include "viewer/render_episode.h"
+#include "viewer/run_files.h"
 #include "viewer/video_writer.h"
 
 namespace unscene {
@@ -90,21 +93,23 @@ std::string shown(const std::string& field, const std::string& value) {
 
 // The first field in which the run in `run_json` differs from `b`, described; or nullopt.
 std::optional<std::string> binding_difference(const fs::path& run_json, const RunBinding& b) {
-  json stored;
+  RunFile stored;
   try {
-    stored = json::parse(read_file(run_json));
-  } catch (const json::exception&) {
-    return std::string("its run.json is not valid JSON");
+    stored = parse_run_file(read_file(run_json), run_json.string());
+  } catch (const Error& e) {
+    return std::string("its run.json is unreadable (") + e.what() + ")";
   }
-  if (!stored.is_object() || !stored.contains("binding") || !stored["binding"].is_object())
+  if (!stored.binding)
     return std::string("its run.json has no configuration binding (an older unscene's run)");
-  const json& there = stored["binding"];
   for (const auto& [field, value] : b.fields) {
-    if (!there.contains(field) || !there[field].is_string())
+    const auto there = std::find_if(
+        stored.binding->begin(), stored.binding->end(),
+        [&field = field](const auto& stored_field) { return stored_field.first == field; });
+    if (there == stored.binding->end())
       return field + " is missing there, " + shown(field, value) + " here";
-    const std::string old = there[field].get<std::string>();
-    if (old != value)
-      return field + " is " + shown(field, old) + " there, " + shown(field, value) + " here";
+    if (there->second != value)
+      return field + " is " + shown(field, there->second) + " there, " + shown(field, value) +
+             " here";
   }
   return std::nullopt;
 }
@@ -186,6 +191,46 @@ void replace_directory(const fs::path& work, const fs::path& out) {
     throw Error(out.string() + ": cannot move the new run into place: " + ec.message());
   }
   remove_tree(old);
+}
+
+// The process id a temporary's name carries: `<name>.tmp.<pid>` (sim/io.h) or
+// `<name>.tmp.<pid>.mp4` (viewer/video_writer.h); nullopt for any other name.
+std::optional<pid_t> temporary_owner(const std::string& name) {
+  const size_t tag = name.rfind(".tmp.");
+  if (tag == std::string::npos || tag == 0) return std::nullopt;
+  std::string digits = name.substr(tag + 5);
+  if (digits.size() > 4 && digits.compare(digits.size() - 4, 4, ".mp4") == 0)
+    digits.resize(digits.size() - 4);
+  if (digits.empty() || digits.size() > 9 ||
+      digits.find_first_not_of("0123456789") != std::string::npos)
+    return std::nullopt;
+  const long pid = std::stol(digits);
+  if (pid <= 0) return std::nullopt;
+  return static_cast<pid_t>(pid);
+}
+
+// Whether another process of this id runs (ours is not "another": a temporary named with
+// our id before our work started was left by a dead process whose id we were given).
+bool another_process_alive(pid_t pid) {
+  if (pid == ::getpid()) return false;
+  return ::kill(pid, 0) == 0 || errno == EPERM;
+}
+
+// Removes the temporaries under a run directory that a killed process left (a video being
+// encoded, a file being written): only those whose process is gone, never a live one's.
+void remove_dead_temporaries(const fs::path& run) {
+  std::error_code ec;
+  std::vector<fs::path> dead;
+  for (auto it = fs::recursive_directory_iterator(run, ec); !ec && it != fs::end(it);
+       it.increment(ec)) {
+    if (!it->is_regular_file(ec)) continue;
+    const auto owner = temporary_owner(it->path().filename().string());
+    if (owner && !another_process_alive(*owner)) dead.push_back(it->path());
+  }
+  for (const fs::path& path : dead) {
+    fs::remove(path, ec);
+    if (ec) throw Error(path.string() + ": cannot remove a dead run's temporary: " + ec.message());
+  }
 }
 
 uint64_t episode_seed(uint64_t run_seed, const std::string& episode_id) {
@@ -495,6 +540,7 @@ RunSummary run_into(const RunConfig& c, const fs::path& work, bool resume,
   std::vector<std::string> lines(episodes.size());
   std::vector<bool> done(episodes.size(), false);
   int resumed = 0;
+  if (resume) remove_dead_temporaries(work);
   if (resume)
     for (size_t i = 0; i < episodes.size(); ++i)
       if (auto line = finished_line(work / "episodes" / episodes[i].episode_id)) {
@@ -583,36 +629,32 @@ namespace unscene {
 
 namespace {
 
-nlohmann::json run_config(const std::filesystem::path& run_dir) {
+RunFile run_file(const std::filesystem::path& run_dir) {
   const std::filesystem::path path = run_dir / "run.json";
   if (!std::filesystem::is_regular_file(path))
     throw Error(run_dir.string() + ": not a run directory (no run.json)");
-  try {
-    return nlohmann::json::parse(read_file(path)).at("config");
-  } catch (const nlohmann::json::exception&) {
-    throw Error(path.string() + ": no config");
-  }
+  return parse_run_file(read_file(path), path.string());
 }
 
-std::string config_string(const std::filesystem::path& run_dir, const char* field) {
-  const nlohmann::json config = run_config(run_dir);
-  if (!config.contains(field) || !config[field].is_string())
-    throw Error((run_dir / "run.json").string() + ": no config." + field);
-  return config[field].get<std::string>();
+std::string config_string(const std::filesystem::path& run_dir,
+                          std::optional<std::string> RunFile::*field, const char* name) {
+  const RunFile run = run_file(run_dir);
+  if (!(run.*field)) throw Error((run_dir / "run.json").string() + ": no config." + name);
+  return *(run.*field);
 }
 
 }  // namespace
 
 std::string run_houses_dir(const std::filesystem::path& run_dir) {
-  return config_string(run_dir, "houses");
+  return config_string(run_dir, &RunFile::houses, "houses");
 }
 
 std::string run_preset(const std::filesystem::path& run_dir) {
-  return config_string(run_dir, "agent");
+  return config_string(run_dir, &RunFile::agent, "agent");
 }
 
 EpisodeRecord load_run_record(const std::filesystem::path& run_dir, const std::string& episode_id) {
-  run_config(run_dir);
+  run_file(run_dir);
   const std::filesystem::path episodes = run_dir / "episodes";
   if (!episode_id.empty() && episode_id.find('/') == std::string::npos &&
       std::filesystem::is_regular_file(episodes / episode_id / "episode.json"))

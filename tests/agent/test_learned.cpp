@@ -6,6 +6,7 @@
 #include <map>
 
 #include "agent/learned.h"
+#include "agent/model_header.h"
 #include "agent/nets.h"
 #include "agent/presets.h"
 #include "agent/training.h"
@@ -477,6 +478,40 @@ TEST(ShippedWeights, EveryPresetLoadsThemAndTheyStayUnderTwentyMegabytes) {
   }
   EXPECT_GT(bytes, 0u);
   EXPECT_LT(bytes, 20u * 1000 * 1000);
+}
+
+}  // namespace
+}  // namespace unscene
+
+// Issue 15, section 4 (fuzz_model_header): a config integer beyond int was undefined
+// behaviour in get<int>() (UBSan: 9.22337e+20 is outside the range of type 'int').
+namespace unscene {
+namespace {
+
+TEST(ModelHeader, AConfigIntegerOutOfRangeIsAnErrorNamingTheFile) {
+  // The fuzzer's input, tests/fuzz/regressions/model_header/width-beyond-int.header.
+  const nlohmann::json j = model_file::parse_header(
+      "mapper",
+      R"({"feature":256,"fuse":512,"hidden":256,"vanar":"itlstm","width":922337203685477580816})",
+      "mapper", "m.pt");
+  for (const char* width : {"922337203685477580816", "1e21", "2147483648", "-2147483649", "2.5"}) {
+    const nlohmann::json config = nlohmann::json::parse(std::string("{\"width\":") + width + "}");
+    try {
+      model_file::field<int>(config, "width", 24, "m.pt");
+      ADD_FAILURE() << width << " was read as an int";
+    } catch (const Error& e) {
+      EXPECT_STREQ(e.what(),
+                   "m.pt: model config field 'width' must be an integer in "
+                   "[-2147483648, 2147483647]")
+          << width;
+    }
+  }
+  EXPECT_THROW(model_file::field<int>(j, "width", 24, "m.pt"), Error);
+  EXPECT_EQ(model_file::field<int>(j, "hidden", 0, "m.pt"), 256);
+  EXPECT_EQ(model_file::field<int>(nlohmann::json::parse(R"({"w":-7})"), "w", 0, "m.pt"), -7);
+  EXPECT_EQ(model_file::field<int>(j, "absent", 24, "m.pt"), 24);
+  EXPECT_THROW(model_file::parse_header("mapper", "[1, 2]", "", "m.pt"), Error);
+  EXPECT_THROW(model_file::parse_header("point", "{}", "mapper", "m.pt"), Error);
 }
 
 }  // namespace
