@@ -53,7 +53,7 @@ const std::vector<std::pair<std::string, PresetParts>>& room_nav_presets() {
       {"gtmaps+pointpred+pointnav", {"gt", "point-gtmaps.pt"}},
       {"mapgen-cnn+pointpred+pointnav", {"mapper-cnn.pt", "point-predmaps.pt"}},
       {"mapgen-nomaps+pointpred+pointnav", {"mapper-lstm-nomaps.pt", "point-predmaps.pt"}},
-      {"anticipation+pointpred+pointnav", {"mapper-anticipation.pt", "point-gtmaps.pt"}},
+      {"anticipation+pointpred+pointnav", {"mapper-anticipation.pt", "point-anticipation.pt"}},
   };
   return presets;
 }

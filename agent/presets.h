@@ -11,8 +11,8 @@
 //  - mapgen-cnn+pointpred+pointnav, mapgen-nomaps+pointpred+pointnav: the paper's model
 //    with the Table 2 mapper ablations in place of its mapper.
 //  - anticipation+pointpred+pointnav: the project's own anticipation mapper
-//    (agent/anticipation.h); its maps are sharp where it has seen, so the point predictor
-//    is the one trained on ground-truth maps.
+//    (agent/anticipation.h) and a point predictor trained on its own maps (recorded along
+//    shortest paths by `train collect --mapper`).
 // `nav` picks the point navigator: planner (the classical depth planner, no ground truth;
 // the default) or oracle (the navmesh geodesic follower). The learned policy does not
 // exist yet.

@@ -28,6 +28,10 @@ struct Stage {
 std::vector<Stage> stages(const std::string& dir) {
   const std::string houses_train = dir + "/houses-train", houses_val = dir + "/houses-val";
   const std::string data = dir + "/data-train", val = dir + "/data-val", models = dir + "/models";
+  // Collected again with the anticipation mapper riding along: its point predictor learns
+  // from its maps, and the ground-truth-maps one from the larger set's crops.
+  const std::string data_ant = dir + "/data-train-anticipation",
+                    val_ant = dir + "/data-val-anticipation";
   auto mapper = [&](const std::string& variant, const std::string& file,
                     const std::string& epochs) {
     return Stage{
@@ -35,11 +39,11 @@ std::vector<Stage> stages(const std::string& dir) {
         {"train", "mapper", "--data", data, "--val", val, "--out", models + "/" + file + ".pt",
          "--variant", variant, "--epochs", epochs, "--threads", "1", "--resume"}};
   };
-  auto point = [&](const std::string& maps, const std::string& file,
-                   std::vector<std::string> extra) {
+  auto point = [&](const std::string& maps, const std::string& file, std::vector<std::string> extra,
+                   const std::string& train_data, const std::string& val_data) {
     Stage s{file,
-            {"train", "point", "--data", data, "--val", val, "--out", models + "/" + file + ".pt",
-             "--maps", maps, "--threads", "1", "--resume"}};
+            {"train", "point", "--data", train_data, "--val", val_data, "--out",
+             models + "/" + file + ".pt", "--maps", maps, "--threads", "1", "--resume"}};
     s.args.insert(s.args.end(), extra.begin(), extra.end());
     return s;
   };
@@ -57,9 +61,8 @@ std::vector<Stage> stages(const std::string& dir) {
       mapper("lstm", "mapper-lstm", "6"),
       mapper("cnn", "mapper-cnn", "3"),
       mapper("lstm-nomaps", "mapper-lstm-nomaps", "3"),
-      point("gt", "point-gtmaps", {}),
-      point("none", "point-nomaps", {}),
-      point("predicted", "point-predmaps", {"--mapper", models + "/mapper-lstm.pt"}),
+      point("none", "point-nomaps", {}, data, val),
+      point("predicted", "point-predmaps", {"--mapper", models + "/mapper-lstm.pt"}, data, val),
       {"seg-rooms",
        {"train", "segmentation", "--houses", houses_train, "--val-houses", houses_val, "--episodes",
         "150", "--val-episodes", "30", "--width", "16", "--epochs", "6", "--out",
@@ -72,6 +75,16 @@ std::vector<Stage> stages(const std::string& dir) {
        {"train", "finetune", "--init", models + "/mapper-anticipation-synthetic.pt", "--houses",
         houses_train, "--val-houses", houses_val, "--episodes", "150", "--val-episodes", "30",
         "--epochs", "3", "--out", models + "/mapper-anticipation.pt", "--resume"}},
+      {"collect-train-anticipation",
+       {"train", "collect", "--houses", houses_train, "--split", "train", "--episodes", "600",
+        "--seed", "21", "--out", data_ant, "--threads", "2", "--mapper",
+        models + "/mapper-anticipation.pt"}},
+      {"collect-val-anticipation",
+       {"train", "collect", "--houses", houses_val, "--split", "val", "--episodes", "100", "--seed",
+        "22", "--out", val_ant, "--threads", "2", "--mapper", models + "/mapper-anticipation.pt"}},
+      point("gt", "point-gtmaps", {"--epochs", "2", "--max-minutes", "25"}, data_ant, val_ant),
+      point("recorded", "point-anticipation", {"--epochs", "3", "--max-minutes", "16"}, data_ant,
+            val_ant),
   };
 }
 

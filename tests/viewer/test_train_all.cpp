@@ -30,11 +30,22 @@ Outcome unscene(const std::string& args) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
 }
 
-const std::array<const char*, 13> kStages = {
-    "houses-train",       "houses-val",     "collect-train",      "collect-val",
-    "mapper-lstm",        "mapper-cnn",     "mapper-lstm-nomaps", "point-gtmaps",
-    "point-nomaps",       "point-predmaps", "seg-rooms",          "mapper-anticipation-synthetic",
-    "mapper-anticipation"};
+const std::array<const char*, 16> kStages = {"houses-train",
+                                             "houses-val",
+                                             "collect-train",
+                                             "collect-val",
+                                             "mapper-lstm",
+                                             "mapper-cnn",
+                                             "mapper-lstm-nomaps",
+                                             "point-nomaps",
+                                             "point-predmaps",
+                                             "seg-rooms",
+                                             "mapper-anticipation-synthetic",
+                                             "mapper-anticipation",
+                                             "collect-train-anticipation",
+                                             "collect-val-anticipation",
+                                             "point-gtmaps",
+                                             "point-anticipation"};
 
 fs::path scratch(const std::string& name) {
   const fs::path dir = fs::path(UNSCENE_TEST_TMP) / "train-all" / name;
@@ -55,6 +66,10 @@ TEST(TrainAll, ListsEveryShippedModelInDependencyOrder) {
   EXPECT_LT(o.output.find("train completion"), o.output.find("train finetune"));
   EXPECT_LT(o.output.find("--out /tmp/x/models/mapper-lstm.pt"),
             o.output.find("--mapper /tmp/x/models/mapper-lstm.pt"));
+  // The anticipation point predictor learns from the maps of the fine-tuned mapper.
+  EXPECT_LT(o.output.find("--out /tmp/x/models/mapper-anticipation.pt"),
+            o.output.find("--mapper /tmp/x/models/mapper-anticipation.pt"));
+  EXPECT_NE(o.output.find("--maps recorded"), std::string::npos);
   EXPECT_NE(o.output.find("--seed 8 --out /tmp/x/houses-val"), std::string::npos)
       << "validation houses must not be the evaluation houses (seed 7)";
 }
