@@ -58,6 +58,9 @@ void main() {
 }
 )";
 
+// No context current in this thread: OSMesa's documented way to unbind.
+void release_current() { OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0); }
+
 GLuint compile(GLenum type, const std::string& source) {
   const GLuint shader = glCreateShader(type);
   const char* text = source.c_str();
@@ -93,9 +96,22 @@ struct GlRenderer::Context {
       if (vbo) glDeleteBuffers(1, &vbo);
       if (vao) glDeleteVertexArrays(1, &vao);
       if (program) glDeleteProgram(program);
+      release_current();
     }
     OSMesaDestroyContext(context);
   }
+};
+
+// Holds the context current for one call and releases it on the way out, thrown or not.
+// A context left current in a thread after the call is what crashed the web viewer (issue
+// 15): another thread rendering with it, or destroying it, left the first thread holding a
+// dangling current context, which its next OSMesaMakeCurrent flushed (SIGSEGV).
+class GlRenderer::Current {
+ public:
+  Current(Context& gl, int w, int h) { gl.make_current(w, h); }
+  ~Current() { release_current(); }
+  Current(const Current&) = delete;
+  Current& operator=(const Current&) = delete;
 };
 
 GlRenderer::GlRenderer(const Scene& scene, const CameraSettings& camera)
@@ -123,7 +139,7 @@ GlRenderer::GlRenderer(const Scene& scene, const CameraSettings& camera)
   gl_->context = OSMesaCreateContextAttribs(attributes, nullptr);
   if (!gl_->context) throw Error("osmesa: cannot create an OpenGL 3.3 core context");
   gl_->color.assign(static_cast<size_t>(camera.width) * camera.height * 4, 0);
-  gl_->make_current(camera.width, camera.height);
+  const Current current(*gl_, camera.width, camera.height);
   OSMesaPixelStore(OSMESA_Y_UP, 1);
 
   const GLuint vs = compile(GL_VERTEX_SHADER, kVertexShader);
@@ -211,7 +227,7 @@ void GlRenderer::read_back(Frame& frame) {
 }
 
 void GlRenderer::render(const Pose& pose, Frame& frame) {
-  gl_->make_current(camera_.width, camera_.height);
+  const Current current(*gl_, camera_.width, camera_.height);
   const CameraFrame f = camera_frame(camera_, pose);
   Eigen::Matrix4f view = Eigen::Matrix4f::Identity();
   const Eigen::Vector3f r = f.right.cast<float>(), u = f.up.cast<float>(),
@@ -241,7 +257,7 @@ void GlRenderer::render(const Pose& pose, Frame& frame) {
 }
 
 void GlRenderer::empty_frame(Frame& frame) {
-  gl_->make_current(camera_.width, camera_.height);
+  const Current current(*gl_, camera_.width, camera_.height);
   glViewport(0, 0, camera_.width, camera_.height);
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
   read_back(frame);

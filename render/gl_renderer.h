@@ -3,6 +3,11 @@
 // vertex buffer (flat-shaded vertices carry their material), the shading of
 // render/shading.h in the fragment shader. Colour and depth are read straight from the
 // OSMesa buffers; depth is linearised from the 24-bit z-buffer.
+//
+// Threads: a renderer may be created, used and destroyed in any threads, one call at a time
+// (the caller serialises calls on one renderer; different renderers run in parallel). Its
+// context is current only during a call and released before the call returns, so no thread
+// is ever left holding another thread's, or a destroyed, context.
 #pragma once
 
 #include <memory>
@@ -26,6 +31,7 @@ class GlRenderer : public Renderer {
 
  private:
   struct Context;
+  class Current;
   void read_back(Frame& frame);
 
   CameraSettings camera_;
