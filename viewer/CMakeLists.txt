@@ -23,12 +23,13 @@ unscene_module(viewer
     room_priors.h room_priors.cpp pose_option.h pose_option.cpp
     record.h record.cpp frame.h rasterizer.h rasterizer.cpp composer.h composer.cpp
     video_writer.h video_writer.cpp render_episode.h render_episode.cpp
-    web_assets.h web_server.h web_server.cpp view_command.h view_command.cpp
+    web_assets.h http_request.h http_request.cpp web_server.h web_server.cpp
+    view_command.h view_command.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp
   MODULES sim render agent
   PUBLIC_LIBS CLI11::CLI11
   PRIVATE_LIBS benchmark::benchmark nlohmann_json::nlohmann_json Threads::Threads ${OpenCV_LIBS}
-    PkgConfig::LIBAV PkgConfig::HTTPLIB PkgConfig::CAIRO)
+    PkgConfig::LIBAV PkgConfig::CAIRO)
 target_include_directories(viewer SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 add_executable(unscene main.cpp)

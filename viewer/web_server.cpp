@@ -1,58 +1,109 @@
 #include "viewer/web_server.h"
 
+#include <fcntl.h>
+#include <netdb.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <sys/eventfd.h>
+#include <sys/resource.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <condition_variable>
+#include <cstring>
+#include <deque>
 #include <list>
 #include <map>
 #include <mutex>
-#include <regex>
+#include <thread>
+#include <unordered_map>
 
 #include "render/map_image.h"
 #include "sim/error.h"
 #include "sim/house.h"
-#include "sim/io.h"
 #include "viewer/composer.h"
+#include "viewer/http_request.h"
 #include "viewer/rasterizer.h"
 #include "viewer/record.h"
 #include "viewer/run_driver.h"
 #include "viewer/web_assets.h"
-
-// Last: httplib pulls in <resolv.h>, whose `_res` macro breaks Eigen headers included after it.
-#include <httplib.h>
 
 namespace unscene {
 namespace {
 
 namespace fs = std::filesystem;
 using json = nlohmann::ordered_json;
+using Clock = std::chrono::steady_clock;
 
-const std::regex kEpisodeId("^[A-Za-z0-9_-]{1,64}$");
+// Messages may quote request bytes that are not UTF-8; they are replaced, never thrown on.
+std::string dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
 
-// Thrown by handlers, answered as {"error": message} with its status.
-struct HttpError {
-  int status;
-  std::string message;
-};
+std::string mime_of(const std::string& name) {
+  auto ends = [&](const char* suffix) {
+    const size_t n = std::strlen(suffix);
+    return name.size() > n && name.compare(name.size() - n, n, suffix) == 0;
+  };
+  if (ends(".html")) return "text/html; charset=utf-8";
+  if (ends(".js")) return "text/javascript; charset=utf-8";
+  if (ends(".css")) return "text/css; charset=utf-8";
+  return "application/octet-stream";
+}
 
-// A JSON file of a run; a corrupt one is an error naming it, not the parser's bare text.
-json parse_file(const fs::path& path) {
-  try {
-    return json::parse(read_file(path));
-  } catch (const json::exception& e) {
-    const std::string what = e.what();
-    throw Error(path.string() + ": not valid JSON: " + what.substr(what.find("] ") + 2));
+const char* reason(int status) {
+  switch (status) {
+    case 200: return "OK";
+    case 400: return "Bad Request";
+    case 403: return "Forbidden";
+    case 404: return "Not Found";
+    case 405: return "Method Not Allowed";
+    case 408: return "Request Timeout";
+    case 414: return "URI Too Long";
+    case 431: return "Request Header Fields Too Large";
+    case 503: return "Service Unavailable";
+    case 505: return "HTTP Version Not Supported";
+    default: return status >= 500 ? "Internal Server Error" : "Bad Request";
   }
 }
 
-bool inside(const fs::path& root, const fs::path& path) {
-  std::error_code ec;
-  const fs::path r = fs::canonical(root, ec);
-  if (ec) return false;
-  const fs::path p = fs::canonical(path, ec);
-  if (ec) return false;
-  const auto [end, _] = std::mismatch(r.begin(), r.end(), p.begin(), p.end());
-  return end == r.end();
+struct Response {
+  int status = 200;
+  std::string content_type = "application/json";
+  std::string body;
+  std::string extra_headers;  // whole lines, CRLF-terminated
+};
+
+Response error_response(int status, const std::string& message) {
+  Response r;
+  r.status = status;
+  r.body = dump(json{{"error", message}});
+  if (status == 405) r.extra_headers = "Allow: GET, HEAD\r\n";
+  return r;
+}
+
+// The bytes on the wire: status line, headers, and the body unless the request was HEAD.
+std::string serialise(const Response& r, bool head_only, bool keep_alive) {
+  std::string out = "HTTP/1.1 " + std::to_string(r.status) + " " + reason(r.status) + "\r\n";
+  out += "Content-Type: " + r.content_type + "\r\n";
+  out += "Content-Length: " + std::to_string(r.body.size()) + "\r\n";
+  out += keep_alive ? "Connection: keep-alive\r\n" : "Connection: close\r\n";
+  out += "X-Content-Type-Options: nosniff\r\nCache-Control: no-store\r\n";
+  out += r.extra_headers + "\r\n";
+  if (!head_only) out += r.body;
+  return out;
+}
+
+bool inside(const fs::path& root, const fs::path& canonical_path) {
+  const auto [end, _] =
+      std::mismatch(root.begin(), root.end(), canonical_path.begin(), canonical_path.end());
+  return end == root.end();
 }
 
 // Episode ids sort as numbers when they are numbers, so "10" follows "9".
@@ -63,21 +114,65 @@ bool id_before(const std::string& a, const std::string& b) {
   return a < b;
 }
 
-std::string mime_of(const std::string& name) {
-  if (name.size() > 5 && name.substr(name.size() - 5) == ".html") return "text/html; charset=utf-8";
-  if (name.size() > 3 && name.substr(name.size() - 3) == ".js") return "text/javascript; charset=utf-8";
-  if (name.size() > 4 && name.substr(name.size() - 4) == ".css") return "text/css; charset=utf-8";
-  return "application/octet-stream";
-}
-
 struct Run {
-  fs::path dir;
+  fs::path dir;  // canonical
   std::string name;
   std::unique_ptr<HouseSet> houses;  // opened on first use
   std::mutex mutex;
+
+  std::string where(const fs::path& path) const { return path.string(); }
+
+  // Whether `path` exists; throws HttpError 403 when it resolves (through any symlink) to a
+  // place outside the run.
+  bool has(const fs::path& path) const {
+    std::error_code ec;
+    if (!fs::exists(path, ec)) return false;
+    const fs::path real = fs::canonical(path, ec);
+    if (ec) return false;
+    if (!inside(dir, real)) throw HttpError{403, where(path) + ": resolves outside its run"};
+    return true;
+  }
+
+  // The bytes of a regular file of the run. The check is made on the file opened (its
+  // /proc/self/fd link), so a symlink swapped in after a check is caught too.
+  std::string read(const fs::path& path) const {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw HttpError{404, where(path) + ": " + std::strerror(errno)};
+    struct Closer {
+      int fd;
+      ~Closer() { ::close(fd); }
+    } closer{fd};
+    std::error_code ec;
+    const fs::path real = fs::read_symlink("/proc/self/fd/" + std::to_string(fd), ec);
+    if (ec || !inside(dir, real)) throw HttpError{403, where(path) + ": resolves outside its run"};
+    struct stat st {};
+    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode))
+      throw HttpError{403, where(path) + ": not a regular file"};
+    std::string bytes(static_cast<size_t>(st.st_size), '\0');
+    size_t done = 0;
+    while (done < bytes.size()) {
+      const ssize_t n = ::read(fd, bytes.data() + done, bytes.size() - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) break;
+      done += static_cast<size_t>(n);
+    }
+    bytes.resize(done);
+    return bytes;
+  }
+
+  // A JSON file of the run; a corrupt one is an error naming it, not the parser's bare text.
+  json parse(const fs::path& path) const {
+    try {
+      return json::parse(read(path));
+    } catch (const json::exception& e) {
+      const std::string what = e.what();
+      throw Error(where(path) + ": not valid JSON: " + what.substr(what.find("] ") + 2));
+    }
+  }
 };
 
-// A composer for one episode at one scale, kept while it is being looked at.
+// A composer for one episode at one scale, kept while it is being looked at. Its renderer
+// is used by one worker at a time (the mutex) and may be destroyed by any thread.
 struct Drawing {
   EpisodeRecord record;
   std::unique_ptr<Composer> composer;
@@ -85,27 +180,99 @@ struct Drawing {
   std::mutex mutex;
 };
 
+// One client connection, owned by the I/O thread.
+struct Connection {
+  // draining: answered and shut down for writing; what the client still sends is read and
+  // dropped for a moment, so that closing does not reset the connection before the client
+  // has read the answer (a lingering close).
+  enum class State { reading, working, writing, draining };
+  int fd = -1;
+  State state = State::reading;
+  std::string in;  // received, not yet parsed
+  std::string out;
+  size_t sent = 0;
+  bool close_after = false;
+  bool head_started = false;
+  bool peer_closed = false;  // the client shut its side down; answer what arrived, then close
+  Clock::time_point deadline;
+};
+
+struct Job {
+  uint64_t connection;
+  HttpRequest request;
+  Route route;
+};
+
+// A queue of jobs and the threads that take them.
+struct Lane {
+  std::mutex mutex;
+  std::condition_variable ready;
+  std::deque<Job> jobs;
+  bool closed = false;
+  std::vector<std::thread> threads;
+};
+
+struct Done {
+  uint64_t connection;
+  std::string bytes;
+  bool close_after;
+};
+
 }  // namespace
 
 struct WebServer::Impl {
   std::vector<std::unique_ptr<Run>> runs;
-  httplib::Server server;
+  WebServerLimits limits;
+  std::vector<std::string> host_names;  // besides loopback ones
+  int listen_fd = -1;
+  int wake_fd = -1;
+  std::atomic<bool> stopping{false};
+
   std::mutex drawings_mutex;
   std::list<std::pair<std::string, std::shared_ptr<Drawing>>> drawings;  // most recent first
-  static constexpr size_t kDrawings = 6;
 
-  Run& run(const std::string& index) {
-    const size_t i = std::stoul(index);
-    if (i >= runs.size()) throw HttpError{404, "no run " + index};
-    return *runs[i];
+  // Frames take tens of milliseconds of CPU each; they have their own lane, so that JSON,
+  // files and refusals never wait behind them.
+  Lane quick_lane, frame_lane;
+
+  // Encoded frames, most recent first, at most kFrameBytes in all: scrubbing back, the compare
+  // page and a second viewer of the same episode do not compose a frame twice.
+  std::mutex frames_mutex;
+  std::list<std::pair<std::string, std::shared_ptr<const std::string>>> frames;
+  size_t frame_bytes = 0;
+  static constexpr size_t kFrameBytes = 64 << 20;
+  std::mutex done_mutex;
+  std::vector<Done> done;
+
+  ~Impl() {
+    if (listen_fd >= 0) ::close(listen_fd);
+    if (wake_fd >= 0) ::close(wake_fd);
   }
 
+  // ---- Answers (worker threads) ----
+
+  Run& run(size_t index) {
+    if (index >= runs.size()) throw HttpError{404, "no run " + std::to_string(index)};
+    return *runs[index];
+  }
+
+  json run_info(const Run& r) {
+    const json info = r.parse(r.dir / "run.json");
+    if (!info.is_object() || !info.contains("config") || !info["config"].is_object())
+      throw Error(r.where(r.dir / "run.json") + ": missing field 'config'");
+    return info;
+  }
+
+  // The episode's directory after checking it and every record file in it resolve inside
+  // the run.
   fs::path episode_dir(Run& r, const std::string& id) {
-    if (!std::regex_match(id, kEpisodeId)) throw HttpError{400, "bad episode id"};
     const fs::path dir = r.dir / "episodes" / id;
     std::error_code ec;
-    if (!fs::is_directory(dir, ec) || !fs::exists(dir / "episode.json", ec)) throw HttpError{404, "no episode " + id};
-    if (!inside(r.dir, dir)) throw HttpError{403, "episode outside its run"};
+    if (!r.has(r.dir / "episodes") || !r.has(dir) || !fs::is_directory(dir, ec) ||
+        !r.has(dir / "episode.json"))
+      throw HttpError{404, "no episode " + id};
+    for (const char* file : {"steps.jsonl", "beliefs.bin", "metrics.json", "video.mp4"})
+      r.has(dir / file);
     return dir;
   }
 
@@ -113,20 +280,19 @@ struct WebServer::Impl {
   // per-episode completion marks, each written atomically, so a live run reads consistently.
   json episodes(Run& r) {
     json out = json::array();
-    std::error_code ec;
     bool complete = false;
     try {
-      complete = json::parse(read_file(r.dir / "run.json")).value("status", "") == "complete";
-    } catch (const std::exception&) {
+      complete = run_info(r).value("status", "") == "complete";
+    } catch (const Error&) {
     }
-    if (complete && fs::exists(r.dir / "metrics.jsonl", ec)) {
-      const std::string text = read_file(r.dir / "metrics.jsonl");
+    if (complete && r.has(r.dir / "metrics.jsonl")) {
+      const std::string text = r.read(r.dir / "metrics.jsonl");
       size_t start = 0;
       int number = 0;
       while (start < text.size()) {
         const size_t end = text.find('\n', start);
         const std::string line = text.substr(start, end - start);
-        const std::string where = (r.dir / "metrics.jsonl").string() + ":" + std::to_string(++number);
+        const std::string where = r.where(r.dir / "metrics.jsonl") + ":" + std::to_string(++number);
         if (!line.empty()) {
           metrics_from_json_line(line, where);  // every field checked, errors name the line
           out.push_back(json::parse(line));
@@ -137,17 +303,18 @@ struct WebServer::Impl {
       return out;
     }
     std::vector<std::string> ids;
-    if (fs::is_directory(r.dir / "episodes", ec))
+    std::error_code ec;
+    if (r.has(r.dir / "episodes") && fs::is_directory(r.dir / "episodes", ec))
       for (const auto& entry : fs::directory_iterator(r.dir / "episodes", ec)) {
         const std::string id = entry.path().filename().string();
-        if (entry.is_symlink(ec) || !inside(r.dir, entry.path())) continue;  // nothing from outside the run
-        if (std::regex_match(id, kEpisodeId) && fs::exists(entry.path() / "metrics.json", ec)) ids.push_back(id);
+        if (!is_episode_id(id) || entry.is_symlink(ec)) continue;  // nothing from outside the run
+        if (r.has(entry.path() / "metrics.json")) ids.push_back(id);
       }
     std::sort(ids.begin(), ids.end(), id_before);
     for (const std::string& id : ids) {
       try {
-        out.push_back(json::parse(read_file(r.dir / "episodes" / id / "metrics.json")));
-      } catch (const std::exception&) {
+        out.push_back(json::parse(r.read(r.dir / "episodes" / id / "metrics.json")));
+      } catch (const json::exception&) {
         // A mark being replaced at this instant; it will be there on the next reload.
       }
     }
@@ -156,31 +323,45 @@ struct WebServer::Impl {
 
   const House& house(Run& r, const std::string& scene) {
     std::lock_guard<std::mutex> lock(r.mutex);
-    if (!r.houses) r.houses = std::make_unique<HouseSet>(run_houses_dir(r.dir));
+    if (!r.houses) {
+      run_info(r);  // run.json, which names the houses, must itself lie inside the run
+      r.houses = std::make_unique<HouseSet>(run_houses_dir(r.dir));
+    }
     return r.houses->get(scene);
   }
 
   std::shared_ptr<Drawing> drawing(Run& r, size_t run_index, const std::string& id, int scale) {
     const std::string key = std::to_string(run_index) + "/" + id + "/" + std::to_string(scale);
-    {
-      std::lock_guard<std::mutex> lock(drawings_mutex);
+    auto find = [&]() -> std::shared_ptr<Drawing> {
       for (auto it = drawings.begin(); it != drawings.end(); ++it)
         if (it->first == key) {
           drawings.splice(drawings.begin(), drawings, it);
           return it->second;
         }
+      return nullptr;
+    };
+    {
+      std::lock_guard<std::mutex> lock(drawings_mutex);
+      if (auto d = find()) return d;
     }
     auto d = std::make_shared<Drawing>();
     d->record = load_record(episode_dir(r, id));
-    d->composer = std::make_unique<Composer>(house(r, d->record.episode.scene_id), d->record, ComposerSettings{scale, 1});
+    d->composer = std::make_unique<Composer>(house(r, d->record.episode.scene_id), d->record,
+                                             ComposerSettings{scale, 1});
+    std::shared_ptr<Drawing> evicted;  // destroyed after the lock is released
     std::lock_guard<std::mutex> lock(drawings_mutex);
+    if (auto other = find()) return other;  // another worker made it meanwhile
     drawings.emplace_front(key, d);
-    if (drawings.size() > kDrawings) drawings.pop_back();
+    if (drawings.size() > static_cast<size_t>(limits.composers)) {
+      evicted = std::move(drawings.back().second);
+      drawings.pop_back();
+    }
     return d;
   }
 
   json episode_detail(Run& r, const std::string& id) {
-    const EpisodeRecord record = load_record(episode_dir(r, id));
+    const fs::path dir = episode_dir(r, id);
+    const EpisodeRecord record = load_record(dir);
     json steps = json::array();
     for (const StepRecord& s : record.steps) {
       json point_error = nullptr;
@@ -188,143 +369,491 @@ struct WebServer::Impl {
         const Vec3 d = *s.predicted_point - record.episode.goal_position();
         point_error = std::hypot(d.x(), d.z());
       }
-      steps.push_back({{"t", s.t},
-                       {"position", {s.pose.position.x(), s.pose.position.y(), s.pose.position.z()}},
-                       {"yaw_deg", s.pose.yaw * 180 / M_PI},
-                       {"action", s.action ? json(std::string(name_of(*s.action))) : json(nullptr)},
-                       {"collided", s.collided},
-                       {"geodesic_distance", std::isfinite(s.geodesic_distance) ? json(s.geodesic_distance) : json(nullptr)},
-                       {"point_error", point_error},
-                       {"room_type", s.room_type ? json(std::string(name_of(*s.room_type))) : json(nullptr)},
-                       {"map_iou", s.map_iou ? json(*s.map_iou) : json(nullptr)}});
+      steps.push_back(
+          {{"t", s.t},
+           {"position", {s.pose.position.x(), s.pose.position.y(), s.pose.position.z()}},
+           {"yaw_deg", s.pose.yaw * 180 / M_PI},
+           {"action", s.action ? json(std::string(name_of(*s.action))) : json(nullptr)},
+           {"collided", s.collided},
+           {"geodesic_distance",
+            std::isfinite(s.geodesic_distance) ? json(s.geodesic_distance) : json(nullptr)},
+           {"point_error", point_error},
+           {"room_type", s.room_type ? json(std::string(name_of(*s.room_type))) : json(nullptr)},
+           {"map_iou", s.map_iou ? json(*s.map_iou) : json(nullptr)}});
     }
-    std::error_code ec;
-    const json metrics = json::parse(metrics_to_json_line(record.episode.episode_id, record.episode.scene_id,
-                                                          record.episode.target, record.metrics));
+    const json metrics = json::parse(metrics_to_json_line(
+        record.episode.episode_id, record.episode.scene_id, record.episode.target, record.metrics));
     return {{"episode_id", record.episode.episode_id},
             {"scene_id", record.episode.scene_id},
             {"target_room_type", std::string(name_of(record.episode.target))},
             {"geodesic_distance", record.episode.geodesic_distance},
             {"metrics", metrics},
             {"frames", record.steps.size() + 1},
-            {"has_video", fs::exists(r.dir / "episodes" / id / "video.mp4", ec)},
+            {"has_video", r.has(dir / "video.mp4")},
             {"has_beliefs", !record.beliefs.empty()},
             {"steps", steps}};
   }
 
-  template <class F>
-  httplib::Server::Handler guarded(F f) {
-    return [f](const httplib::Request& request, httplib::Response& response) {
-      auto fail = [&](int status, const std::string& message) {
-        response.status = status;
-        response.set_content(json{{"error", message}}.dump(), "application/json");
-      };
-      try {
-        f(request, response);
-      } catch (const HttpError& e) {
-        fail(e.status, e.message);
-      } catch (const Error& e) {
-        fail(500, e.what());
-      } catch (const std::exception& e) {
-        fail(400, e.what());
+  Response answer_route(const Route& route) {
+    Response res;
+    switch (route.kind) {
+      case Route::Kind::asset: {
+        const auto& assets = web_assets();
+        const auto it = assets.find(route.asset);
+        if (it == assets.end()) throw HttpError{404, "not found"};
+        res.body = std::string(it->second);
+        res.content_type = mime_of(route.asset);
+        return res;
       }
-    };
+      case Route::Kind::runs: {
+        json out = json::array();
+        for (size_t i = 0; i < runs.size(); ++i) {
+          const Run& r = *runs[i];
+          json summary = nullptr;
+          if (r.has(r.dir / "summary.json")) summary = r.parse(r.dir / "summary.json");
+          const json info = run_info(r);
+          out.push_back({{"index", i},
+                         {"name", r.name},
+                         {"status", info.value("status", "")},
+                         {"agent", info.at("config").value("agent", "")},
+                         {"summary", summary}});
+        }
+        res.body = dump(out);
+        return res;
+      }
+      case Route::Kind::episodes: {
+        json kept = json::array();
+        for (const json& e : episodes(run(route.run))) {
+          if (route.success && e.value("success", false) != *route.success) continue;
+          if (route.target && e.value("target_room_type", "") != *route.target) continue;
+          if (route.outcome && e.value("outcome", "") != *route.outcome) continue;
+          if (route.scene && e.value("scene_id", "") != *route.scene) continue;
+          kept.push_back(e);
+        }
+        res.body = dump(kept);
+        return res;
+      }
+      case Route::Kind::episode:
+        res.body = dump(episode_detail(run(route.run), route.episode_id));
+        return res;
+      case Route::Kind::frame: {
+        Run& r = run(route.run);
+        const std::string key = std::to_string(route.run) + "/" + route.episode_id + "/" +
+                                std::to_string(route.scale) + "/" + std::to_string(route.frame);
+        res.content_type = "image/png";
+        if (auto png = cached_frame(key)) {
+          res.body = *png;
+          return res;
+        }
+        auto d = drawing(r, route.run, route.episode_id, route.scale);
+        {
+          std::lock_guard<std::mutex> lock(d->mutex);
+          if (route.frame >= d->composer->frame_count())
+            throw HttpError{404, "no frame " + std::to_string(route.frame)};
+          res.body = encode_png(d->rasterizer.draw(d->composer->describe(route.frame)));
+        }
+        cache_frame(key, res.body);
+        return res;
+      }
+      case Route::Kind::video: {
+        Run& r = run(route.run);
+        const fs::path path = episode_dir(r, route.episode_id) / "video.mp4";
+        if (!r.has(path)) throw HttpError{404, "no video for this episode"};
+        res.body = r.read(path);
+        res.content_type = "video/mp4";
+        res.extra_headers = "Content-Disposition: attachment; filename=\"video.mp4\"\r\n";
+        return res;
+      }
+    }
+    throw HttpError{404, "not found"};
   }
 
-  void routes() {
-    auto asset = [](const std::string& name, httplib::Response& response) {
-      const auto& assets = web_assets();
-      const auto it = assets.find(name);
-      if (it == assets.end()) throw HttpError{404, "not found"};
-      response.set_content(std::string(it->second), mime_of(name).c_str());
-    };
-    server.Get("/", guarded([asset](const httplib::Request&, httplib::Response& res) { asset("index.html", res); }));
-    server.Get(R"(/(app\.js|style\.css))",
-               guarded([asset](const httplib::Request& req, httplib::Response& res) { asset(req.matches[1], res); }));
-    server.Get("/api/runs", guarded([this](const httplib::Request&, httplib::Response& res) {
-      json out = json::array();
-      for (size_t i = 0; i < runs.size(); ++i) {
-        json summary = nullptr;
-        std::error_code ec;
-        if (fs::exists(runs[i]->dir / "summary.json", ec)) summary = parse_file(runs[i]->dir / "summary.json");
-        const json info = parse_file(runs[i]->dir / "run.json");
-        if (!info.is_object() || !info.contains("config") || !info["config"].is_object())
-          throw Error((runs[i]->dir / "run.json").string() + ": missing field 'config'");
-        out.push_back({{"index", i}, {"name", runs[i]->name}, {"status", info.value("status", "")},
-                       {"agent", info.at("config").value("agent", "")}, {"summary", summary}});
+  std::shared_ptr<const std::string> cached_frame(const std::string& key) {
+    std::lock_guard<std::mutex> lock(frames_mutex);
+    for (auto it = frames.begin(); it != frames.end(); ++it)
+      if (it->first == key) {
+        frames.splice(frames.begin(), frames, it);
+        return it->second;
       }
-      res.set_content(out.dump(), "application/json");
-    }));
-    server.Get(R"(/api/runs/(\d+)/episodes)", guarded([this](const httplib::Request& req, httplib::Response& res) {
-      json list = episodes(run(req.matches[1]));
-      // Optional filters: ?success=0|1&target=...&outcome=...&scene=...
-      json kept = json::array();
-      for (const json& e : list) {
-        if (req.has_param("success") && e["success"].get<bool>() != (req.get_param_value("success") == "1")) continue;
-        if (req.has_param("target") && e["target_room_type"] != req.get_param_value("target")) continue;
-        if (req.has_param("outcome") && e["outcome"] != req.get_param_value("outcome")) continue;
-        if (req.has_param("scene") && e["scene_id"] != req.get_param_value("scene")) continue;
-        kept.push_back(e);
+    return nullptr;
+  }
+
+  void cache_frame(const std::string& key, const std::string& png) {
+    if (png.size() > kFrameBytes / 8) return;
+    auto bytes = std::make_shared<const std::string>(png);
+    std::lock_guard<std::mutex> lock(frames_mutex);
+    for (const auto& entry : frames)
+      if (entry.first == key) return;
+    frames.emplace_front(key, std::move(bytes));
+    frame_bytes += png.size();
+    while (frame_bytes > kFrameBytes) {
+      frame_bytes -= frames.back().second->size();
+      frames.pop_back();
+    }
+  }
+
+  Response answer(const Route& route) {
+    try {
+      return answer_route(route);
+    } catch (const HttpError& e) {
+      return error_response(e.status, e.message);
+    } catch (const Error& e) {
+      return error_response(500, e.what());
+    } catch (const std::exception& e) {
+      return error_response(500, e.what());
+    }
+  }
+
+  void work(Lane& lane) {
+    while (true) {
+      Job job;
+      {
+        std::unique_lock<std::mutex> lock(lane.mutex);
+        lane.ready.wait(lock, [&] { return lane.closed || !lane.jobs.empty(); });
+        if (lane.jobs.empty()) return;
+        job = std::move(lane.jobs.front());
+        lane.jobs.pop_front();
       }
-      res.set_content(kept.dump(), "application/json");
-    }));
-    server.Get(R"(/api/runs/(\d+)/episodes/([^/]+))", guarded([this](const httplib::Request& req, httplib::Response& res) {
-      res.set_content(episode_detail(run(req.matches[1]), req.matches[2]).dump(), "application/json");
-    }));
-    server.Get(R"(/api/runs/(\d+)/episodes/([^/]+)/frames/(\d+)\.png)",
-               guarded([this](const httplib::Request& req, httplib::Response& res) {
-                 const size_t index = std::stoul(req.matches[1]);
-                 Run& r = run(req.matches[1]);
-                 const int scale = req.has_param("scale") ? std::stoi(req.get_param_value("scale")) : 1;
-                 if (scale < 1 || scale > 4) throw HttpError{400, "scale must lie in [1, 4]"};
-                 auto d = drawing(r, index, req.matches[2], scale);
-                 const int frame = std::stoi(req.matches[3]);
-                 std::lock_guard<std::mutex> lock(d->mutex);
-                 if (frame < 0 || frame >= d->composer->frame_count()) throw HttpError{404, "no frame " + std::string(req.matches[3])};
-                 res.set_content(encode_png(d->rasterizer.draw(d->composer->describe(frame))), "image/png");
-               }));
-    server.Get(R"(/api/runs/(\d+)/episodes/([^/]+)/video\.mp4)",
-               guarded([this](const httplib::Request& req, httplib::Response& res) {
-                 const fs::path path = episode_dir(run(req.matches[1]), req.matches[2]) / "video.mp4";
-                 std::error_code ec;
-                 if (!fs::exists(path, ec)) throw HttpError{404, "no video for this episode"};
-                 if (!inside(run(req.matches[1]).dir, path)) throw HttpError{403, "video outside its run"};
-                 res.set_content(read_file(path), "video/mp4");
-                 res.set_header("Content-Disposition", "attachment; filename=\"video.mp4\"");
-               }));
-    server.set_error_handler([](const httplib::Request&, httplib::Response& res) {
-      if (!res.body.empty()) return;
-      res.set_content(json{{"error", res.status == 404 ? "not found" : "bad request"}}.dump(), "application/json");
-    });
+      const bool keep_alive = job.request.keep_alive;
+      std::string bytes = serialise(answer(job.route), job.request.method == "HEAD", keep_alive);
+      {
+        std::lock_guard<std::mutex> lock(done_mutex);
+        done.push_back({job.connection, std::move(bytes), !keep_alive});
+      }
+      wake();
+    }
+  }
+
+  void wake() {
+    const uint64_t one = 1;
+    [[maybe_unused]] const ssize_t n = ::write(wake_fd, &one, sizeof one);
+  }
+
+  // ---- Sockets (the I/O thread) ----
+
+  std::unordered_map<uint64_t, Connection> connections;
+  uint64_t next_id = 1;
+
+  void respond_now(Connection& c, const Response& r, bool close_after) {
+    c.out = serialise(r, false, !close_after);
+    c.sent = 0;
+    c.close_after = close_after;
+    c.state = Connection::State::writing;
+    c.deadline = Clock::now() + seconds(limits.write_timeout_s);
+  }
+
+  static Clock::duration seconds(double s) {
+    return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+  }
+
+  // Parses what has arrived: a complete head becomes a job, a bad one an error answer.
+  void try_parse(uint64_t id, Connection& c) {
+    if (c.state != Connection::State::reading || c.in.empty()) return;
+    HttpRequest request;
+    const HeadResult head = parse_request_head(c.in, request);
+    if (head.state == HeadState::incomplete) {
+      if (!c.head_started) {
+        c.head_started = true;
+        c.deadline = Clock::now() + seconds(limits.head_timeout_s);
+      }
+      return;
+    }
+    if (head.state == HeadState::bad) {
+      respond_now(c, error_response(head.error.status, head.error.message), true);
+      return;
+    }
+    c.in.erase(0, head.length);
+    c.head_started = false;
+    const std::string* host = request.header("host");
+    if (!host_allowed(*host, host_names)) {
+      respond_now(c,
+                  error_response(403, "Host '" + host->substr(0, 64) +
+                                          "' is not this server (DNS rebinding?); see --host"),
+                  true);
+      return;
+    }
+    Route route;
+    try {
+      route = route_request(request);
+    } catch (const HttpError& e) {
+      respond_now(c, error_response(e.status, e.message), !request.keep_alive);
+      return;
+    }
+    c.state = Connection::State::working;
+    Lane& lane = route.kind == Route::Kind::frame ? frame_lane : quick_lane;
+    {
+      std::lock_guard<std::mutex> lock(lane.mutex);
+      lane.jobs.push_back({id, std::move(request), std::move(route)});
+    }
+    lane.ready.notify_one();
+  }
+
+  // Reads what the socket holds; false when the connection is to be closed.
+  bool receive(Connection& c) {
+    char buffer[16384];
+    while (true) {
+      const ssize_t n = ::recv(c.fd, buffer, sizeof buffer, 0);
+      if (n > 0) {
+        // Bytes after a request being answered wait (pipelining) up to one more head.
+        if (c.in.size() + static_cast<size_t>(n) > 2 * kMaxRequestHead) return false;
+        c.in.append(buffer, static_cast<size_t>(n));
+        if (c.state == Connection::State::reading && c.in.size() > kMaxRequestHead) break;
+        continue;
+      }
+      if (n == 0) {
+        c.peer_closed = true;
+        return !c.in.empty();
+      }
+      if (errno == EINTR) continue;
+      return errno == EAGAIN || errno == EWOULDBLOCK;
+    }
+    return true;
+  }
+
+  // Writes what the socket takes; false when the connection is to be closed.
+  bool transmit(uint64_t id, Connection& c) {
+    while (c.sent < c.out.size()) {
+      const ssize_t n = ::send(c.fd, c.out.data() + c.sent, c.out.size() - c.sent, MSG_NOSIGNAL);
+      if (n > 0) {
+        c.sent += static_cast<size_t>(n);
+        continue;
+      }
+      if (n < 0 && errno == EINTR) continue;
+      return n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK);
+    }
+    if (c.close_after) {
+      ::shutdown(c.fd, SHUT_WR);
+      c.state = Connection::State::draining;
+      c.deadline = Clock::now() + std::chrono::seconds(2);
+      c.out.clear();
+      c.in.clear();
+      return true;
+    }
+    c.out.clear();
+    c.out.shrink_to_fit();
+    c.sent = 0;
+    c.state = Connection::State::reading;
+    c.deadline = Clock::now() + seconds(limits.idle_timeout_s);
+    try_parse(id, c);
+    return true;
+  }
+
+  void close_connection(uint64_t id) {
+    const auto it = connections.find(id);
+    if (it == connections.end()) return;
+    ::close(it->second.fd);
+    connections.erase(it);
+  }
+
+  void accept_all() {
+    while (true) {
+      const int fd = ::accept4(listen_fd, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
+      if (fd < 0) {
+        if (errno == EINTR) continue;
+        return;  // EAGAIN, or a transient error (EMFILE, ECONNABORTED): try again later
+      }
+      if (static_cast<int>(connections.size()) >= limits.max_connections) {
+        const std::string busy =
+            serialise(error_response(503, "too many connections; try again shortly"), false, false);
+        [[maybe_unused]] const ssize_t n = ::send(fd, busy.data(), busy.size(), MSG_NOSIGNAL);
+        ::close(fd);
+        continue;
+      }
+      const int one = 1;
+      ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+      Connection c;
+      c.fd = fd;
+      c.deadline = Clock::now() + seconds(limits.idle_timeout_s);
+      connections.emplace(next_id++, std::move(c));
+    }
+  }
+
+  void collect_done() {
+    std::vector<Done> finished;
+    {
+      std::lock_guard<std::mutex> lock(done_mutex);
+      finished.swap(done);
+    }
+    for (Done& d : finished) {
+      const auto it = connections.find(d.connection);
+      if (it == connections.end()) continue;
+      Connection& c = it->second;
+      c.out = std::move(d.bytes);
+      c.sent = 0;
+      c.close_after = d.close_after || c.peer_closed;
+      c.state = Connection::State::writing;
+      c.deadline = Clock::now() + seconds(limits.write_timeout_s);
+      if (!transmit(d.connection, c)) close_connection(d.connection);
+    }
+  }
+
+  void loop() {
+    std::vector<pollfd> fds;
+    std::vector<uint64_t> ids;
+    while (!stopping.load()) {
+      fds.clear();
+      ids.clear();
+      fds.push_back({wake_fd, POLLIN, 0});
+      fds.push_back({listen_fd, POLLIN, 0});
+      Clock::time_point next = Clock::now() + std::chrono::seconds(1);
+      for (auto& [id, c] : connections) {
+        if (c.state == Connection::State::working) continue;
+        const bool reads =
+            c.state == Connection::State::reading || c.state == Connection::State::draining;
+        fds.push_back({c.fd, static_cast<short>(reads ? POLLIN : POLLOUT), 0});
+        ids.push_back(id);
+        next = std::min(next, c.deadline);
+      }
+      const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(next - Clock::now());
+      const int ready =
+          ::poll(fds.data(), fds.size(), static_cast<int>(std::max<long>(0, wait.count()) + 1));
+      if (ready < 0 && errno != EINTR) throw Error(std::string("poll: ") + std::strerror(errno));
+      if (stopping.load()) break;
+      if (fds[0].revents & POLLIN) {
+        uint64_t count;
+        [[maybe_unused]] const ssize_t n = ::read(wake_fd, &count, sizeof count);
+      }
+      collect_done();
+      for (size_t k = 2; k < fds.size(); ++k) {
+        if (!fds[k].revents) continue;
+        const auto it = connections.find(ids[k - 2]);
+        if (it == connections.end()) continue;
+        Connection& c = it->second;
+        bool keep = true;
+        if (c.state == Connection::State::reading) {
+          keep = receive(c);
+          if (keep) try_parse(it->first, c);
+          if (keep && c.peer_closed && c.state == Connection::State::reading) keep = false;
+          if (keep && c.state == Connection::State::writing) keep = transmit(it->first, c);
+        } else if (c.state == Connection::State::writing) {
+          keep = (fds[k].revents & (POLLERR | POLLHUP)) ? false : transmit(it->first, c);
+        } else if (c.state == Connection::State::draining) {
+          char sink[16384];
+          ssize_t n;
+          while ((n = ::recv(c.fd, sink, sizeof sink, 0)) > 0) {
+          }
+          keep = n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR);
+        }
+        if (!keep) close_connection(it->first);
+      }
+      if (fds[1].revents & POLLIN) accept_all();
+      // Past their deadline: a head that did not arrive, an idle connection, an answer not read.
+      const Clock::time_point now = Clock::now();
+      std::vector<uint64_t> expired;
+      for (auto& [id, c] : connections)
+        if (c.state != Connection::State::working && now >= c.deadline) expired.push_back(id);
+      for (uint64_t id : expired) {
+        Connection& c = connections.at(id);
+        if (c.state == Connection::State::reading && c.head_started) {
+          const std::string late = serialise(
+              error_response(408, "the request head did not arrive in time"), false, false);
+          [[maybe_unused]] const ssize_t n = ::send(c.fd, late.data(), late.size(), MSG_NOSIGNAL);
+        }
+        close_connection(id);
+      }
+    }
   }
 };
 
-WebServer::WebServer(std::vector<fs::path> runs) : impl_(new Impl) {
+WebServer::WebServer(std::vector<fs::path> runs, WebServerLimits limits) : impl_(new Impl) {
   if (runs.empty()) throw UsageError("give at least one run directory");
+  if (limits.frame_workers == 0)
+    limits.frame_workers = std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 2, 8);
+  if (limits.workers < 1 || limits.frame_workers < 1 || limits.max_connections < 1 ||
+      limits.composers < 1)
+    throw UsageError("the web server needs at least one worker and one connection");
+  impl_->limits = limits;
   for (const fs::path& dir : runs) {
     std::error_code ec;
-    if (!fs::exists(dir / "run.json", ec)) throw Error(dir.string() + ": not a run directory (no run.json)");
+    if (!fs::exists(dir / "run.json", ec))
+      throw Error(dir.string() + ": not a run directory (no run.json)");
     auto r = std::make_unique<Run>();
     r->dir = fs::canonical(dir);
     r->name = r->dir.filename().string();
     impl_->runs.push_back(std::move(r));
   }
-  impl_->routes();
+  impl_->wake_fd = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+  if (impl_->wake_fd < 0) throw Error(std::string("eventfd: ") + std::strerror(errno));
 }
 
-WebServer::~WebServer() { stop(); }
+WebServer::~WebServer() = default;
 
 int WebServer::bind(const std::string& host, int port) {
-  const int bound = port == 0 ? impl_->server.bind_to_any_port(host.c_str())
-                              : (impl_->server.bind_to_port(host.c_str(), port) ? port : -1);
-  if (bound < 0) throw Error("cannot listen on " + host + ":" + std::to_string(port));
-  return bound;
+  const std::string where = host + ":" + std::to_string(port);
+  addrinfo hints{};
+  hints.ai_family = AF_UNSPEC;
+  hints.ai_socktype = SOCK_STREAM;
+  hints.ai_flags = AI_PASSIVE | AI_NUMERICSERV;
+  addrinfo* found = nullptr;
+  const int status = ::getaddrinfo(host.c_str(), std::to_string(port).c_str(), &hints, &found);
+  if (status != 0) throw Error("cannot listen on " + where + ": " + ::gai_strerror(status));
+  std::unique_ptr<addrinfo, decltype(&::freeaddrinfo)> addresses(found, ::freeaddrinfo);
+  const int fd = ::socket(found->ai_family, found->ai_socktype | SOCK_NONBLOCK | SOCK_CLOEXEC,
+                          found->ai_protocol);
+  if (fd < 0) throw Error("cannot listen on " + where + ": " + std::strerror(errno));
+  // SO_REUSEADDR only (a restart binds while old connections linger in TIME_WAIT); never
+  // SO_REUSEPORT, with which a second server on the port would silently take half the requests.
+  const int one = 1;
+  ::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  if (::bind(fd, found->ai_addr, found->ai_addrlen) != 0 || ::listen(fd, SOMAXCONN) != 0) {
+    const int e = errno;
+    ::close(fd);
+    if (e == EADDRINUSE)
+      throw Error("cannot listen on " + where +
+                  ": the port is in use (another `unscene view`?); choose another --port");
+    throw Error("cannot listen on " + where + ": " + std::strerror(e));
+  }
+  sockaddr_storage bound{};
+  socklen_t length = sizeof bound;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&bound), &length);
+  const int actual =
+      ntohs(bound.ss_family == AF_INET6 ? reinterpret_cast<sockaddr_in6*>(&bound)->sin6_port
+                                        : reinterpret_cast<sockaddr_in*>(&bound)->sin_port);
+  if (impl_->listen_fd >= 0) ::close(impl_->listen_fd);
+  impl_->listen_fd = fd;
+  impl_->host_names = {host};
+  return actual;
 }
 
-void WebServer::serve() { impl_->server.listen_after_bind(); }
+void WebServer::serve() {
+  if (impl_->listen_fd < 0) throw Error("serve() before bind()");
+  Impl& m = *impl_;
+  auto finish = [&] {
+    for (Lane* lane : {&m.quick_lane, &m.frame_lane}) {
+      {
+        std::lock_guard<std::mutex> lock(lane->mutex);
+        lane->closed = true;
+        lane->jobs.clear();
+      }
+      lane->ready.notify_all();
+      for (std::thread& w : lane->threads) w.join();
+      lane->threads.clear();
+    }
+    for (auto& [id, c] : impl_->connections) ::close(c.fd);
+    impl_->connections.clear();
+  };
+  try {
+    for (int i = 0; i < m.limits.workers; ++i)
+      m.quick_lane.threads.emplace_back([&m] { m.work(m.quick_lane); });
+    for (int i = 0; i < m.limits.frame_workers; ++i)
+      m.frame_lane.threads.emplace_back([&m] {
+        // A little below the other threads: when the cores are busy, JSON, files and the
+        // sockets go first, and the frames (a user waiting on a picture anyway) absorb it.
+        const id_t self = static_cast<id_t>(::gettid());
+        ::setpriority(PRIO_PROCESS, self, std::min(19, ::getpriority(PRIO_PROCESS, self) + 5));
+        m.work(m.frame_lane);
+      });
+    impl_->loop();
+  } catch (...) {
+    finish();
+    throw;
+  }
+  finish();
+}
 
 void WebServer::stop() {
-  if (impl_->server.is_running()) impl_->server.stop();
+  impl_->stopping.store(true);
+  impl_->wake();
 }
 
 }  // namespace unscene

@@ -1,5 +1,5 @@
 unscene_test(test_viewer
-  SOURCES test_cli.cpp test_run.cpp test_video.cpp test_web.cpp test_tables.cpp test_figures.cpp
+  SOURCES test_cli.cpp test_run.cpp test_video.cpp test_web.cpp test_web_safety.cpp test_tables.cpp test_figures.cpp
     test_train_all.cpp
     ../sim/fixtures.cpp
   LIBS viewer sim nlohmann_json::nlohmann_json ${OpenCV_LIBS} PkgConfig::HTTPLIB)
