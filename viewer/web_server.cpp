@@ -230,6 +230,7 @@ struct WebServer::Impl {
 
   std::mutex drawings_mutex;
   std::list<std::pair<std::string, std::shared_ptr<Drawing>>> drawings;  // most recent first
+  std::map<std::string, int> frame_counts;  // "run/episode" -> frames, for every composer made
 
   // Frames take tens of milliseconds of CPU each; they have their own lane, so that JSON,
   // files and refusals never wait behind them.
@@ -352,6 +353,7 @@ struct WebServer::Impl {
     std::lock_guard<std::mutex> lock(drawings_mutex);
     if (auto other = find()) return other;  // another worker made it meanwhile
     drawings.emplace_front(key, d);
+    frame_counts[std::to_string(run_index) + "/" + id] = d->composer->frame_count();
     if (drawings.size() > static_cast<size_t>(limits.composers)) {
       evicted = std::move(drawings.back().second);
       drawings.pop_back();
@@ -438,13 +440,14 @@ struct WebServer::Impl {
         return res;
       case Route::Kind::frame: {
         Run& r = run(route.run);
-        const std::string key = std::to_string(route.run) + "/" + route.episode_id + "/" +
-                                std::to_string(route.scale) + "/" + std::to_string(route.frame);
+        const std::string key = frame_key(route);
         res.content_type = "image/png";
         if (auto png = cached_frame(key)) {
           res.body = *png;
           return res;
         }
+        if (const int count = known_frame_count(route); count >= 0 && route.frame >= count)
+          throw HttpError{404, "no frame " + std::to_string(route.frame)};
         auto d = drawing(r, route.run, route.episode_id, route.scale);
         {
           std::lock_guard<std::mutex> lock(d->mutex);
@@ -466,6 +469,27 @@ struct WebServer::Impl {
       }
     }
     throw HttpError{404, "not found"};
+  }
+
+  static std::string frame_key(const Route& route) {
+    return std::to_string(route.run) + "/" + route.episode_id + "/" + std::to_string(route.scale) +
+           "/" + std::to_string(route.frame);
+  }
+
+  // The episode's frame count once a composer has been made for it, else -1.
+  int known_frame_count(const Route& route) {
+    std::lock_guard<std::mutex> lock(drawings_mutex);
+    const auto it = frame_counts.find(std::to_string(route.run) + "/" + route.episode_id);
+    return it == frame_counts.end() ? -1 : it->second;
+  }
+
+  // Whether a frame request needs no composing: cached, or past the episode's known end.
+  bool frame_is_quick(const Route& route) {
+    const int count = known_frame_count(route);
+    if (count >= 0 && route.frame >= count) return true;
+    const std::string key = frame_key(route);
+    std::lock_guard<std::mutex> lock(frames_mutex);
+    return std::any_of(frames.begin(), frames.end(), [&](const auto& e) { return e.first == key; });
   }
 
   std::shared_ptr<const std::string> cached_frame(const std::string& key) {
@@ -580,7 +604,8 @@ struct WebServer::Impl {
       return;
     }
     c.state = Connection::State::working;
-    Lane& lane = route.kind == Route::Kind::frame ? frame_lane : quick_lane;
+    const bool composes = route.kind == Route::Kind::frame && !frame_is_quick(route);
+    Lane& lane = composes ? frame_lane : quick_lane;
     {
       std::lock_guard<std::mutex> lock(lane.mutex);
       lane.jobs.push_back({id, std::move(request), std::move(route)});
