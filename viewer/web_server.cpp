@@ -193,6 +193,7 @@ struct Connection {
   size_t sent = 0;
   bool close_after = false;
   bool head_started = false;
+  size_t scanned = 0;        // bytes of `in` known to hold no complete line of an unfinished head
   bool peer_closed = false;  // the client shut its side down; answer what arrived, then close
   Clock::time_point deadline;
 };
@@ -558,8 +559,8 @@ struct WebServer::Impl {
   std::unordered_map<uint64_t, Connection> connections;
   uint64_t next_id = 1;
 
-  void respond_now(Connection& c, const Response& r, bool close_after) {
-    c.out = serialise(r, false, !close_after);
+  void respond_now(Connection& c, const Response& r, bool close_after, bool head_only = false) {
+    c.out = serialise(r, head_only, !close_after);
     c.sent = 0;
     c.close_after = close_after;
     c.state = Connection::State::writing;
@@ -573,13 +574,23 @@ struct WebServer::Impl {
   // Parses what has arrived: a complete head becomes a job, a bad one an error answer.
   void try_parse(uint64_t id, Connection& c) {
     if (c.state != Connection::State::reading || c.in.empty()) return;
-    HttpRequest request;
-    const HeadResult head = parse_request_head(c.in, request);
-    if (head.state == HeadState::incomplete) {
+    auto wait_for_more = [&] {
       if (!c.head_started) {
         c.head_started = true;
         c.deadline = Clock::now() + seconds(limits.head_timeout_s);
       }
+    };
+    // A head trickling in is parsed again only when a line has ended, not at every byte.
+    if (c.in.find('\n', c.scanned) == std::string::npos && c.in.size() <= kMaxRequestHead) {
+      c.scanned = c.in.size();
+      wait_for_more();
+      return;
+    }
+    HttpRequest request;
+    const HeadResult head = parse_request_head(c.in, request);
+    c.scanned = c.in.size();
+    if (head.state == HeadState::incomplete) {
+      wait_for_more();
       return;
     }
     if (head.state == HeadState::bad) {
@@ -588,19 +599,21 @@ struct WebServer::Impl {
     }
     c.in.erase(0, head.length);
     c.head_started = false;
+    c.scanned = 0;
     const std::string* host = request.header("host");
     if (!host_allowed(*host, host_names)) {
       respond_now(c,
                   error_response(403, "Host '" + host->substr(0, 64) +
                                           "' is not this server (DNS rebinding?); see --host"),
-                  true);
+                  true, request.method == "HEAD");
       return;
     }
     Route route;
     try {
       route = route_request(request);
     } catch (const HttpError& e) {
-      respond_now(c, error_response(e.status, e.message), !request.keep_alive);
+      respond_now(c, error_response(e.status, e.message), !request.keep_alive,
+                  request.method == "HEAD");
       return;
     }
     c.state = Connection::State::working;
