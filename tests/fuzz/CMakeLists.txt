@@ -13,6 +13,7 @@ if(UNSCENE_FUZZ)
       ${PROJECT_SOURCE_DIR}/viewer/record.cpp
       ${PROJECT_SOURCE_DIR}/viewer/run_files.cpp
       ${PROJECT_SOURCE_DIR}/agent/model_header.cpp
+      ${PROJECT_SOURCE_DIR}/viewer/http_request.cpp
       ${CMAKE_CURRENT_SOURCE_DIR}/targets.cpp)
   add_library(fuzz_parsers STATIC ${UNSCENE_FUZZ_SOURCES})
   target_link_libraries(fuzz_parsers PUBLIC sim nlohmann_json::nlohmann_json)

@@ -9,6 +9,7 @@
 #include "sim/error.h"
 #include "sim/gzip.h"
 #include "sim/house_plan.h"
+#include "viewer/http_request.h"
 #include "viewer/record.h"
 #include "viewer/run_files.h"
 
@@ -30,6 +31,21 @@ void parse_model_header(const std::string& bytes, const std::string& source) {
   model_file::field<std::vector<std::vector<double>>>(j, "val_confusion", {}, source);
 }
 
+// A request as the web viewer's reader sees it: its head parsed, the route resolved. The
+// server answers a bad one with its status and one-line message, given here as an Error.
+void parse_http_request(const std::string& bytes, const std::string& source) {
+  HttpRequest request;
+  const HeadResult head = parse_request_head(bytes, request);
+  if (head.state == HeadState::bad)
+    throw Error(source + ": HTTP " + std::to_string(head.error.status) + ": " + head.error.message);
+  if (head.state == HeadState::incomplete) throw Error(source + ": an incomplete request head");
+  try {
+    route_request(request);
+  } catch (const HttpError& e) {
+    throw Error(source + ": HTTP " + std::to_string(e.status) + ": " + e.message);
+  }
+}
+
 const std::map<std::string, Parser>& parsers() {
   static const std::map<std::string, Parser> table = {
       {"plan", [](const std::string& b, const std::string& s) { parse_house_plan(b, s); }},
@@ -45,6 +61,7 @@ const std::map<std::string, Parser>& parsers() {
       {"summary", [](const std::string& b, const std::string& s) { parse_summary_file(b, s); }},
       {"beliefs", [](const std::string& b, const std::string& s) { decode_beliefs(b, s); }},
       {"model_header", parse_model_header},
+      {"http_request", parse_http_request},
   };
   return table;
 }
