@@ -162,11 +162,17 @@ Target choose_target(const RunConfig& c, const RunBinding& b) {
   return c.resume && !c.force ? Target::resume : Target::replace;
 }
 
+// `dir` as an absolute path without a trailing separator, whose filename is the run's name.
+fs::path run_location(const fs::path& dir) {
+  fs::path d = fs::absolute(dir);
+  if (d.filename().empty()) d = d.parent_path();
+  return d;
+}
+
 // A sibling of `dir` for a replacement being written or an old run being removed: hidden,
 // and named by process, so that two runs never share one.
 fs::path sibling(const fs::path& dir, const char* what) {
-  fs::path d = fs::absolute(dir);
-  if (d.filename().empty()) d = d.parent_path();
+  const fs::path d = run_location(dir);
   return d.parent_path() /
          ("." + d.filename().string() + "." + what + "-" + std::to_string(::getpid()));
 }
@@ -193,6 +199,16 @@ void replace_directory(const fs::path& work, const fs::path& out) {
   remove_tree(old);
 }
 
+// A process id written in decimal, as the temporaries' names carry it; nullopt otherwise.
+std::optional<pid_t> parse_pid(const std::string& digits) {
+  if (digits.empty() || digits.size() > 9 ||
+      digits.find_first_not_of("0123456789") != std::string::npos)
+    return std::nullopt;
+  const long pid = std::stol(digits);
+  if (pid <= 0) return std::nullopt;
+  return static_cast<pid_t>(pid);
+}
+
 // The process id a temporary's name carries: `<name>.tmp.<pid>` (sim/io.h) or
 // `<name>.tmp.<pid>.mp4` (viewer/video_writer.h); nullopt for any other name.
 std::optional<pid_t> temporary_owner(const std::string& name) {
@@ -201,12 +217,18 @@ std::optional<pid_t> temporary_owner(const std::string& name) {
   std::string digits = name.substr(tag + 5);
   if (digits.size() > 4 && digits.compare(digits.size() - 4, 4, ".mp4") == 0)
     digits.resize(digits.size() - 4);
-  if (digits.empty() || digits.size() > 9 ||
-      digits.find_first_not_of("0123456789") != std::string::npos)
-    return std::nullopt;
-  const long pid = std::stol(digits);
-  if (pid <= 0) return std::nullopt;
-  return static_cast<pid_t>(pid);
+  return parse_pid(digits);
+}
+
+// The process id of a sibling of the run `name` (see sibling): `.<name>.new-<pid>` or
+// `.<name>.old-<pid>`; nullopt for any other name.
+std::optional<pid_t> sibling_owner(const std::string& name, const std::string& entry) {
+  for (const char* what : {"new", "old"}) {
+    const std::string prefix = "." + name + "." + what + "-";
+    if (entry.size() > prefix.size() && entry.compare(0, prefix.size(), prefix) == 0)
+      return parse_pid(entry.substr(prefix.size()));
+  }
+  return std::nullopt;
 }
 
 // Whether another process of this id runs (ours is not "another": a temporary named with
@@ -229,6 +251,30 @@ void remove_dead_temporaries(const fs::path& run) {
   }
   for (const fs::path& path : dead) {
     fs::remove(path, ec);
+    if (ec) throw Error(path.string() + ": cannot remove a dead run's temporary: " + ec.message());
+  }
+}
+
+// Removes the siblings of the run directory `out` that a killed replacing run left: its
+// unfinished replacement `.D.new-<pid>`, or the old run `.D.old-<pid>` it was removing once
+// the new one was in place. Only those of dead processes, never a live run's; and only while
+// `out` exists, since a process killed between its two renames leaves no `out`, and then
+// these two hold the only copies of the old run and of the new one.
+void remove_dead_siblings(const fs::path& out) {
+  const fs::path d = run_location(out);
+  std::error_code ec;
+  if (!fs::is_directory(d, ec)) return;
+  const std::string name = d.filename().string();
+  std::vector<fs::path> dead;
+  for (auto it = fs::directory_iterator(d.parent_path(), ec); !ec && it != fs::end(it);
+       it.increment(ec)) {
+    const auto owner = sibling_owner(name, it->path().filename().string());
+    std::error_code type;  // an entry gone meanwhile is not an error of the listing
+    if (owner && !another_process_alive(*owner) && it->is_directory(type))
+      dead.push_back(it->path());
+  }
+  for (const fs::path& path : dead) {
+    fs::remove_all(path, ec);
     if (ec) throw Error(path.string() + ": cannot remove a dead run's temporary: " + ec.message());
   }
 }
@@ -482,6 +528,7 @@ RunSummary run_episodes(const RunConfig& config) {
   check_episodes_against_houses(episodes, houses, c.episodes.string());
   check_out_location(c);
   const Target target = choose_target(c, binding);
+  remove_dead_siblings(c.out);
   // A replacement is written beside the old run and moved into place when complete.
   const fs::path work = target == Target::replace ? sibling(c.out, "new") : c.out;
   if (target == Target::replace) remove_tree(work);  // left by a killed run of this process id

@@ -227,5 +227,56 @@ TEST(KillTest, ResumeRemovesOnlyTheTemporariesOfDeadProcesses) {
   EXPECT_TRUE(fs::exists(other));
 }
 
+// A replacing run (a rerun without --resume) writes its run beside the old one, in
+// `.<run>.new-<pid>`, and moves it into place when complete. Killed while writing it, it
+// leaves that directory; the next run into the same place removes it, as it removes one of
+// any dead process, but never a live one's.
+TEST(KillTest, ARunRemovesTheReplacementsThatKilledRunsLeft) {
+  const fs::path dir = scratch("replacement");
+  const std::string houses = (dir / "houses").string(), episodes = (dir / "val.json.gz").string();
+  ASSERT_EQ(
+      run_to_end({"houses", "--split", "val", "--count", "1", "--seed", "5", "--out", houses}), 0);
+  ASSERT_EQ(run_to_end({"episodes", "--houses", houses, "--split", "val", "--count", "2", "--seed",
+                        "2", "--out", episodes}),
+            0);
+  const fs::path out = dir / "run";
+  const std::vector<std::string> args = {"run",    "--houses",  houses,          "--episodes",
+                                         episodes, "--agent",   "shortest-path", "--video",
+                                         "--out",  out.string()};
+  ASSERT_EQ(run_to_end(args), 0);
+  const auto expected = result_files(out);
+
+  // Killed as soon as its replacement holds an episode's directory.
+  const auto started = Clock::now();
+  const pid_t pid = start(args);
+  const fs::path replacement = dir / (".run.new-" + std::to_string(pid));
+  while (!fs::exists(replacement / "episodes") && Clock::now() < started + std::chrono::minutes(1))
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  ::kill(pid, SIGKILL);
+  ASSERT_EQ(finish(pid), -SIGKILL) << "the replacing run ended before it was killed";
+  ASSERT_TRUE(fs::is_directory(replacement)) << replacement;
+  std::printf("replacing run killed after %.2f s, leaving %s\n",
+              std::chrono::duration<double>(Clock::now() - started).count(),
+              replacement.filename().c_str());
+  EXPECT_EQ(result_files(out), expected) << "the old run changed";
+
+  // A live process's replacement beside it: the test's parent outlives the next run.
+  const fs::path live = dir / (".run.new-" + std::to_string(::getppid()));
+  make_directories(live / "episodes");
+  const fs::path other = dir / ".run.new-backup";  // not a process's
+  make_directories(other);
+
+  ASSERT_EQ(run_to_end(args), 0);
+  EXPECT_FALSE(fs::exists(replacement)) << replacement;
+  EXPECT_TRUE(fs::is_directory(live / "episodes"));
+  EXPECT_TRUE(fs::is_directory(other));
+  EXPECT_EQ(result_files(out), expected) << "the rerun differs from the first run";
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    EXPECT_TRUE(name.rfind(".run.", 0) != 0 || entry.path() == live || entry.path() == other)
+        << name << " left beside the run";
+  }
+}
+
 }  // namespace
 }  // namespace unscene
