@@ -10,6 +10,7 @@
 #include "agent/oracle_navigator.h"
 #include "agent/random_agent.h"
 #include "agent/room_nav_agent.h"
+#include "sim/env.h"
 #include "sim/episode_frame.h"
 #include "sim/error.h"
 
@@ -42,7 +43,13 @@ class ShortestPathAgent : public Agent {
 struct PresetParts {
   std::string mapper;  // "", "gt" or a model file name
   std::string point;   // "gt" or a model file name
+  PointSchedule schedule = {};
 };
+
+// The anticipation agent keeps predicting its point to the end: its maps of rooms it has not
+// seen are guesses that walking there corrects (the paper's K = 60 fixes the point while
+// its mapper still knows little of the house).
+const PointSchedule kReplanToTheEnd{6, EnvSettings().max_steps};
 
 // The parts of the RoomNav presets; model names are files in the models directory.
 const std::vector<std::pair<std::string, PresetParts>>& room_nav_presets() {
@@ -53,7 +60,8 @@ const std::vector<std::pair<std::string, PresetParts>>& room_nav_presets() {
       {"gtmaps+pointpred+pointnav", {"gt", "point-gtmaps.pt"}},
       {"mapgen-cnn+pointpred+pointnav", {"mapper-cnn.pt", "point-predmaps.pt"}},
       {"mapgen-nomaps+pointpred+pointnav", {"mapper-lstm-nomaps.pt", "point-predmaps.pt"}},
-      {"anticipation+pointpred+pointnav", {"mapper-anticipation.pt", "point-anticipation.pt"}},
+      {"anticipation+pointpred+pointnav",
+       {"mapper-anticipation.pt", "point-anticipation.pt", kReplanToTheEnd}},
   };
   return presets;
 }
@@ -156,7 +164,8 @@ std::unique_ptr<Agent> make_agent(const AgentOptions& o, const GroundTruth& trut
     nav = std::make_unique<OracleNavigator>(truth);
   else
     nav = std::make_unique<DepthPlanner>();
-  return std::make_unique<RoomNavAgent>(std::move(mapper), std::move(point), std::move(nav));
+  return std::make_unique<RoomNavAgent>(std::move(mapper), std::move(point), std::move(nav),
+                                        parts.schedule);
 }
 
 std::string paper_label(const std::string& preset) {

@@ -280,7 +280,10 @@ void train_point_command(const TrainCommon& c, PointTrainSettings s, const std::
              {"samples_per_second", r.samples_per_second},
              {"seconds", r.seconds}});
   };
-  const EpochReport last = train_point(train, val, s, hooks);
+  EpochReport last = train_point(train, val, s, hooks);
+  // A finished run resumed trains nothing: its last epoch's training loss is in the log.
+  if (last.epoch == 0 || last.train_loss == 0)
+    last.train_loss = log.last().value("train_loss", 0.0);
   const double seconds = logged_seconds(c.out);
   std::ostringstream md;
   md << "| | point error (m) | relative error (%) |\n|---|---|---|\n"
