@@ -11,9 +11,10 @@
 namespace unscene {
 namespace {
 
-// The embedded default job: a few validation houses, RoomNav episodes in them, the paper's
-// model (the shipped mapper and point predictor, the depth planner) with records, metrics,
-// a summary and a video per episode whose bottom row shows its belief maps.
+// The embedded default job: a few validation houses, RoomNav episodes in them, the
+// project's best agent without oracles (the anticipation mapper and its point predictor,
+// shipped, and the depth planner) with records, metrics, a summary and a video per episode
+// whose bottom row shows its belief maps.
 void run_demo(const std::string& out, int houses, int episodes, int threads) {
   const std::filesystem::path root(out);
   const std::filesystem::path house_dir = root / "houses";
@@ -31,23 +32,25 @@ void run_demo(const std::string& out, int houses, int episodes, int threads) {
   RunConfig config;
   config.houses = house_dir;
   config.episodes = episode_file;
-  config.out = root / "run-mapgen";
-  config.agent = {"mapgen+pointpred+pointnav", "planner"};
+  config.out = root / "run-anticipation";
+  config.agent = {"anticipation+pointpred+pointnav", "planner"};
   config.threads = threads;
   config.video = true;
   config.renderer = "gl";
   config.command = "unscene demo --out " + out;
   std::fflush(stdout);  // before the progress bar on stderr
   const RunSummary s = run_episodes(config);
-  std::printf("\nmapgen+pointpred+pointnav (the paper's model, --nav planner): %d episodes  "
-              "success %.3f  SPL %.3f\n",
-              s.episodes, s.success, s.spl);
+  std::printf(
+      "\nanticipation+pointpred+pointnav (the anticipation mapper, --nav planner): %d "
+      "episodes  success %.3f  SPL %.3f\n",
+      s.episodes, s.success, s.spl);
   std::printf("\nsummary: %s\n", (config.out / "summary.md").c_str());
   std::printf("videos:\n");
   for (const auto& e : load_episodes(episode_file))
     std::printf("  %s\n", (config.out / "episodes" / e.episode_id / "video.mp4").c_str());
   std::printf(
-      "\nPlay a video with any player (ffplay, mpv, VLC), step through the episodes in a browser with\n"
+      "\nPlay a video with any player (ffplay, mpv, VLC), step through the episodes in a browser "
+      "with\n"
       "  build/bin/unscene view %s --port 8080   (then open http://localhost:8080/)\n"
       "or draw one again at 2x with\n"
       "  build/bin/unscene render %s --episode 0 --scale 2 --frames --out /tmp/frames\n",
