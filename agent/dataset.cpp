@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "agent/mapper.h"
 #include "agent/presets.h"
@@ -192,7 +193,9 @@ TrainingData read_training_data(const std::filesystem::path& dir) {
   std::error_code ec;
   if (!std::filesystem::exists(manifest, ec))
     throw Error(manifest.string() + ": missing (not a finished `unscene train collect` directory)");
-  const std::string bytes = gzip_decompress(read_file(file), file.string());
+  // Training data is the one file past the default bound: 36,416 steps are 1.1 GB.
+  const std::string bytes =
+      gzip_decompress(read_file(file), file.string(), std::numeric_limits<size_t>::max());
   Reader r(bytes, file.string());
   if (bytes.compare(0, sizeof kOldMagic - 1, kOldMagic) == 0)
     r.fail(

@@ -46,7 +46,7 @@ std::string gzip_compress(const std::string& bytes) {
   return out;
 }
 
-std::string gzip_decompress(const std::string& bytes, const std::string& source) {
+std::string gzip_decompress(const std::string& bytes, const std::string& source, size_t max_bytes) {
   ZStream z(false);
   if (inflateInit2(z.get(), 15 + 16) != Z_OK) throw Error(source + ": cannot initialise zlib");
   z.initialised();
@@ -62,7 +62,11 @@ std::string gzip_decompress(const std::string& bytes, const std::string& source)
     if (status != Z_OK && status != Z_STREAM_END && status != Z_BUF_ERROR)
       throw Error(source + ": not valid gzip data" +
                   (z.get()->msg ? std::string(" (") + z.get()->msg + ")" : ""));
-    out.append(buffer, sizeof buffer - z.get()->avail_out);
+    const size_t produced = sizeof buffer - z.get()->avail_out;
+    if (out.size() + produced > max_bytes)
+      throw Error(source + ": gzip data inflates beyond " + std::to_string(max_bytes) +
+                  " bytes, more than a file of this kind holds");
+    out.append(buffer, produced);
     if (status == Z_BUF_ERROR) break;
   }
   if (status != Z_STREAM_END) throw Error(source + ": truncated gzip data");

@@ -294,9 +294,10 @@ std::vector<std::optional<BeliefMaps>> decode_beliefs(const std::string& in,
     if (size > 1024) throw Error(source + ": belief map size out of range");
     const uint32_t length = get_u32(in, at, source);
     if (at + length > in.size()) throw Error(source + ": truncated belief maps");
-    const std::string bytes = gzip_decompress(in.substr(at, length), source);
-    at += length;
     const size_t plane = static_cast<size_t>(size) * size;
+    const std::string bytes = gzip_decompress(in.substr(at, length), source,
+                                              static_cast<size_t>(kNumTargetTypes) * 2 * plane);
+    at += length;
     if (bytes.size() != static_cast<size_t>(kNumTargetTypes) * 2 * plane)
       throw Error(source + ": belief maps of the wrong size");
     BeliefMaps b(static_cast<int>(size));

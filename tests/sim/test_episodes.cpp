@@ -216,6 +216,22 @@ TEST_F(Episodes, LoaderRefusesBadEpisodesNamingFileEpisodeAndField) {
 namespace unscene {
 namespace {
 
+// A few kilobytes that inflate to 64 MB are refused at the bound, before the memory is
+// taken: the error names the file.
+TEST(Gzip, DataInflatingBeyondItsBoundIsAnErrorNamingTheFile) {
+  const std::string bomb = gzip_compress(std::string(64 << 20, '\0'));
+  ASSERT_LT(bomb.size(), 100000u);
+  try {
+    gzip_decompress(bomb, "bomb.json.gz", 1 << 20);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(
+        std::string(e.what()).rfind("bomb.json.gz: gzip data inflates beyond 1048576 bytes", 0), 0u)
+        << e.what();
+  }
+  EXPECT_EQ(gzip_decompress(bomb, "bomb.json.gz").size(), size_t{64} << 20);  // under 1 GiB
+}
+
 TEST(EpisodesFile, ANumberBeyondADoubleIsAnErrorNamingTheFile) {
   // The fuzzer's input, tests/fuzz/regressions/episodes_json/number-overflow.json.
   const std::string text = read_file(std::string(UNSCENE_TEST_DATA) +
