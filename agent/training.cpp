@@ -591,4 +591,18 @@ PointMetrics evaluate_belief_rule(const TrainingData& val_data) {
   return errors.metrics();
 }
 
+PointMetrics evaluate_point_prior(const TrainingData& train_data, const TrainingData& val_data,
+                                  const std::string& label) {
+  require(!train_data.trajectories.empty() && !val_data.trajectories.empty(),
+          "the point prior needs training and validation data");
+  const Tensors train = to_tensors(train_data, label), val = to_tensors(val_data, label);
+  // The mean label of each target type over the training steps, in the agent's frame.
+  const torch::Tensor one_hot = torch::one_hot(train.targets, kNumTargetTypes).to(torch::kFloat);
+  const torch::Tensor means = one_hot.t().mm(train.points * nets::kPointScale) /
+                              one_hot.sum(0).clamp_min(1).unsqueeze(1);  // [5, 2]
+  PointErrors errors;
+  errors.add(means.index_select(0, val.targets), val.goals, val.reach);
+  return errors.metrics();
+}
+
 }  // namespace unscene

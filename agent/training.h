@@ -116,6 +116,10 @@ PointMetrics evaluate_nearest_cell_rule(const TrainingData& val);
 // The rule for recorded (predicted) maps: the nearest cell the maps give even odds or
 // better of being the target type, else their likeliest cell.
 PointMetrics evaluate_belief_rule(const TrainingData& val);
+// The prior that needs no learning: for each target type, the mean point `label` ("aim" or
+// "goal") of the training steps in the agent's frame, scored against P_GT.
+PointMetrics evaluate_point_prior(const TrainingData& train, const TrainingData& val,
+                                  const std::string& label);
 // The per-class frequency prior: at every crop cell and type, the class most frequent there
 // in `train`, scored on `val`.
 MapMetrics evaluate_frequency_prior(const TrainingData& train, const TrainingData& val);

@@ -247,6 +247,9 @@ void train_point_command(const TrainCommon& c, PointTrainSettings s, const std::
   const PointMetrics rule = evaluate_nearest_cell_rule(val);
   std::printf("nearest-cell rule (GT crops) on validation: point error %.2f m (%.1f%%)\n",
               rule.error_m, rule.relative_error);
+  const PointMetrics prior = evaluate_point_prior(train, val, s.label);
+  std::printf("prior (the type's mean training point) on validation: point error %.2f m (%.1f%%)\n",
+              prior.error_m, prior.relative_error);
   std::optional<PointMetrics> belief_rule;
   if (val.has_maps) {
     belief_rule = evaluate_belief_rule(val);
@@ -291,6 +294,7 @@ void train_point_command(const TrainCommon& c, PointTrainSettings s, const std::
                   last.point)
      << point_row("its heatmap's argmax cell", last.point_argmax)
      << point_row("its heatmap's mean", last.point_mean)
+     << point_row("no learning, the prior: the target type's mean training point", prior)
      << point_row("no learning: the nearest target-type cell of the GT crop", rule)
      << (belief_rule ? point_row("no learning: the nearest cell of the recorded maps with "
                                  "P(target type) >= 0.5, else their likeliest",

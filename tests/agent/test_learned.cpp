@@ -339,6 +339,10 @@ TEST(Training, WithMapsTheHeatmapBeatsThePriorOnHeldOutSteps) {
   }
   EXPECT_LT(last["gt"].relative_error, last["none"].relative_error);
   EXPECT_LT(last["gt"].error_m, 1.5);
+  // And the prior that needs no training: the type's mean point.
+  const PointMetrics prior = evaluate_point_prior(train, val, "aim");
+  EXPECT_EQ(prior.samples, val.step_count());
+  EXPECT_LT(last["gt"].relative_error, prior.relative_error);
 }
 
 // Observations of one episode in the two-room house.
