@@ -44,12 +44,19 @@ struct PresetParts {
   std::string mapper;  // "", "gt" or a model file name
   std::string point;   // "gt" or a model file name
   PointSchedule schedule = {};
+  StopCheck stop_check = {};
 };
 
 // The anticipation agent keeps predicting its point to the end: its maps of rooms it has not
 // seen are guesses that walking there corrects (the paper's K = 60 fixes the point while
 // its mapper still knows little of the house).
 const PointSchedule kReplanToTheEnd{6, EnvSettings().max_steps};
+// It also checks its stops against its maps (agent/room_nav_agent.h).
+StopCheck checked_stops() {
+  StopCheck check;
+  check.enabled = true;
+  return check;
+}
 
 // The parts of the RoomNav presets; model names are files in the models directory.
 const std::vector<std::pair<std::string, PresetParts>>& room_nav_presets() {
@@ -61,7 +68,7 @@ const std::vector<std::pair<std::string, PresetParts>>& room_nav_presets() {
       {"mapgen-cnn+pointpred+pointnav", {"mapper-cnn.pt", "point-predmaps.pt"}},
       {"mapgen-nomaps+pointpred+pointnav", {"mapper-lstm-nomaps.pt", "point-predmaps.pt"}},
       {"anticipation+pointpred+pointnav",
-       {"mapper-anticipation.pt", "point-anticipation.pt", kReplanToTheEnd}},
+       {"mapper-anticipation.pt", "point-anticipation.pt", kReplanToTheEnd, checked_stops()}},
   };
   return presets;
 }
@@ -165,7 +172,7 @@ std::unique_ptr<Agent> make_agent(const AgentOptions& o, const GroundTruth& trut
   else
     nav = std::make_unique<DepthPlanner>();
   return std::make_unique<RoomNavAgent>(std::move(mapper), std::move(point), std::move(nav),
-                                        parts.schedule);
+                                        parts.schedule, parts.stop_check);
 }
 
 std::string paper_label(const std::string& preset) {

@@ -2,9 +2,14 @@
 // from them every `every` steps (k = 6) until `freeze_after` steps (K = 60), after which
 // the point is fixed, and a point navigator that walks to it and calls STOP there.
 // Without a mapper the predictor gets no maps (the paper's point-prediction baseline).
+//
+// Beyond the paper, an agent with a mapper may check its stops (StopCheck): where it has
+// seen, its maps are its perception, so before it calls STOP it looks at the belief of the
+// target type under its own feet, and goes on when its maps say it stands elsewhere.
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include "agent/agent.h"
 #include "agent/mapper.h"
@@ -18,42 +23,55 @@ struct PointSchedule {
   int freeze_after = 60;
 };
 
+struct StopCheck {
+  bool enabled = false;
+  // A STOP is refused where the maps give the target type less than this under the agent.
+  float refuse_below = 0.5f;
+  // The agent stops on its way once its maps are this sure it stands in the target room
+  // (above 1: never).
+  float stop_above = 2.0f;
+  // Cells this near a refused stop leave the target class before the next point is predicted.
+  double exclusion_radius = 2.0;
+  // After this many refusals a STOP is honoured.
+  int max_refusals = 20;
+};
+
+// The mean belief of `target`'s room class over the four cells around the crop's centre,
+// where the agent stands.
+float target_belief_here(const BeliefMaps& beliefs, RoomType target);
+
+// The maps with the target type's room class moved to class 1 ("house, not the target")
+// in every cell within `radius` of one of `places` (episode frame), seen from the agent.
+BeliefMaps exclude_places(const BeliefMaps& beliefs, RoomType target, const Eigen::Vector2d& gps,
+                          double compass, const std::vector<Eigen::Vector2d>& places,
+                          double radius);
+
 class RoomNavAgent : public Agent {
  public:
   RoomNavAgent(std::unique_ptr<Mapper> mapper, std::unique_ptr<PointPredictor> predictor,
-               std::unique_ptr<Navigator> navigator, PointSchedule schedule = {})
+               std::unique_ptr<Navigator> navigator, PointSchedule schedule = {},
+               StopCheck stop_check = {})
       : mapper_(std::move(mapper)),
         predictor_(std::move(predictor)),
         navigator_(std::move(navigator)),
-        schedule_(schedule) {}
+        schedule_(schedule),
+        check_(stop_check) {}
 
-  void reset(const Observation&) override {
-    if (mapper_) mapper_->reset();
-    navigator_->reset();
-    point_.reset();
-    beliefs_.reset();
-  }
-  Action act(const Observation& o) override {
-    if (mapper_) beliefs_ = mapper_->update(o);
-    const bool due = o.step % schedule_.every == 0 && o.step < schedule_.freeze_after;
-    if (!point_ || due) point_ = predictor_->predict(o, beliefs_ ? &*beliefs_ : nullptr);
-    return navigator_->act(o, *point_);
-  }
-  AgentDebug debug() const override {
-    AgentDebug d;
-    d.predicted_point = point_;
-    d.beliefs = beliefs_;
-    navigator_->describe(d);
-    return d;
-  }
+  void reset(const Observation&) override;
+  Action act(const Observation& o) override;
+  AgentDebug debug() const override;
 
  private:
+  Eigen::Vector2d predict(const Observation& o) const;
+
   std::unique_ptr<Mapper> mapper_;
   std::unique_ptr<PointPredictor> predictor_;
   std::unique_ptr<Navigator> navigator_;
   PointSchedule schedule_;
+  StopCheck check_;
   std::optional<Eigen::Vector2d> point_;
   std::optional<BeliefMaps> beliefs_;
+  std::vector<Eigen::Vector2d> refused_;  // where STOPs were refused, episode frame
 };
 
 }  // namespace unscene

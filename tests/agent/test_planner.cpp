@@ -96,5 +96,122 @@ TEST(RoomNavAgent, PredictsEverySixStepsAndFreezesAfterSixty) {
   EXPECT_FALSE(agent.debug().beliefs.has_value());
 }
 
+// Maps that give every type's room class `room` in every cell, the rest to class 1.
+BeliefMaps uniform_maps(float room) {
+  BeliefMaps b(64);
+  for (int type = 0; type < kNumTargetTypes; ++type)
+    for (int row = 0; row < 64; ++row)
+      for (int col = 0; col < 64; ++col) {
+        b.at(type, 1, row, col) = 1 - room;
+        b.at(type, 2, row, col) = room;
+      }
+  return b;
+}
+
+TEST(StopCheck, ExcludingAPlaceEmptiesTheTargetRoomClassAroundItAlone) {
+  const BeliefMaps maps = uniform_maps(0.6f);
+  // The agent at (1, 1) heading 90 degrees left of the start; the place 2 m to its right.
+  const Eigen::Vector2d gps(1, 1);
+  const double compass = 1.5707963;
+  const Eigen::Vector2d place = from_agent_frame(gps, compass, {0, 2});
+  const BeliefMaps out = exclude_places(maps, RoomType::kitchen, gps, compass, {place}, 1.0);
+  const int kitchen = static_cast<int>(index_of(RoomType::kitchen));
+  // 2 m right of the centre is 4.9 cells: column 36.4, rows 31 and 32.
+  for (int row : {31, 32})
+    for (int col : {35, 36, 37}) {
+      EXPECT_FLOAT_EQ(out.at(kitchen, 2, row, col), 0) << row << " " << col;
+      EXPECT_FLOAT_EQ(out.at(kitchen, 1, row, col), 1) << row << " " << col;
+    }
+  // Beyond the radius, and the other types, keep their beliefs.
+  EXPECT_FLOAT_EQ(out.at(kitchen, 2, 31, 31), 0.6f);
+  EXPECT_FLOAT_EQ(out.at(kitchen, 2, 26, 36), 0.6f);
+  EXPECT_FLOAT_EQ(out.at(static_cast<int>(index_of(RoomType::bedroom)), 2, 31, 36), 0.6f);
+}
+
+TEST(StopCheck, TheBeliefHereIsTheMeanOfTheFourCentreCells) {
+  BeliefMaps maps = uniform_maps(0);
+  const int bedroom = static_cast<int>(index_of(RoomType::bedroom));
+  maps.at(bedroom, 2, 31, 31) = 1;
+  maps.at(bedroom, 2, 32, 32) = 0.6f;
+  maps.at(bedroom, 2, 30, 30) = 1;  // not under the agent
+  EXPECT_FLOAT_EQ(target_belief_here(maps, RoomType::bedroom), 0.4f);
+  EXPECT_FLOAT_EQ(target_belief_here(maps, RoomType::kitchen), 0);
+}
+
+struct FixedMapper : Mapper {
+  BeliefMaps maps;
+  explicit FixedMapper(BeliefMaps m) : maps(std::move(m)) {}
+  void reset() override {}
+  BeliefMaps update(const Observation&) override { return maps; }
+};
+// Records the belief of the room class under the agent in the maps it is handed.
+struct RecordingPredictor : PointPredictor {
+  std::vector<float> seen_here;
+  Eigen::Vector2d predict(const Observation& o, const BeliefMaps* beliefs) override {
+    seen_here.push_back(target_belief_here(*beliefs, o.target));
+    return o.gps;
+  }
+};
+struct StoppingNavigator : Navigator {
+  void reset() override {}
+  Action act(const Observation&, const Eigen::Vector2d&) override { return Action::stop; }
+};
+
+TEST(StopCheck, AStopWhereTheMapsSeeAnotherRoomIsRefusedUntilTheLimit) {
+  StopCheck check;
+  check.enabled = true;
+  check.max_refusals = 2;
+  auto predictor = std::make_unique<RecordingPredictor>();
+  RecordingPredictor* recorder = predictor.get();
+  RoomNavAgent agent(std::make_unique<FixedMapper>(uniform_maps(0.3f)), std::move(predictor),
+                     std::make_unique<StoppingNavigator>(), {}, check);
+  Observation o;
+  o.target = RoomType::bedroom;
+  agent.reset(o);
+  std::vector<Action> actions;
+  for (int t = 1; t <= 3; ++t) {  // no point is due on these steps
+    o.step = t;
+    actions.push_back(agent.act(o));
+  }
+  // Refused twice (the navigator, with nothing better, still stops: the agent turns), then
+  // honoured.
+  EXPECT_EQ(actions, (std::vector<Action>{Action::turn_left, Action::turn_left, Action::stop}));
+  // The first point came from the maps as they are; after a refusal, the place is excluded.
+  EXPECT_EQ(recorder->seen_here, (std::vector<float>{0.3f, 0.0f, 0.0f}));
+}
+
+TEST(StopCheck, AStopWhereTheMapsSeeTheTargetIsHonoured) {
+  StopCheck check;
+  check.enabled = true;
+  RoomNavAgent agent(std::make_unique<FixedMapper>(uniform_maps(0.7f)),
+                     std::make_unique<RecordingPredictor>(), std::make_unique<StoppingNavigator>(),
+                     {}, check);
+  Observation o;
+  agent.reset(o);
+  EXPECT_EQ(agent.act(o), Action::stop);
+}
+
+TEST(StopCheck, DisabledTheNavigatorsStopIsTheAgents) {
+  RoomNavAgent agent(std::make_unique<FixedMapper>(uniform_maps(0.0f)),
+                     std::make_unique<RecordingPredictor>(), std::make_unique<StoppingNavigator>());
+  Observation o;
+  agent.reset(o);
+  EXPECT_EQ(agent.act(o), Action::stop);
+}
+
+TEST(StopCheck, TheAgentStopsOnItsWayWhereItsMapsAreSure) {
+  StopCheck check;
+  check.enabled = true;
+  check.stop_above = 0.9f;
+  for (float room : {0.95f, 0.85f}) {
+    RoomNavAgent agent(std::make_unique<FixedMapper>(uniform_maps(room)),
+                       std::make_unique<RecordingPredictor>(),
+                       std::make_unique<ForwardNavigator>(), {}, check);
+    Observation o;
+    agent.reset(o);
+    EXPECT_EQ(agent.act(o), room > 0.9f ? Action::stop : Action::move_forward) << room;
+  }
+}
+
 }  // namespace
 }  // namespace unscene

@@ -1,0 +1,94 @@
+#include "agent/room_nav_agent.h"
+
+#include <algorithm>
+
+#include "agent/dataset.h"
+#include "sim/episode_frame.h"
+#include "sim/topdown.h"
+
+namespace unscene {
+namespace {
+
+constexpr int kRoomClass = 2;
+
+}  // namespace
+
+float target_belief_here(const BeliefMaps& beliefs, RoomType target) {
+  const int type = static_cast<int>(index_of(target));
+  const int centre = beliefs.size / 2;
+  float sum = 0;
+  for (int row = centre - 1; row <= centre; ++row)
+    for (int col = centre - 1; col <= centre; ++col) sum += beliefs.at(type, kRoomClass, row, col);
+  return sum / 4;
+}
+
+BeliefMaps exclude_places(const BeliefMaps& beliefs, RoomType target, const Eigen::Vector2d& gps,
+                          double compass, const std::vector<Eigen::Vector2d>& places,
+                          double radius) {
+  BeliefMaps out = beliefs;
+  const int type = static_cast<int>(index_of(target));
+  const double cell = EgoCropSettings().size_m / beliefs.size;
+  const double middle = beliefs.size / 2.0 - 0.5;
+  for (const Eigen::Vector2d& place : places) {
+    // The place in the crop, rows ahead-to-behind and columns left-to-right (sim/topdown.h).
+    const Eigen::Vector2d ahead_right = to_agent_frame(gps, compass, place);
+    const double row = middle - ahead_right.x() / cell, col = middle + ahead_right.y() / cell;
+    const double reach = radius / cell;
+    const int r0 = std::max(0, static_cast<int>(std::floor(row - reach)));
+    const int r1 = std::min(beliefs.size - 1, static_cast<int>(std::ceil(row + reach)));
+    const int c0 = std::max(0, static_cast<int>(std::floor(col - reach)));
+    const int c1 = std::min(beliefs.size - 1, static_cast<int>(std::ceil(col + reach)));
+    for (int r = r0; r <= r1; ++r)
+      for (int c = c0; c <= c1; ++c) {
+        if ((r - row) * (r - row) + (c - col) * (c - col) > reach * reach) continue;
+        float& room = out.at(type, kRoomClass, r, c);
+        out.at(type, 1, r, c) += room;
+        room = 0;
+      }
+  }
+  return out;
+}
+
+void RoomNavAgent::reset(const Observation&) {
+  if (mapper_) mapper_->reset();
+  navigator_->reset();
+  point_.reset();
+  beliefs_.reset();
+  refused_.clear();
+}
+
+Eigen::Vector2d RoomNavAgent::predict(const Observation& o) const {
+  if (!beliefs_ || refused_.empty()) return predictor_->predict(o, beliefs_ ? &*beliefs_ : nullptr);
+  const BeliefMaps excluded =
+      exclude_places(*beliefs_, o.target, o.gps, o.compass, refused_, check_.exclusion_radius);
+  return predictor_->predict(o, &excluded);
+}
+
+Action RoomNavAgent::act(const Observation& o) {
+  if (mapper_) beliefs_ = mapper_->update(o);
+  const bool due = o.step % schedule_.every == 0 && o.step < schedule_.freeze_after;
+  if (!point_ || due) point_ = predict(o);
+  const bool checks = check_.enabled && beliefs_;
+  const float here = checks ? target_belief_here(*beliefs_, o.target) : 0;
+  if (checks && here >= check_.stop_above) return Action::stop;
+  Action action = navigator_->act(o, *point_);
+  if (action != Action::stop || !checks || here >= check_.refuse_below ||
+      static_cast<int>(refused_.size()) >= check_.max_refusals)
+    return action;
+  // The maps say the agent is not in the target room: remember the place, aim elsewhere.
+  refused_.push_back(o.gps);
+  point_ = predict(o);
+  action = navigator_->act(o, *point_);
+  // Still nothing better in reach: turn, to see more.
+  return action == Action::stop ? Action::turn_left : action;
+}
+
+AgentDebug RoomNavAgent::debug() const {
+  AgentDebug d;
+  d.predicted_point = point_;
+  d.beliefs = beliefs_;
+  navigator_->describe(d);
+  return d;
+}
+
+}  // namespace unscene
