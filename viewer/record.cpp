@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -373,15 +374,28 @@ std::vector<StepRecord> parse_steps(const std::string& text, const std::string& 
 }
 
 EpisodeRecord load_record(const fs::path& dir) {
+  return load_record(dir, [](const fs::path& path) -> std::optional<std::string> {
+    std::error_code ec;
+    if (!fs::exists(path, ec)) return std::nullopt;
+    return read_file(path);
+  });
+}
+
+EpisodeRecord load_record(const fs::path& dir, const RecordFileReader& read) {
+  auto required = [&](const fs::path& path) {
+    std::optional<std::string> bytes = read(path);
+    if (!bytes) throw Error(path.string() + ": cannot read: " + std::strerror(ENOENT));
+    return std::move(*bytes);
+  };
   const fs::path episode_path = dir / "episode.json";
-  EpisodeRecord r = parse_episode_file(read_file(episode_path), episode_path.string());
+  EpisodeRecord r = parse_episode_file(required(episode_path), episode_path.string());
   const fs::path steps_path = dir / "steps.jsonl";
-  r.steps = parse_steps(read_file(steps_path), steps_path.string());
-  std::error_code ec;
-  if (fs::exists(dir / "beliefs.bin", ec)) {
-    r.beliefs = decode_beliefs(read_file(dir / "beliefs.bin"), (dir / "beliefs.bin").string());
+  r.steps = parse_steps(required(steps_path), steps_path.string());
+  const fs::path beliefs_path = dir / "beliefs.bin";
+  if (const std::optional<std::string> beliefs = read(beliefs_path)) {
+    r.beliefs = decode_beliefs(*beliefs, beliefs_path.string());
     if (r.beliefs.size() != r.steps.size())
-      throw Error((dir / "beliefs.bin").string() + ": step count differs from steps.jsonl");
+      throw Error(beliefs_path.string() + ": step count differs from steps.jsonl");
   }
   return r;
 }

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -61,6 +62,14 @@ void save_record(const EpisodeRecord& record, const std::filesystem::path& dir,
 // actions (none at t = 0 only), known room types. Throws Error naming the file, the line
 // and the problem.
 EpisodeRecord load_record(const std::filesystem::path& dir);
+
+// A record file's bytes, or std::nullopt when there is no such file.
+using RecordFileReader =
+    std::function<std::optional<std::string>(const std::filesystem::path& path)>;
+// load_record with every file read through `read`: the web viewer's reader checks, on the
+// file it opened, that it lies inside its run, so no file is read by a second lookup of its
+// name after the check.
+EpisodeRecord load_record(const std::filesystem::path& dir, const RecordFileReader& read);
 
 // The parts of load_record, on text already read (for the fuzzers and the corpus test):
 // episode.json into the episode, renderer and metrics of a record; steps.jsonl into its

@@ -34,6 +34,7 @@
 #include "viewer/rasterizer.h"
 #include "viewer/record.h"
 #include "viewer/run_driver.h"
+#include "viewer/run_files.h"
 #include "viewer/web_assets.h"
 
 namespace unscene {
@@ -160,14 +161,10 @@ struct Run {
     return bytes;
   }
 
-  // A JSON file of the run; a corrupt one is an error naming it, not the parser's bare text.
-  json parse(const fs::path& path) const {
-    try {
-      return json::parse(read(path));
-    } catch (const json::exception& e) {
-      const std::string what = e.what();
-      throw Error(where(path) + ": not valid JSON: " + what.substr(what.find("] ") + 2));
-    }
+  // The bytes of a file of the run, or nothing where there is no such file.
+  std::optional<std::string> read_if_present(const fs::path& path) const {
+    if (!has(path)) return std::nullopt;
+    return read(path);
   }
 };
 
@@ -258,11 +255,9 @@ struct WebServer::Impl {
     return *runs[index];
   }
 
-  json run_info(const Run& r) {
-    const json info = r.parse(r.dir / "run.json");
-    if (!info.is_object() || !info.contains("config") || !info["config"].is_object())
-      throw Error(r.where(r.dir / "run.json") + ": missing field 'config'");
-    return info;
+  RunFile run_info(const Run& r) {
+    const fs::path path = r.dir / "run.json";
+    return parse_run_file(r.read(path), r.where(path));
   }
 
   // The episode's directory after checking it and every record file in it resolve inside
@@ -284,24 +279,15 @@ struct WebServer::Impl {
     json out = json::array();
     bool complete = false;
     try {
-      complete = run_info(r).value("status", "") == "complete";
+      complete = run_info(r).status == "complete";
     } catch (const Error&) {
     }
     if (complete && r.has(r.dir / "metrics.jsonl")) {
-      const std::string text = r.read(r.dir / "metrics.jsonl");
-      size_t start = 0;
-      int number = 0;
-      while (start < text.size()) {
-        const size_t end = text.find('\n', start);
-        const std::string line = text.substr(start, end - start);
-        const std::string where = r.where(r.dir / "metrics.jsonl") + ":" + std::to_string(++number);
-        if (!line.empty()) {
-          metrics_from_json_line(line, where);  // every field checked, errors name the line
-          out.push_back(json::parse(line));
-        }
-        if (end == std::string::npos) break;
-        start = end + 1;
-      }
+      const fs::path path = r.dir / "metrics.jsonl";
+      // Every field checked; errors name the line.
+      for (const MetricsLine& line : parse_metrics_lines(r.read(path), r.where(path)))
+        out.push_back(json::parse(
+            metrics_to_json_line(line.episode_id, line.scene_id, line.target, line.metrics)));
       return out;
     }
     std::vector<std::string> ids;
@@ -314,11 +300,10 @@ struct WebServer::Impl {
       }
     std::sort(ids.begin(), ids.end(), id_before);
     for (const std::string& id : ids) {
-      try {
-        out.push_back(json::parse(r.read(r.dir / "episodes" / id / "metrics.json")));
-      } catch (const json::exception&) {
-        // A mark being replaced at this instant; it will be there on the next reload.
-      }
+      const fs::path path = r.dir / "episodes" / id / "metrics.json";
+      for (const MetricsLine& line : parse_metrics_lines(r.read(path), r.where(path)))
+        out.push_back(json::parse(
+            metrics_to_json_line(line.episode_id, line.scene_id, line.target, line.metrics)));
     }
     return out;
   }
@@ -347,7 +332,7 @@ struct WebServer::Impl {
       if (auto d = find()) return d;
     }
     auto d = std::make_shared<Drawing>();
-    d->record = load_record(episode_dir(r, id));
+    d->record = load_record(r, episode_dir(r, id));
     d->composer = std::make_unique<Composer>(house(r, d->record.episode.scene_id), d->record,
                                              ComposerSettings{scale, 1});
     std::shared_ptr<Drawing> evicted;  // destroyed after the lock is released
@@ -362,9 +347,14 @@ struct WebServer::Impl {
     return d;
   }
 
+  // A record whose every file is read through the run's checked reader.
+  static EpisodeRecord load_record(const Run& r, const fs::path& dir) {
+    return unscene::load_record(dir, [&r](const fs::path& path) { return r.read_if_present(path); });
+  }
+
   json episode_detail(Run& r, const std::string& id) {
     const fs::path dir = episode_dir(r, id);
-    const EpisodeRecord record = load_record(dir);
+    const EpisodeRecord record = load_record(r, dir);
     json steps = json::array();
     for (const StepRecord& s : record.steps) {
       json point_error = nullptr;
@@ -413,12 +403,16 @@ struct WebServer::Impl {
         for (size_t i = 0; i < runs.size(); ++i) {
           const Run& r = *runs[i];
           json summary = nullptr;
-          if (r.has(r.dir / "summary.json")) summary = r.parse(r.dir / "summary.json");
-          const json info = run_info(r);
+          const fs::path summary_path = r.dir / "summary.json";
+          if (const auto text = r.read_if_present(summary_path)) {
+            parse_summary_file(*text, r.where(summary_path));  // every field checked
+            summary = json::parse(*text);
+          }
+          const RunFile info = run_info(r);
           out.push_back({{"index", i},
                          {"name", r.name},
-                         {"status", info.value("status", "")},
-                         {"agent", info.at("config").value("agent", "")},
+                         {"status", info.status},
+                         {"agent", info.agent.value_or("")},
                          {"summary", summary}});
         }
         res.body = dump(out);

@@ -3,6 +3,8 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include <map>
+
 #include "sim/episode_generator.h"
 #include "sim/error.h"
 #include "sim/io.h"
@@ -73,6 +75,35 @@ TEST_F(VideoTest, ATruncatedCopyStillDecodesUpToItsLastFragment) {
   EXPECT_EQ(part.codec, "h264");
   EXPECT_GE(part.frames, 10);  // at least one whole one-second fragment
   EXPECT_LT(part.frames, whole.frames);
+}
+
+// The web viewer reads a record only through its checked reader: nothing is opened by name.
+TEST_F(VideoTest, ARecordLoadsThroughItsReaderAlone) {
+  std::map<std::string, std::string> files;
+  for (const char* name : {"episode.json", "steps.jsonl"})
+    files[name] = read_file(episode_dir() / name);
+  std::vector<std::string> asked;
+  auto reader = [&](const fs::path& path) -> std::optional<std::string> {
+    asked.push_back(path.filename().string());
+    const auto it = files.find(path.filename().string());
+    if (it == files.end()) return std::nullopt;
+    return it->second;
+  };
+  const fs::path nowhere = *root_ / "no-such-directory";
+  const EpisodeRecord through = load_record(nowhere, reader);
+  const EpisodeRecord direct = load_record(episode_dir());
+  EXPECT_EQ(asked, (std::vector<std::string>{"episode.json", "steps.jsonl", "beliefs.bin"}));
+  EXPECT_EQ(through.steps.size(), direct.steps.size());
+  EXPECT_EQ(through.episode.episode_id, direct.episode.episode_id);
+  EXPECT_TRUE(through.beliefs.empty());
+  files.erase("steps.jsonl");
+  try {
+    load_record(nowhere, reader);
+    FAIL() << "a record without steps.jsonl loaded";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find((nowhere / "steps.jsonl").string()), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST_F(VideoTest, AFrameRenderedAgainFromTheRecordEqualsTheFrameOfTheRun) {
