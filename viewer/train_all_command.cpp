@@ -29,7 +29,7 @@ std::vector<Stage> stages(const std::string& dir) {
   const std::string houses_train = dir + "/houses-train", houses_val = dir + "/houses-val";
   const std::string data = dir + "/data-train", val = dir + "/data-val", models = dir + "/models";
   // Collected again with the anticipation mapper riding along: its point predictor learns
-  // from its maps, and the ground-truth-maps one from the larger set's crops.
+  // from its maps, and the other three from the larger set's crops and views.
   const std::string data_ant = dir + "/data-train-anticipation",
                     val_ant = dir + "/data-val-anticipation";
   auto mapper = [&](const std::string& variant, const std::string& file,
@@ -61,8 +61,6 @@ std::vector<Stage> stages(const std::string& dir) {
       mapper("lstm", "mapper-lstm", "6"),
       mapper("cnn", "mapper-cnn", "3"),
       mapper("lstm-nomaps", "mapper-lstm-nomaps", "3"),
-      point("none", "point-nomaps", {}, data, val),
-      point("predicted", "point-predmaps", {"--mapper", models + "/mapper-lstm.pt"}, data, val),
       {"seg-rooms",
        {"train", "segmentation", "--houses", houses_train, "--val-houses", houses_val, "--episodes",
         "150", "--val-episodes", "30", "--width", "16", "--epochs", "6", "--out",
@@ -82,9 +80,13 @@ std::vector<Stage> stages(const std::string& dir) {
       {"collect-val-anticipation",
        {"train", "collect", "--houses", houses_val, "--split", "val", "--episodes", "100", "--seed",
         "22", "--out", val_ant, "--threads", "2", "--mapper", models + "/mapper-anticipation.pt"}},
-      point("gt", "point-gtmaps", {"--epochs", "2", "--max-minutes", "25"}, data_ant, val_ant),
-      point("recorded", "point-anticipation", {"--epochs", "3", "--max-minutes", "16"}, data_ant,
-            val_ant),
+      // Every point predictor learns from the larger set (the shipped cards' commands).
+      point("gt", "point-gtmaps", {"--epochs", "4", "--max-minutes", "16"}, data_ant, val_ant),
+      point("recorded", "point-anticipation", {"--epochs", "1"}, data_ant, val_ant),
+      point("none", "point-nomaps", {"--epochs", "3", "--max-minutes", "10"}, data_ant, val_ant),
+      point("predicted", "point-predmaps",
+            {"--mapper", models + "/mapper-lstm.pt", "--epochs", "2", "--max-minutes", "10"},
+            data_ant, val_ant),
   };
 }
 
