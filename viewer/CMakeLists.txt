@@ -32,6 +32,17 @@ unscene_module(viewer
     PkgConfig::LIBAV PkgConfig::CAIRO)
 target_include_directories(viewer SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
+# The hash of the code a run is made with, for its configuration binding: made at every build.
+add_custom_target(code_hash
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/generated/code_hash.h
+          -P ${PROJECT_SOURCE_DIR}/cmake/code_hash.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/generated/code_hash.h
+  COMMENT "Hashing the sources a run depends on"
+  VERBATIM)
+add_dependencies(viewer code_hash)
+target_include_directories(viewer PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+
 add_executable(unscene main.cpp)
 target_compile_options(unscene PRIVATE -Wall -Wextra)
 target_link_libraries(unscene PRIVATE viewer)

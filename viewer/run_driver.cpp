@@ -21,6 +21,7 @@ extern "C" {
 #include <system_error>
 #include <thread>
 
+#include "code_hash.h"
 #include "render/renderer.h"
 #include "sim/env.h"
 #include "sim/episode_frame.h"
@@ -76,7 +77,8 @@ RunBinding make_binding(const RunConfig& c, const std::string& renderer,
               {"episodes_sha256", sha256_hex(read_file(c.episodes))},
               {"houses_sha256", sha256_hex(plans)},
               {"seed", std::to_string(c.seed)},
-              {"record_version", std::to_string(kRunVersion)}};
+              {"record_version", std::to_string(kRunVersion)},
+              {"code_sha256", code_sha256()}};
   return b;
 }
 
@@ -394,6 +396,8 @@ std::array<int64_t, 9> belief_confusion(
 }
 
 }  // namespace
+
+std::string code_sha256() { return UNSCENE_CODE_SHA256; }
 
 std::string sha256_hex(const std::string& bytes) {
   std::unique_ptr<AVSHA, void (*)(void*)> sha(av_sha_alloc(), av_free);

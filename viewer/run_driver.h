@@ -64,11 +64,14 @@ RunSummary run_episodes(const RunConfig& config);
 
 // The SHA-256 of bytes, in lowercase hex.
 std::string sha256_hex(const std::string& bytes);
+// The SHA-256 of the sources this build was made from (sim, render, agent, viewer; made at
+// build time by cmake/code_hash.cmake): a run resumes only with the code that began it.
+std::string code_sha256();
 
 // Everything that changes a run's results, as named fields in a fixed order: the preset,
 // the navigator (where the preset has one), the model files and the episodes file and the
 // house plans it uses by SHA-256 of their bytes, the renderer and sensor resolution, the
-// seed. Not the thread count, --max-episodes or the video settings: they change no episode.
+// seed, the record version and the code (code_sha256). Not the thread count, --max-episodes or the video settings: they change no episode.
 struct RunBinding {
   std::vector<std::pair<std::string, std::string>> fields;
   // A short hash of the fields: eval names its run directories with it.

@@ -432,6 +432,25 @@ TEST_F(RunDirCli, AnotherPresetNavOrSeedIsRefusedWithOrWithoutResume) {
   EXPECT_NE(info.find("\"episodes_resumed\": 1"), std::string::npos) << info;
 }
 
+// A run made by other code (here: its run.json says so) is not resumed with this build's.
+TEST_F(RunDirCli, ARunOfOtherCodeIsRefused) {
+  const std::string d = arg("D");
+  const std::string oracle = "--agent gtpoint+pointnav --nav oracle --max-episodes 1";
+  ASSERT_EQ(run(run_cmd(d, oracle)).status, 0);
+  const std::string here = code_sha256();
+  ASSERT_EQ(here.size(), 64u);
+  std::string info = read_file(path("D") / "run.json");
+  const std::string field = "\"code_sha256\": \"" + here + "\"";
+  const size_t at = info.find(field);
+  ASSERT_NE(at, std::string::npos) << info;
+  const std::string other(64, '0');
+  info.replace(at, field.size(), "\"code_sha256\": \"" + other + "\"");
+  write_file_atomic(path("D") / "run.json", info);
+  EXPECT_TRUE(one_line(run(run_cmd(d, oracle + " --resume")), 1,
+                       "D: holds a run of another configuration: code_sha256 is '000000000000' "
+                       "there, '" + here.substr(0, 12) + "' here"));
+}
+
 TEST_F(RunDirCli, ARerunOrForceReplacesTheWholeDirectory) {
   const std::string d = arg("D");
   const std::string oracle = "--agent gtpoint+pointnav --nav oracle --max-episodes 1";
