@@ -69,10 +69,9 @@ Action RoomNavAgent::act(const Observation& o) {
   const bool due = o.step % schedule_.every == 0 && o.step < schedule_.freeze_after;
   if (!point_ || due) point_ = predict(o);
   const bool checks = check_.enabled && beliefs_;
-  const float here = checks ? target_belief_here(*beliefs_, o.target) : 0;
-  if (checks && here >= check_.stop_above) return Action::stop;
   Action action = navigator_->act(o, *point_);
-  if (action != Action::stop || !checks || here >= check_.refuse_below ||
+  if (action != Action::stop || !checks ||
+      target_belief_here(*beliefs_, o.target) >= check_.refuse_below ||
       static_cast<int>(refused_.size()) >= check_.max_refusals)
     return action;
   // The maps say the agent is not in the target room: remember the place, aim elsewhere.

@@ -27,9 +27,6 @@ struct StopCheck {
   bool enabled = false;
   // A STOP is refused where the maps give the target type less than this under the agent.
   float refuse_below = 0.5f;
-  // The agent stops on its way once its maps are this sure it stands in the target room
-  // (above 1: never).
-  float stop_above = 2.0f;
   // Cells this near a refused stop leave the target class before the next point is predicted.
   double exclusion_radius = 2.0;
   // After this many refusals a STOP is honoured.

@@ -134,10 +134,12 @@ struct Run {
     return true;
   }
 
-  // The bytes of a regular file of the run. The check is made on the file opened (its
-  // /proc/self/fd link), so a symlink swapped in after a check is caught too.
-  std::string read(const fs::path& path) const {
+  // The bytes of a regular file of the run, or nothing where there is no such file. The
+  // check is made on the file opened (its /proc/self/fd link), so a symlink swapped in after
+  // a check is caught too.
+  std::optional<std::string> read_if_present(const fs::path& path) const {
     const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0 && (errno == ENOENT || errno == ENOTDIR)) return std::nullopt;
     if (fd < 0) throw HttpError{404, where(path) + ": " + std::strerror(errno)};
     struct Closer {
       int fd;
@@ -161,12 +163,25 @@ struct Run {
     return bytes;
   }
 
-  // The bytes of a file of the run, or nothing where there is no such file.
-  std::optional<std::string> read_if_present(const fs::path& path) const {
-    if (!has(path)) return std::nullopt;
-    return read(path);
+  std::string read(const fs::path& path) const {
+    std::optional<std::string> bytes = read_if_present(path);
+    if (!bytes) throw HttpError{404, where(path) + ": " + std::strerror(ENOENT)};
+    return std::move(*bytes);
   }
 };
+
+// An episode's metrics as the API serves them: the metrics line's fields.
+json metrics_object(const std::string& episode_id, const std::string& scene_id, RoomType target,
+                    const EpisodeMetrics& metrics) {
+  return json::parse(metrics_to_json_line(episode_id, scene_id, target, metrics));
+}
+
+// Every line of a metrics file (metrics.jsonl, or an episode's metrics.json), each field
+// checked, as the API serves them.
+void append_metrics(const std::string& text, const std::string& source, json& out) {
+  for (const MetricsLine& line : parse_metrics_lines(text, source))
+    out.push_back(metrics_object(line.episode_id, line.scene_id, line.target, line.metrics));
+}
 
 // A composer for one episode at one scale, kept while it is being looked at. Its renderer
 // is used by one worker at a time (the mutex) and may be destroyed by any thread.
@@ -282,14 +297,12 @@ struct WebServer::Impl {
       complete = run_info(r).status == "complete";
     } catch (const Error&) {
     }
-    if (complete && r.has(r.dir / "metrics.jsonl")) {
-      const fs::path path = r.dir / "metrics.jsonl";
-      // Every field checked; errors name the line.
-      for (const MetricsLine& line : parse_metrics_lines(r.read(path), r.where(path)))
-        out.push_back(json::parse(
-            metrics_to_json_line(line.episode_id, line.scene_id, line.target, line.metrics)));
-      return out;
-    }
+    const fs::path all = r.dir / "metrics.jsonl";
+    if (complete)
+      if (const auto text = r.read_if_present(all)) {
+        append_metrics(*text, r.where(all), out);
+        return out;
+      }
     std::vector<std::string> ids;
     std::error_code ec;
     if (r.has(r.dir / "episodes") && fs::is_directory(r.dir / "episodes", ec))
@@ -301,9 +314,7 @@ struct WebServer::Impl {
     std::sort(ids.begin(), ids.end(), id_before);
     for (const std::string& id : ids) {
       const fs::path path = r.dir / "episodes" / id / "metrics.json";
-      for (const MetricsLine& line : parse_metrics_lines(r.read(path), r.where(path)))
-        out.push_back(json::parse(
-            metrics_to_json_line(line.episode_id, line.scene_id, line.target, line.metrics)));
+      append_metrics(r.read(path), r.where(path), out);
     }
     return out;
   }
@@ -374,8 +385,8 @@ struct WebServer::Impl {
            {"room_type", s.room_type ? json(std::string(name_of(*s.room_type))) : json(nullptr)},
            {"map_iou", s.map_iou ? json(*s.map_iou) : json(nullptr)}});
     }
-    const json metrics = json::parse(metrics_to_json_line(
-        record.episode.episode_id, record.episode.scene_id, record.episode.target, record.metrics));
+    const json metrics = metrics_object(record.episode.episode_id, record.episode.scene_id,
+                                        record.episode.target, record.metrics);
     return {{"episode_id", record.episode.episode_id},
             {"scene_id", record.episode.scene_id},
             {"target_room_type", std::string(name_of(record.episode.target))},

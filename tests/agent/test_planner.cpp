@@ -199,19 +199,5 @@ TEST(StopCheck, DisabledTheNavigatorsStopIsTheAgents) {
   EXPECT_EQ(agent.act(o), Action::stop);
 }
 
-TEST(StopCheck, TheAgentStopsOnItsWayWhereItsMapsAreSure) {
-  StopCheck check;
-  check.enabled = true;
-  check.stop_above = 0.9f;
-  for (float room : {0.95f, 0.85f}) {
-    RoomNavAgent agent(std::make_unique<FixedMapper>(uniform_maps(room)),
-                       std::make_unique<RecordingPredictor>(),
-                       std::make_unique<ForwardNavigator>(), {}, check);
-    Observation o;
-    agent.reset(o);
-    EXPECT_EQ(agent.act(o), room > 0.9f ? Action::stop : Action::move_forward) << room;
-  }
-}
-
 }  // namespace
 }  // namespace unscene

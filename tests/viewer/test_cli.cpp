@@ -1,11 +1,8 @@
 // Runs the real `unscene` binary: exit codes, one-line errors, byte-identical reruns.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
-#include <array>
 #include <chrono>
-#include <cstdio>
 #include <filesystem>
 
 #include <opencv2/imgcodecs.hpp>
@@ -14,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sim/io.h"
+#include "tests/viewer/helpers.h"
 #include "viewer/run_driver.h"
 
 namespace unscene {
@@ -21,22 +19,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Outcome {
-  int status;
-  std::string output;  // stdout and stderr together
-};
+using Outcome = testing::CommandOutcome;
 
-Outcome run(const std::string& args) {
-  const std::string command = std::string(UNSCENE_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = ::popen(command.c_str(), "r");
-  std::string output;
-  std::array<char, 4096> buffer;
-  size_t n;
-  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
-    output.append(buffer.data(), n);
-  const int status = ::pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
-}
+Outcome run(const std::string& args) { return testing::run_unscene(args); }
 
 fs::path scratch(const std::string& name) {
   const fs::path dir = fs::path(UNSCENE_TEST_TMP) / "cli" / name;
@@ -179,7 +164,7 @@ TEST(Cli, EpisodesRefuseASplitMismatchAndRunRefusesBadInput) {
             0);
   const Outcome ok =
       run("run --houses " + houses.string() + " --episodes " + train.string() +
-          " --agent shortest-path --out " + (houses.parent_path() / "task_run").string());
+          " --agent shortest-path --out " + scratch("task_run").string());
   EXPECT_EQ(ok.status, 0) << ok.output;
   EXPECT_NE(ok.output.find("success 1.000"), std::string::npos) << ok.output;
   EXPECT_EQ(run("run --houses " + houses.string() + " --episodes " + train.string() +

@@ -1,34 +1,22 @@
 // `unscene train all`: the stage list, and a rerun that skips finished stages, runs the
 // rest and stops at the first failure with a one-line error naming the stage.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <array>
-#include <cstdio>
 #include <filesystem>
 #include <string>
 
 #include "sim/io.h"
+#include "tests/viewer/helpers.h"
 
 namespace unscene {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Outcome {
-  int status;
-  std::string output;
-};
+using Outcome = testing::CommandOutcome;
 
-Outcome unscene(const std::string& args) {
-  FILE* pipe = ::popen((std::string(UNSCENE_BINARY) + " " + args + " 2>&1").c_str(), "r");
-  std::string output;
-  std::array<char, 4096> buffer;
-  for (size_t n; (n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0;)
-    output.append(buffer.data(), n);
-  const int status = ::pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
-}
+Outcome unscene(const std::string& args) { return testing::run_unscene(args); }
 
 const std::array<const char*, 16> kStages = {"houses-train",
                                              "houses-val",

@@ -5,10 +5,10 @@
 
 #include <map>
 
-#include "sim/episode_generator.h"
 #include "sim/error.h"
 #include "sim/io.h"
 #include "tests/sim/fixtures.h"
+#include "tests/viewer/helpers.h"
 #include "viewer/composer.h"
 #include "viewer/rasterizer.h"
 #include "viewer/record.h"
@@ -26,12 +26,8 @@ class VideoTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     root_ = new fs::path(testing::scratch_dir("video"));
-    const fs::path houses = *root_ / "houses";
-    make_directories(houses);
-    fs::copy_file(std::string(UNSCENE_TEST_DATA) + "/golden_house.house.json",
-                  houses / "golden_house.house.json");
+    const fs::path houses = testing::golden_house_with_episodes(*root_, 2, 3);
     houses_ = new HouseSet(houses);
-    save_episodes(generate_episodes(*houses_, houses_->ids(), 2, 3), *root_ / "episodes.json.gz");
     RunConfig c;
     c.houses = houses;
     c.episodes = *root_ / "episodes.json.gz";

@@ -5,9 +5,9 @@
 
 #include <thread>
 
-#include "sim/episode_generator.h"
 #include "sim/io.h"
 #include "tests/sim/fixtures.h"
+#include "tests/viewer/helpers.h"
 #include "viewer/run_driver.h"
 #include "viewer/web_server.h"
 
@@ -24,11 +24,7 @@ class WebTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     root_ = new fs::path(testing::scratch_dir("web"));
-    const fs::path houses = *root_ / "houses";
-    make_directories(houses);
-    fs::copy_file(std::string(UNSCENE_TEST_DATA) + "/golden_house.house.json", houses / "golden_house.house.json");
-    const HouseSet set(houses);
-    save_episodes(generate_episodes(set, set.ids(), 4, 3), *root_ / "episodes.json.gz");
+    const fs::path houses = testing::golden_house_with_episodes(*root_, 4, 3);
     for (const char* agent : {"shortest-path", "random"}) {
       RunConfig c;
       c.houses = houses;

@@ -5,13 +5,11 @@
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
-#include <array>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -19,10 +17,10 @@
 #include <mutex>
 #include <thread>
 
-#include "sim/episode_generator.h"
 #include "sim/error.h"
 #include "sim/io.h"
 #include "tests/sim/fixtures.h"
+#include "tests/viewer/helpers.h"
 #include "viewer/http_request.h"
 #include "viewer/run_driver.h"
 #include "viewer/web_server.h"
@@ -133,12 +131,7 @@ class WebSafety : public ::testing::Test {
 
   static void SetUpTestSuite() {
     root_ = new fs::path(testing::scratch_dir("web_safety"));
-    const fs::path houses = *root_ / "houses";
-    make_directories(houses);
-    fs::copy_file(std::string(UNSCENE_TEST_DATA) + "/golden_house.house.json",
-                  houses / "golden_house.house.json");
-    const HouseSet set(houses);
-    save_episodes(generate_episodes(set, set.ids(), kEpisodes, 5), *root_ / "episodes.json.gz");
+    const fs::path houses = testing::golden_house_with_episodes(*root_, kEpisodes, 5);
     RunConfig c;
     c.houses = houses;
     c.episodes = *root_ / "episodes.json.gz";
@@ -319,14 +312,8 @@ TEST_F(WebSafety, ASecondServerOnThePortIsRefused) {
   const std::string command = "timeout 30 " + std::string(UNSCENE_BINARY) + " view " +
                               (*root_ / "run").string() + " --port " + std::to_string(port_) +
                               " 2>&1";
-  FILE* pipe = ::popen(command.c_str(), "r");
-  std::string output;
-  std::array<char, 4096> buffer;
-  size_t n;
-  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
-    output.append(buffer.data(), n);
-  const int status = ::pclose(pipe);
-  EXPECT_EQ(WIFEXITED(status) ? WEXITSTATUS(status) : -1, 1) << output;
+  const auto [status, output] = testing::run_shell(command);
+  EXPECT_EQ(status, 1) << output;
   EXPECT_EQ(std::count(output.begin(), output.end(), '\n'), 1) << output;
   EXPECT_NE(output.find("unscene: error: cannot listen on 127.0.0.1:" + std::to_string(port_)),
             std::string::npos)
