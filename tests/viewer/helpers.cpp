@@ -36,4 +36,14 @@ std::filesystem::path golden_house_with_episodes(const std::filesystem::path& di
   return houses;
 }
 
+ServingThread::ServingThread(std::vector<std::filesystem::path> runs)
+    : server_(std::move(runs)),
+      port_(server_.bind("127.0.0.1", 0)),
+      thread_([this] { server_.serve(); }) {}
+
+ServingThread::~ServingThread() {
+  server_.stop();
+  thread_.join();
+}
+
 }  // namespace unscene::testing

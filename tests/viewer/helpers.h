@@ -5,6 +5,10 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <thread>
+#include <vector>
+
+#include "viewer/web_server.h"
 
 namespace unscene::testing {
 
@@ -23,5 +27,19 @@ CommandOutcome run_unscene(const std::string& args);
 // with `seed`) to DIR/episodes.json.gz; returns DIR/houses.
 std::filesystem::path golden_house_with_episodes(const std::filesystem::path& dir, int count,
                                                  uint64_t seed);
+
+// A WebServer for `runs` on an ephemeral loopback port, serving on its own thread until it
+// is destroyed.
+class ServingThread {
+ public:
+  explicit ServingThread(std::vector<std::filesystem::path> runs);
+  ~ServingThread();
+  int port() const { return port_; }
+
+ private:
+  WebServer server_;
+  int port_;
+  std::thread thread_;
+};
 
 }  // namespace unscene::testing

@@ -39,14 +39,10 @@ class WebTest : public ::testing::Test {
     // Something outside the runs that a symlink inside one points to.
     write_file_atomic(*root_ / "secret.txt", "secret");
     fs::create_directory_symlink(*root_ / "shortest-path" / "episodes" / "0", *root_ / "random" / "episodes" / "linked");
-    server_ = new WebServer({*root_ / "shortest-path", *root_ / "random"});
-    port_ = server_->bind("127.0.0.1", 0);
-    thread_ = new std::thread([] { server_->serve(); });
+    server_ = new testing::ServingThread({*root_ / "shortest-path", *root_ / "random"});
+    port_ = server_->port();
   }
   static void TearDownTestSuite() {
-    server_->stop();
-    thread_->join();
-    delete thread_;
     delete server_;
     delete root_;
   }
@@ -56,13 +52,11 @@ class WebTest : public ::testing::Test {
     return client.Get(path.c_str());
   }
   static fs::path* root_;
-  static WebServer* server_;
-  static std::thread* thread_;
+  static testing::ServingThread* server_;
   static int port_;
 };
 fs::path* WebTest::root_ = nullptr;
-WebServer* WebTest::server_ = nullptr;
-std::thread* WebTest::thread_ = nullptr;
+testing::ServingThread* WebTest::server_ = nullptr;
 int WebTest::port_ = 0;
 
 TEST_F(WebTest, ServesTheAppAndTheRunSummaries) {

@@ -144,9 +144,8 @@ class WebSafety : public ::testing::Test {
     for (size_t i = 0; i < video.size(); ++i) video[i] = static_cast<char>(i * 2654435761u >> 24);
     for (const auto& entry : fs::directory_iterator(*root_ / "run" / "episodes"))
       write_file_atomic(entry.path() / "video.mp4", video);
-    server_ = new WebServer({*root_ / "run"});
-    port_ = server_->bind("127.0.0.1", 0);
-    thread_ = new std::thread([] { server_->serve(); });
+    server_ = new testing::ServingThread({*root_ / "run"});
+    port_ = server_->port();
     for (const json& e : json::parse(body_of(fetch(port_, "/api/runs/0/episodes")))) {
       const std::string id = e["episode_id"];
       frames_[id] =
@@ -154,22 +153,17 @@ class WebSafety : public ::testing::Test {
     }
   }
   static void TearDownTestSuite() {
-    server_->stop();
-    thread_->join();
-    delete thread_;
     delete server_;
     delete root_;
   }
 
   static fs::path* root_;
-  static WebServer* server_;
-  static std::thread* thread_;
+  static testing::ServingThread* server_;
   static int port_;
   static std::map<std::string, int> frames_;  // episode id -> frame count
 };
 fs::path* WebSafety::root_ = nullptr;
-WebServer* WebSafety::server_ = nullptr;
-std::thread* WebSafety::thread_ = nullptr;
+testing::ServingThread* WebSafety::server_ = nullptr;
 int WebSafety::port_ = 0;
 std::map<std::string, int> WebSafety::frames_;
 
