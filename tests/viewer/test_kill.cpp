@@ -117,6 +117,28 @@ int expect_plays_to_last_fragment(const fs::path& video) {
   return info.frames;
 }
 
+// Waits until the run `pid` writes into `run` has a video temporary holding a whole
+// fragment (a "moof" box), or `timeout_s` passes; returns whether it saw one. A kill timed
+// by this watch catches a video being encoded however loaded the machine is.
+bool wait_for_a_fragment(const fs::path& run, pid_t pid, double timeout_s) {
+  const std::string prefix = "video.mp4.tmp." + std::to_string(pid) + ".mp4";
+  const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
+  while (Clock::now() < deadline) {
+    std::error_code ec;
+    for (const auto& episode : fs::directory_iterator(run / "episodes", ec))
+      for (const auto& entry : fs::directory_iterator(episode.path(), ec))
+        if (entry.path().filename().string().rfind(prefix, 0) == 0) {
+          try {
+            if (read_file(entry.path()).find("moof") != std::string::npos) return true;
+          } catch (const std::exception&) {
+            // renamed into place between the listing and the read: the next look goes on
+          }
+        }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return false;
+}
+
 TEST(KillTest, KilledVideoRunsKeepFinishedEpisodesAndResumeToIdenticalBytes) {
   constexpr int kEpisodes = 2;
   const fs::path dir = scratch("video");
@@ -142,7 +164,9 @@ TEST(KillTest, KilledVideoRunsKeepFinishedEpisodesAndResumeToIdenticalBytes) {
   const auto expected = result_files(reference);
   ASSERT_TRUE(expected.count("episodes/0/video.mp4"));
 
-  // One run directory, killed again and again: each start resumes the last one's work.
+  // One run directory, killed again and again: each start resumes the last one's work. The
+  // first kill waits for a video fragment to be on disk; the others come at seeded random
+  // moments, which on a loaded machine may fall anywhere, even after the run's end.
   const fs::path killed = dir / "killed";
   std::mt19937 random(15);
   std::uniform_real_distribution<double> moment(0.55, 0.95);
@@ -155,8 +179,15 @@ TEST(KillTest, KilledVideoRunsKeepFinishedEpisodesAndResumeToIdenticalBytes) {
     for (const auto& [file, bytes] : before)
       finished += file.size() > 12 && file.rfind("/metrics.json") == file.size() - 13;
     const double share = (kEpisodes - static_cast<double>(finished)) / kEpisodes;
-    const double delay_s = moment(random) * reference_s * share;
-    std::this_thread::sleep_for(std::chrono::duration<double>(delay_s));
+    double delay_s = moment(random) * reference_s * share;
+    if (trial == 0) {
+      const auto watch_started = Clock::now();
+      ASSERT_TRUE(wait_for_a_fragment(killed, pid, 120.0))
+          << "the run never wrote a video fragment";
+      delay_s = std::chrono::duration<double>(Clock::now() - watch_started).count();
+    } else {
+      std::this_thread::sleep_for(std::chrono::duration<double>(delay_s));
+    }
     ::kill(pid, SIGKILL);
     const int status = finish(pid);
     if (status == -SIGKILL) ++kills;
