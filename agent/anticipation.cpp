@@ -12,6 +12,7 @@
 
 #include "agent/dataset.h"
 #include "agent/model_file.h"
+#include "agent/nets.h"
 #include "agent/presets.h"
 #include "sim/env.h"
 #include "sim/episode_frame.h"
@@ -25,11 +26,11 @@ constexpr int kImage = kModelImageSize;
 
 // Appends a 3x3 convolution, batch norm and ReLU to `s`.
 void add_conv(torch::nn::Sequential& s, int in, int out, int stride = 1, int dilation = 1) {
-  s->push_back(torch::nn::Conv2d(torch::nn::Conv2dOptions(in, out, 3)
-                                     .stride(stride)
-                                     .padding(dilation)
-                                     .dilation(dilation)
-                                     .bias(false)));
+  s->push_back(FastConv2d(torch::nn::Conv2dOptions(in, out, 3)
+                              .stride(stride)
+                              .padding(dilation)
+                              .dilation(dilation)
+                              .bias(false)));
   s->push_back(torch::nn::BatchNorm2d(out));
   s->push_back(torch::nn::ReLU());
 }
@@ -72,17 +73,18 @@ struct SegNetImpl : torch::nn::Module {
         convs(
             {{w, 2 * w, 2, 1}, {2 * w, 2 * w, 1, 2}, {2 * w, 2 * w, 1, 4}, {2 * w, 2 * w, 1, 8}}));
     join = register_module("join", convs({{3 * w, w, 1, 1}}));
-    head = register_module("head",
-                           torch::nn::Conv2d(torch::nn::Conv2dOptions(width, kEvidenceClasses, 1)));
+    head =
+        register_module("head", FastConv2d(torch::nn::Conv2dOptions(width, kEvidenceClasses, 1)));
+    use_channels_last(*this);
   }
   torch::Tensor forward(const torch::Tensor& rgb) {
-    const torch::Tensor f = full->forward(with_coordinates(rgb));
+    const torch::Tensor f = full->forward(channels_last(with_coordinates(rgb)));
     const torch::Tensor c = upsampled(context->forward(f));
     return head->forward(join->forward(torch::cat({f, c}, 1)));
   }
   int width;
   torch::nn::Sequential full{nullptr}, context{nullptr}, join{nullptr};
-  torch::nn::Conv2d head{nullptr};
+  FastConv2d head{nullptr};
 };
 TORCH_MODULE(SegNet);
 
@@ -98,23 +100,23 @@ struct CompletionNetImpl : torch::nn::Module {
     d3 = register_module("d3", convs({{12 * w, 4 * w, 1, 1}}));
     d2 = register_module("d2", convs({{6 * w, 2 * w, 1, 1}}));
     d1 = register_module("d1", convs({{3 * w, w, 1, 1}}));
-    head = register_module("head",
-                           torch::nn::Conv2d(torch::nn::Conv2dOptions(w, kNumTargetTypes * 3, 1)));
+    head = register_module("head", FastConv2d(torch::nn::Conv2dOptions(w, kNumTargetTypes * 3, 1)));
+    use_channels_last(*this);
   }
   torch::Tensor forward(const torch::Tensor& evidence) {
-    const torch::Tensor s1 = e1->forward(with_coordinates(evidence));
+    const torch::Tensor s1 = e1->forward(channels_last(with_coordinates(evidence)));
     const torch::Tensor s2 = e2->forward(s1);
     const torch::Tensor s3 = e3->forward(s2);
     const torch::Tensor bottom = e4->forward(s3);
     torch::Tensor x = d3->forward(torch::cat({upsampled(bottom), s3}, 1));
     x = d2->forward(torch::cat({upsampled(x), s2}, 1));
     x = d1->forward(torch::cat({upsampled(x), s1}, 1));
-    return head->forward(x).view({-1, kNumTargetTypes, 3, kCells, kCells});
+    return head->forward(x).contiguous().view({-1, kNumTargetTypes, 3, kCells, kCells});
   }
   int width;
   torch::nn::Sequential e1{nullptr}, e2{nullptr}, e3{nullptr}, e4{nullptr};
   torch::nn::Sequential d3{nullptr}, d2{nullptr}, d1{nullptr};
-  torch::nn::Conv2d head{nullptr};
+  FastConv2d head{nullptr};
 };
 TORCH_MODULE(CompletionNet);
 

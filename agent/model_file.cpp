@@ -118,7 +118,17 @@ int load_checkpoint(torch::nn::Module& net, torch::optim::Adam& optimizer, const
     c10::IValue stored;
     if (extra && archive.try_read("extra", stored) && stored.isString())
       *extra = stored.toStringRef();
+    // Loading replaces the parameters' storage: keep each one's memory format (the nets
+    // keep their convolution weights channels-last, nets::use_channels_last).
+    std::vector<at::MemoryFormat> formats;
+    for (const auto& p : net.parameters()) formats.push_back(p.suggest_memory_format());
     net.load(archive);
+    {
+      torch::NoGradGuard no_grad;
+      auto parameters = net.parameters();
+      for (size_t i = 0; i < parameters.size() && i < formats.size(); ++i)
+        parameters[i].set_data(parameters[i].contiguous(formats[i]));
+    }
     torch::serialize::InputArchive optimizer_archive;
     archive.read("optimizer", optimizer_archive);
     optimizer.load(optimizer_archive);

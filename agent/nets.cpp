@@ -17,8 +17,8 @@ namespace nn = torch::nn;
 constexpr int kClasses = 3;
 constexpr int kMapChannels = kNumTargetTypes * kClasses;
 
-nn::Conv2d down(int in, int out) {
-  return nn::Conv2d(nn::Conv2dOptions(in, out, 4).stride(2).padding(1));
+FastConv2d down(int in, int out) {
+  return FastConv2d(nn::Conv2dOptions(in, out, 4).stride(2).padding(1));
 }
 // A stride-2 transposed convolution, computed as a sub-pixel convolution: a 3 x 3
 // convolution to 4 x `out` channels, then a pixel shuffle to twice the resolution. It can
@@ -26,11 +26,20 @@ nn::Conv2d down(int in, int out) {
 // neighbourhood of the input) and runs about ten times faster than ConvTranspose2d on
 // Debian's CPU LibTorch (docs/paper.md).
 void push_up(nn::Sequential& layers, int in, int out) {
-  layers->push_back(nn::Conv2d(nn::Conv2dOptions(in, 4 * out, 3).padding(1)));
+  layers->push_back(FastConv2d(nn::Conv2dOptions(in, 4 * out, 3).padding(1)));
   layers->push_back(nn::PixelShuffle(2));
 }
 
 }  // namespace
+
+torch::Tensor FastConv2dImpl::forward(const torch::Tensor& input) {
+  const auto* padding = c10::get_if<torch::ExpandingArray<2>>(&options.padding());
+  if (!torch::hasMKLDNN() || !input.device().is_cpu() || input.scalar_type() != torch::kFloat ||
+      !padding || !c10::holds_alternative<torch::enumtype::kZeros>(options.padding_mode()))
+    return Conv2dImpl::forward(input);
+  return at::mkldnn_convolution(input, weight, bias, **padding, *options.stride(),
+                                *options.dilation(), options.groups());
+}
 
 EncoderImpl::EncoderImpl(int in_channels, int width, int features) {
   convs = register_module("convs", nn::Sequential());
@@ -81,17 +90,18 @@ MapperNetImpl::MapperNetImpl(const MapperConfig& c) : config(c) {
     lstm = register_module("lstm", nn::LSTM(nn::LSTMOptions(c.fuse, c.hidden).num_layers(2)));
   decoder = register_module("decoder", Decoder(c.hidden, kMapChannels));
   cell_prior = register_parameter("cell_prior", torch::zeros({kMapChannels, 64, 64}));
+  use_channels_last(*this);
 }
 
 torch::Tensor MapperNetImpl::encode_images(torch::Tensor rgb) {
-  return image_encoder->forward(rgb);
+  return image_encoder->forward(channels_last(rgb));
 }
 
 torch::Tensor MapperNetImpl::step(torch::Tensor image_features, torch::Tensor previous_actions,
                                   torch::Tensor input_maps, LstmState& state) {
   std::vector<torch::Tensor> parts{image_features};
   if (config.recurrent()) parts.push_back(action_one_hot(previous_actions));
-  if (config.uses_maps()) parts.push_back(map_encoder->forward(input_maps));
+  if (config.uses_maps()) parts.push_back(map_encoder->forward(channels_last(input_maps)));
   torch::Tensor x = torch::relu(fuse->forward(torch::cat(parts, 1)));
   if (config.recurrent()) {
     const int64_t batch = x.size(0);
@@ -104,7 +114,7 @@ torch::Tensor MapperNetImpl::step(torch::Tensor image_features, torch::Tensor pr
     state.c = std::get<1>(hc);
     x = out.squeeze(0);
   }
-  return (decoder->forward(x) + cell_prior).view({x.size(0), kNumTargetTypes, kClasses, 64, 64});
+  return (decoder->forward(x) + cell_prior).reshape({x.size(0), kNumTargetTypes, kClasses, 64, 64});
 }
 
 PointNetImpl::PointNetImpl(const PointConfig& c) : config(c) {
@@ -125,17 +135,18 @@ PointNetImpl::PointNetImpl(const PointConfig& c) : config(c) {
   int channels = inputs;
   for (int dilation : {1, 2, 4, 8, 1}) {
     convs->push_back(
-        nn::Conv2d(nn::Conv2dOptions(channels, c.width, 3).padding(dilation).dilation(dilation)));
+        FastConv2d(nn::Conv2dOptions(channels, c.width, 3).padding(dilation).dilation(dilation)));
     convs->push_back(nn::ReLU());
     channels = c.width;
   }
-  convs->push_back(nn::Conv2d(nn::Conv2dOptions(channels, 4, 1)));
+  convs->push_back(FastConv2d(nn::Conv2dOptions(channels, 4, 1)));
   convs->push_back(nn::PixelShuffle(2));
-  skip = register_module("skip", nn::Conv2d(nn::Conv2dOptions(inputs - c.image_features, 1, 1)));
+  skip = register_module("skip", FastConv2d(nn::Conv2dOptions(inputs - c.image_features, 1, 1)));
   // (ahead, right) and the distance from the agent: with the last, a 1 x 1 convolution
   // alone can prefer the nearest cell of the target type, the no-learning rule.
   const torch::Tensor points = crop_cell_points().div(kPointScale);
   coordinates = torch::cat({points, points.norm(2, 1, true)}, 1).t().reshape({1, 3, 64, 64});
+  use_channels_last(*this);
 }
 
 torch::Tensor PointNetImpl::forward(torch::Tensor rgb, torch::Tensor maps, torch::Tensor targets) {
@@ -146,19 +157,29 @@ torch::Tensor PointNetImpl::forward(torch::Tensor rgb, torch::Tensor maps, torch
   const torch::Tensor target = torch::one_hot(targets, kNumTargetTypes).to(torch::kFloat);
   parts.push_back(
       target.view({batch, kNumTargetTypes, 1, 1}).expand({batch, kNumTargetTypes, 64, 64}));
-  const torch::Tensor fine = torch::cat(parts, 1);
+  const torch::Tensor fine = channels_last(torch::cat(parts, 1));
   torch::Tensor coarse = torch::avg_pool2d(fine, 2);
   if (config.image_features > 0) {
-    const torch::Tensor image = image_encoder->forward(rgb);
+    const torch::Tensor image = image_encoder->forward(channels_last(rgb));
     coarse = torch::cat({coarse, image.view({batch, config.image_features, 1, 1})
                                      .expand({batch, config.image_features, 32, 32})},
                         1);
   }
-  return (convs->forward(coarse) + skip->forward(fine)).view({batch, 64 * 64});
+  return (convs->forward(channels_last(coarse)) + skip->forward(fine)).reshape({batch, 64 * 64});
 }
 
 torch::Tensor PointNetImpl::point(torch::Tensor logits) const {
   return config.decode == "mean" ? mean_points(logits) : argmax_points(logits);
+}
+
+void use_channels_last(torch::nn::Module& net) {
+  torch::NoGradGuard no_grad;
+  for (auto& p : net.parameters())
+    if (p.dim() == 4) p.set_data(p.contiguous(at::MemoryFormat::ChannelsLast));
+}
+
+torch::Tensor channels_last(const torch::Tensor& x) {
+  return x.contiguous(at::MemoryFormat::ChannelsLast);
 }
 
 torch::Tensor crop_cell_points() {

@@ -23,6 +23,18 @@
 
 namespace unscene::nets {
 
+// A Conv2d (same options, same parameter names, so model files are unchanged) that calls
+// oneDNN directly on the CPU. LibTorch's dispatcher sends small inputs (batch 1, a 16 x 16
+// map with 64 channels) to its reference implementation, 20-40x slower than oneDNN on the
+// same layer: the U-Net's two innermost levels took 16 of its 17 ms a step that way
+// (docs/performance.md). Elsewhere (no oneDNN, another device) it is a plain Conv2d.
+class FastConv2dImpl : public torch::nn::Conv2dImpl {
+ public:
+  using Conv2dImpl::Conv2dImpl;
+  torch::Tensor forward(const torch::Tensor& input);
+};
+TORCH_MODULE(FastConv2d);
+
 constexpr int kActionOneHot = 32;
 constexpr double kPointScale = 13;  // metres: half a crop's side
 
@@ -41,9 +53,9 @@ struct MapperConfig {
 constexpr int kPointArchitecture = 2;
 
 struct PointConfig {
-  std::string variant = "maps";  // or "nomaps"
-  int width = 32;                // channels of the dilated convolutions
-  int image_features = 8;        // image features broadcast to every cell; 0: no image
+  std::string variant = "maps";   // or "nomaps"
+  int width = 32;                 // channels of the dilated convolutions
+  int image_features = 8;         // image features broadcast to every cell; 0: no image
   std::string decode = "argmax";  // the point of a heatmap: its "argmax" cell or its "mean"
   bool uses_maps() const { return variant == "maps"; }
 };
@@ -104,10 +116,19 @@ struct PointNetImpl : torch::nn::Module {
   PointConfig config;
   Encoder image_encoder{nullptr};        // only with image_features > 0
   torch::nn::Sequential convs{nullptr};  // at 32 x 32, then up to 64 x 64
-  torch::nn::Conv2d skip{nullptr};       // at 64 x 64, from the maps and coordinates
+  FastConv2d skip{nullptr};              // at 64 x 64, from the maps and coordinates
   torch::Tensor coordinates;             // [1, 3, 64, 64]: (ahead, right, distance) / kPointScale
 };
 TORCH_MODULE(PointNet);
+
+// Puts the convolution weights of `net` in channels-last (NHWC) order. With inputs in the
+// same order (`channels_last`) LibTorch's CPU convolutions take oneDNN's fast path: about
+// 3x faster at batch 1 and 2x in training at this project's widths (docs/performance.md).
+// Every net calls it in its constructor; call it again after anything that replaces the
+// parameters' storage (loading a checkpoint). Outputs may then be channels-last: reshape
+// them, never view.
+void use_channels_last(torch::nn::Module& net);
+torch::Tensor channels_last(const torch::Tensor& x);
 
 // The crop's cell centres in the agent's frame, (ahead, right) metres: [64 * 64, 2],
 // row-major (sim/topdown.h ego_crop_point).
