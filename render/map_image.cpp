@@ -1,10 +1,10 @@
 #include "render/map_image.h"
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
 
+#include "render/png.h"
 #include "render/room_palette.h"
 #include "sim/error.h"
 #include "sim/io.h"
@@ -47,14 +47,7 @@ void draw_agent(cv::Mat& m, cv::Point2d centre, double heading_x, double heading
 }  // namespace
 
 std::string encode_png(const Image& image) {
-  cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<uint8_t*>(image.rgb.data()));
-  cv::Mat bgr;
-  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-  std::vector<uchar> bytes;
-  // Fast deflate: frames are served on demand, and maps compress well even so.
-  if (!cv::imencode(".png", bgr, bytes, {cv::IMWRITE_PNG_COMPRESSION, 1}))
-    throw Error("cannot encode a PNG");
-  return std::string(bytes.begin(), bytes.end());
+  return encode_png_rgb(image.rgb.data(), image.width, image.height);
 }
 
 void write_png(const Image& image, const std::filesystem::path& path) {
