@@ -644,6 +644,16 @@ EpochReport train_completion(const std::vector<CompletionSample>& train_samples,
   return report;
 }
 
+void replace_segmenter(const std::string& model, const std::string& segmenter,
+                       const std::string& out) {
+  AnticipationModel m = load_anticipation(model);
+  m.segmenter = load_segmenter(segmenter);
+  model_file::save(
+      {{"segmenter/", m.segmenter.ptr().get()}, {"completion/", m.completion.ptr().get()}},
+      kAnticipationKind, {{"width", m.completion->width}, {"segmenter_width", m.segmenter->width}},
+      out);
+}
+
 MapMetrics evaluate_completion(const std::string& model,
                                const std::vector<CompletionSample>& samples) {
   AnticipationModel m = load_anticipation(model);

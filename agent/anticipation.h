@@ -101,6 +101,12 @@ std::vector<CompletionSample> record_completion_samples(const House& house, cons
                                                         Sensors& sensors, const std::string& model,
                                                         int every = 3);
 
+// Writes to `out` the anticipation model `model` with its segmenter replaced by the one in
+// the segmentation model file `segmenter` (a better perception net under a trained
+// completion net, before fine-tuning the two together on what the new one sees).
+void replace_segmenter(const std::string& model, const std::string& segmenter,
+                       const std::string& out);
+
 EpochReport train_completion(const std::vector<CompletionSample>& train,
                              const std::vector<CompletionSample>& val,
                              const CompletionTrainSettings& settings, const TrainHooks& hooks = {});

@@ -354,6 +354,13 @@ void train_finetune_command(const FinetuneOptions& o, CompletionTrainSettings s,
           "--collect-threads must be in [1, 64]");
   check_anticipation_model(s.init);
   const auto start = std::chrono::steady_clock::now();
+  const std::string init = s.init;
+  if (!s.segmenter.empty()) {
+    // A new segmenter under the init's completion net: the rendered samples must show what
+    // the new one sees, so they are recorded with the two together, written beside --out.
+    s.init = out + ".start.pt";
+    replace_segmenter(init, s.segmenter, s.init);
+  }
   auto record = [&](const House& h, const Episode& e, Sensors& sensors) {
     return record_completion_samples(h, e, sensors, s.init, o.every);
   };
@@ -364,15 +371,22 @@ void train_finetune_command(const FinetuneOptions& o, CompletionTrainSettings s,
   std::printf("%zu rendered training samples, %zu validation samples\n", train.size(), val.size());
   const CompletionResult r = train_completion_reported(
       train, val, s,
-      {{"before", "before fine-tuning (`" + s.init + "`)", evaluate_completion(s.init, val)},
+      {{"before",
+        "before fine-tuning (`" + init + "`" +
+            (s.segmenter.empty() ? "" : " with the segmenter `" + s.segmenter + "`") + ")",
+        evaluate_completion(s.init, val)},
        {"prior", kPriorLabel, evaluate_completion_prior(train, val)},
        {"observed_region", kObservedLabel, evaluate_observed_ceiling(train, val)}});
   std::ostringstream md;
   md << "On rendered shortest-path episodes of the held-out val houses, as the mapper sees them "
         "(its own segmenter's labels projected with depth; percent; IoU per class: outside, house "
         "but not type r, type r):\n\n"
-     << r.table_md << " It starts from `" << s.init
-     << "` (trained on synthetic partial maps; its card is beside it) and keeps its segmenter.\n";
+     << r.table_md << " It starts from `" << init
+     << "` (trained on synthetic partial maps; its card is beside it) and "
+     << (s.segmenter.empty()
+             ? "keeps its segmenter"
+             : "replaces its segmenter with `" + s.segmenter + "` (its card is beside it)")
+     << ".\n";
   std::ostringstream data;
   data << "- Training data: " << train.size() << " rendered steps (every " << o.every << " of "
        << o.episodes << " shortest-path episodes in the train houses of `" << o.houses << "`, "
@@ -383,7 +397,8 @@ void train_finetune_command(const FinetuneOptions& o, CompletionTrainSettings s,
       out,
       "Anticipation mapper, fine-tuned on rendered views: " + fs::path(out).filename().string(),
       command,
-      {{"init", s.init},
+      {{"init", init},
+       {"segmenter", s.segmenter},
        {"room_weight", s.room_weight},
        {"episodes", o.episodes},
        {"every", o.every},
@@ -461,6 +476,8 @@ void add_anticipation_train_commands(CLI::App* train, const std::string& command
       ->capture_default_str();
   ft->add_option("--room-weight", fs_->room_weight, "loss weight of the room-of-type-r class")
       ->capture_default_str();
+  ft->add_option("--segmenter", fs_->segmenter,
+                 "a segmentation model to use instead of the init's (default: keep the init's)");
   add_settings(ft, *fout, *fs_);
   ft->callback(
       [fo, fs_, fout, command_line] { train_finetune_command(*fo, *fs_, *fout, command_line); });

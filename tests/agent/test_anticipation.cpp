@@ -344,5 +344,46 @@ TEST(Completion, FineTuningOnRenderedViewsStartsFromTheModelAndLearnsFromThem) {
   check_anticipation_model(f.out);
 }
 
+// The evidence crop an anticipation model's mapper makes of one rendered view: its
+// segmenter's labels projected with depth, whatever its completion net.
+std::vector<float> evidence_of(const std::string& model, const House& house,
+                               const Episode& episode) {
+  CameraSettings camera;
+  camera.width = camera.height = 128;
+  RendererSensors sensors(make_renderer("embree", house.scene, camera));
+  Env env(house, &sensors);
+  const Observation o = env.reset(episode);
+  AnticipationMapper mapper(model);
+  mapper.reset();
+  mapper.update(o);
+  return mapper.last_input();
+}
+
+TEST(Completion, ReplacingTheSegmenterKeepsTheCompletionNetAndSeesWithTheNewOne) {
+  const std::vector<CompletionSample> samples = synthetic(Split::train, 0, 1, 1, 4);
+  CompletionTrainSettings s = tiny_completion("replace-init");
+  s.epochs = 1;
+  train_completion(samples, samples, s);
+  CompletionTrainSettings other = tiny_completion("replace-other");
+  other.segmenter = tiny_segmenter().path;  // another segmenter, bundled by training
+  other.epochs = 1;
+  train_completion(samples, samples, other);
+  const std::string replaced = testing::scratch_dir("anticipation-replaced") + "/mapper.pt";
+  replace_segmenter(s.out, tiny_segmenter().path, replaced);
+  check_anticipation_model(replaced);
+
+  const MapMetrics kept = evaluate_completion(s.out, samples),
+                   after = evaluate_completion(replaced, samples);
+  EXPECT_EQ(after.miou, kept.miou);
+  EXPECT_EQ(after.class_iou, kept.class_iou);
+  const House& house = generated_house(Split::val, 1);
+  const Episode episode = first_episode(house, "anticipation-replace-episode", 3);
+  const std::vector<float> old_view = evidence_of(s.out, house, episode),
+                           new_view = evidence_of(replaced, house, episode);
+  EXPECT_EQ(new_view, evidence_of(other.out, house, episode));
+  EXPECT_NE(new_view, old_view) << "the two segmenters label the view alike: no test";
+  EXPECT_THROW(replace_segmenter(s.out, s.out, replaced + ".bad"), Error);
+}
+
 }  // namespace
 }  // namespace unscene
