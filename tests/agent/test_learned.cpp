@@ -41,6 +41,45 @@ std::string error_of(const std::function<void()>& f) {
   return "";
 }
 
+// FastConv2d is Conv2d computed by oneDNN: the same outputs and gradients for the shapes the
+// nets use (strides, dilations, 1 x 1 and 4 x 4 kernels, batch 1 and more, channels-last or
+// not), and the same parameter names, so model files load into either.
+TEST(Nets, FastConv2dComputesWhatConv2dComputes) {
+  torch::manual_seed(3);
+  struct Case {
+    int in, out, kernel, stride, padding, dilation, batch, size;
+  };
+  for (const Case& c : {Case{5, 16, 3, 1, 1, 1, 1, 64}, Case{64, 64, 3, 1, 1, 1, 1, 16},
+                        Case{64, 128, 3, 2, 1, 1, 2, 16}, Case{128, 128, 3, 1, 2, 2, 1, 8},
+                        Case{16, 32, 4, 2, 1, 1, 3, 32}, Case{24, 7, 1, 1, 0, 1, 4, 64}}) {
+    const auto options = torch::nn::Conv2dOptions(c.in, c.out, c.kernel)
+                             .stride(c.stride)
+                             .padding(c.padding)
+                             .dilation(c.dilation);
+    torch::nn::Conv2d plain(options);
+    nets::FastConv2d fast(options);
+    {
+      torch::NoGradGuard no_grad;
+      fast->weight.copy_(plain->weight);
+      fast->bias.copy_(plain->bias);
+    }
+    EXPECT_EQ(fast->named_parameters().keys(), plain->named_parameters().keys());
+    for (bool last : {false, true}) {
+      torch::Tensor x = torch::randn({c.batch, c.in, c.size, c.size});
+      if (last) x = nets::channels_last(x);
+      const torch::Tensor a = plain->forward(x), b = fast->forward(x);
+      ASSERT_EQ(a.sizes(), b.sizes());
+      EXPECT_LT((a - b).abs().max().item<float>(), 1e-4) << c.in << " -> " << c.out;
+      (a * a).sum().backward();
+      (b * b).sum().backward();
+      EXPECT_LT((plain->weight.grad() - fast->weight.grad()).abs().max().item<float>(),
+                1e-3 * (1 + plain->weight.grad().abs().max().item<float>()));
+      plain->zero_grad();
+      fast->zero_grad();
+    }
+  }
+}
+
 TEST(Nets, MapperAndPointShapes) {
   torch::manual_seed(0);
   torch::Generator generator = at::detail::createCPUGenerator(1);
