@@ -32,8 +32,14 @@ std::string encode_png_rgb(const uint8_t* rgb, int width, int height) {
   // Row by row through small buffers: a whole filtered frame (3.4 MB at 1280 x 874) and a
   // compressBound-sized output, fresh for every frame, cost more in page faults (22 ms)
   // than the deflate itself (8 ms).
-  z_stream z{};
-  if (deflateInit(&z, 1) != Z_OK) throw Error("cannot encode a PNG: deflate failed to start");
+  struct Deflater {
+    z_stream z{};
+    Deflater() {
+      if (deflateInit(&z, 1) != Z_OK) throw Error("cannot encode a PNG: deflate failed to start");
+    }
+    ~Deflater() { deflateEnd(&z); }
+  } deflater;
+  z_stream& z = deflater.z;
   std::vector<uint8_t> row_out(row_bytes + 1);
   std::string packed;
   char chunk[1 << 16];
@@ -43,21 +49,23 @@ std::string encode_png_rgb(const uint8_t* rgb, int width, int height) {
       z.next_out = reinterpret_cast<Bytef*>(chunk);
       z.avail_out = sizeof chunk;
       status = deflate(&z, flush);
+      if (status == Z_STREAM_ERROR) throw Error("cannot encode a PNG: deflate failed");
       packed.append(chunk, sizeof chunk - z.avail_out);
     } while (z.avail_out == 0 || (flush == Z_FINISH && status != Z_STREAM_END));
   };
   for (int y = 0; y < height; ++y) {
-    const uint8_t* row = rgb + y * row_bytes;
+    const uint8_t* row = rgb + static_cast<size_t>(y) * row_bytes;
     row_out[0] = y == 0 ? kNone : kUp;
-    if (y == 0)
+    if (y == 0) {
       std::copy(row, row + row_bytes, row_out.begin() + 1);
-    else
-      for (size_t i = 0; i < row_bytes; ++i) row_out[1 + i] = row[i] - row[i - row_bytes];
+    } else {
+      const uint8_t* above = row - row_bytes;
+      for (size_t i = 0; i < row_bytes; ++i) row_out[1 + i] = row[i] - above[i];
+    }
     z.next_in = row_out.data();
     z.avail_in = static_cast<uInt>(row_out.size());
     drain(y + 1 == height ? Z_FINISH : Z_NO_FLUSH);
   }
-  deflateEnd(&z);
 
   std::string header;
   put_u32(header, static_cast<uint32_t>(width));
