@@ -159,6 +159,14 @@ AnticipationModel load_anticipation(const std::string& path) {
   return m;
 }
 
+// An anticipation model file: both nets and the widths that rebuild them (load_anticipation).
+void save_anticipation(const SegNet& segmenter, const CompletionNet& completion,
+                       const std::string& path) {
+  model_file::save({{"segmenter/", segmenter.ptr().get()}, {"completion/", completion.ptr().get()}},
+                   kAnticipationKind,
+                   {{"width", completion->width}, {"segmenter_width", segmenter->width}}, path);
+}
+
 // One loaded copy of each model file per process, shared read-only by every episode.
 AnticipationModel& cached_model(const std::string& path) {
   static std::mutex mutex;
@@ -630,9 +638,7 @@ EpochReport train_completion(const std::vector<CompletionSample>& train_samples,
       report.map = map_metrics(confusion);
     }
     report.seconds = seconds_since(start);
-    model_file::save({{"segmenter/", segmenter.ptr().get()}, {"completion/", net.ptr().get()}},
-                     kAnticipationKind,
-                     {{"width", net->width}, {"segmenter_width", segmenter->width}}, s.out);
+    save_anticipation(segmenter, net, s.out);
     model_file::save_checkpoint(*net, optimizer, epoch, checkpoint);
     if (hooks.epoch_done) hooks.epoch_done(report);
   }
@@ -646,12 +652,7 @@ EpochReport train_completion(const std::vector<CompletionSample>& train_samples,
 
 void replace_segmenter(const std::string& model, const std::string& segmenter,
                        const std::string& out) {
-  AnticipationModel m = load_anticipation(model);
-  m.segmenter = load_segmenter(segmenter);
-  model_file::save(
-      {{"segmenter/", m.segmenter.ptr().get()}, {"completion/", m.completion.ptr().get()}},
-      kAnticipationKind, {{"width", m.completion->width}, {"segmenter_width", m.segmenter->width}},
-      out);
+  save_anticipation(load_segmenter(segmenter), load_anticipation(model).completion, out);
 }
 
 MapMetrics evaluate_completion(const std::string& model,

@@ -71,7 +71,8 @@ std::string code_sha256();
 // Everything that changes a run's results, as named fields in a fixed order: the preset,
 // the navigator (where the preset has one), the model files and the episodes file and the
 // house plans it uses by SHA-256 of their bytes, the renderer and sensor resolution, the
-// seed, the record version and the code (code_sha256). Not the thread count, --max-episodes or the video settings: they change no episode.
+// seed, the record version and the code (code_sha256). Not the thread count, --max-episodes
+// or the video settings: they change no episode.
 struct RunBinding {
   std::vector<std::pair<std::string, std::string>> fields;
   // A short hash of the fields: eval names its run directories with it.
