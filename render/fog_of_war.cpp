@@ -14,7 +14,7 @@ bool FogOfWar::seen_at(const Vec2& xz) const {
   return grid_.in_bounds(c) && seen_[grid_.index(c)];
 }
 
-void FogOfWar::update(const Pose& pose) {
+void FogOfWar::update(const Pose& pose, std::vector<uint32_t>* first_seen) {
   const double half = settings_.hfov_deg * M_PI / 360.0;
   const int rays =
       static_cast<int>(std::ceil(2 * half * settings_.range / grid_.metres_per_cell)) + 1;
@@ -27,7 +27,10 @@ void FogOfWar::update(const Pose& pose) {
     for (double t = 0; t <= reach; t += step) {
       const Cell c =
           grid_.world_to_cell(origin.x() + t * direction.x(), origin.z() + t * direction.z());
-      if (grid_.in_bounds(c)) seen_[grid_.index(c)] = 1;
+      if (!grid_.in_bounds(c)) continue;
+      uint8_t& cell = seen_[grid_.index(c)];
+      if (!cell && first_seen) first_seen->push_back(static_cast<uint32_t>(grid_.index(c)));
+      cell = 1;
     }
   }
 }

@@ -5,6 +5,7 @@
 // their first hit. Rays are spaced so that at 5 m neighbouring rays are one cell apart.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "render/embree_scene.h"
@@ -23,9 +24,9 @@ class FogOfWar {
  public:
   FogOfWar(const EmbreeScene& scene, const MapGrid& grid, FogSettings settings = {});
   void reset();
-  // Back to a state saved from seen().
-  void restore(const std::vector<uint8_t>& seen) { seen_ = seen; }
-  void update(const Pose& pose);
+  // Marks the cells seen from the pose; appends to first_seen, when given, the index of each
+  // cell marked for the first time (their union over the steps so far is seen()).
+  void update(const Pose& pose, std::vector<uint32_t>* first_seen = nullptr);
   const std::vector<uint8_t>& seen() const { return seen_; }
   bool seen_at(const Vec2& xz) const;
 

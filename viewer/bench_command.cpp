@@ -286,10 +286,12 @@ void BM_ViewerFrame(benchmark::State& state) {
   Composer composer(bench.house(), record);
   Rasterizer rasterizer;
   Rng rng(3);
+  double png_bytes = 0;
   for (auto _ : state) {
     const int frame = rng.uniform_int(0, composer.frame_count() - 1);
-    benchmark::DoNotOptimize(encode_png(rasterizer.draw(composer.describe(frame))).size());
+    png_bytes += static_cast<double>(encode_png(rasterizer.draw(composer.describe(frame))).size());
   }
+  state.counters["png_KiB"] = png_bytes / 1024 / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_ViewerFrame)->Unit(benchmark::kMillisecond);
 

@@ -52,7 +52,8 @@ Composer::Composer(const House& house, const EpisodeRecord& record,
       layout_(new Layout),
       maps_(house.topdown),
       embree_(house.scene),
-      fog_(embree_, maps_.grid) {
+      fog_(embree_, maps_.grid),
+      seen_(maps_.grid.size(), 0) {
   Layout& L = *layout_;
   const int s = std::max(1, settings.scale);
   L.s = s, L.margin = 8 * s, L.gap = 8 * s;
@@ -113,24 +114,16 @@ Eigen::Vector2d Composer::map_to_panel(const Vec3& w) const {
 }
 
 void Composer::advance_fog(int step) {
-  // Random access (a user scrubbing back) restarts from the nearest checkpoint at or before
-  // the step rather than from the start; checkpoints are kept every kFogCheckpoint steps.
-  if (step < fog_step_) {
-    const int from = (step / kFogCheckpoint) * kFogCheckpoint;
-    const auto it = fog_checkpoints_.find(from);
-    if (it != fog_checkpoints_.end()) {
-      fog_.restore(it->second);
-      fog_step_ = from;
-    } else {
-      fog_.reset();
-      fog_step_ = -1;
-    }
+  // The first-seen lists are disjoint, so any step's fog is reached from any other by setting
+  // or clearing the cells of the steps between: a user scrubbing back costs no ray casting.
+  while (static_cast<int>(first_seen_.size()) <= step) {
+    const Pose& pose = record_.steps[first_seen_.size()].pose;
+    fog_.update(pose, &first_seen_.emplace_back());
   }
-  for (int k = fog_step_ + 1; k <= step; ++k) {
-    fog_.update(record_.steps[k].pose);
-    if (k % kFogCheckpoint == 0) fog_checkpoints_.emplace(k, fog_.seen());
-  }
-  fog_step_ = step;
+  for (; seen_step_ < step; ++seen_step_)
+    for (uint32_t cell : first_seen_[seen_step_ + 1]) seen_[cell] = 1;
+  for (; seen_step_ > step; --seen_step_)
+    for (uint32_t cell : first_seen_[seen_step_]) seen_[cell] = 0;
 }
 
 FrameDescription Composer::describe(int frame_index) {
@@ -150,9 +143,8 @@ FrameDescription Composer::describe(int frame_index) {
 
   // The allocentric map with fog of war: unseen cells at half brightness.
   Image fogged = base_map_;
-  const auto& seen = fog_.seen();
-  for (size_t i = 0; i < seen.size(); ++i)
-    if (!seen[i] && maps_.room[i] >= 0)  // outside the house stays white
+  for (size_t i = 0; i < seen_.size(); ++i)
+    if (!seen_[i] && maps_.room[i] >= 0)  // outside the house stays white
       for (int c = 0; c < 3; ++c)
         fogged.rgb[3 * i + c] = static_cast<uint8_t>(fogged.rgb[3 * i + c] / 2);
   const MapGrid& g = maps_.grid;

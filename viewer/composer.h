@@ -8,14 +8,15 @@
 // the fog of war re-accumulated from the recorded poses.
 #pragma once
 
-#include <map>
+#include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "render/embree_scene.h"
 #include "render/fog_of_war.h"
 #include "render/renderer.h"
-#include "sim/topdown.h"
 #include "sim/house.h"
+#include "sim/topdown.h"
 #include "viewer/frame.h"
 #include "viewer/record.h"
 
@@ -50,10 +51,10 @@ class Composer {
   const TopDownMaps& maps_;
   Image base_map_;  // rooms tinted, obstacles dark; one pixel per map cell
   EmbreeScene embree_;
-  FogOfWar fog_;
-  int fog_step_ = -1;
-  static constexpr int kFogCheckpoint = 25;
-  std::map<int, std::vector<uint8_t>> fog_checkpoints_;  // step -> seen cells after it
+  FogOfWar fog_;  // run forward over the record once, step by step, as frames ask
+  std::vector<std::vector<uint32_t>> first_seen_;  // per step: the cells it sees first
+  std::vector<uint8_t> seen_;                      // the fog of war at seen_step_
+  int seen_step_ = -1;
   std::unique_ptr<Renderer> renderer_;
   Frame frame_;
 };

@@ -1,4 +1,4 @@
 unscene_test(test_render
   SOURCES test_plan_image.cpp test_sensors.cpp test_maps.cpp test_gl_threads.cpp test_png.cpp ../sim/fixtures.cpp
-  LIBS render sim embree ${OpenCV_LIBS})
+  LIBS render sim embree ZLIB::ZLIB ${OpenCV_LIBS})
 target_include_directories(test_render SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -7,6 +7,7 @@
 
 #include "sim/error.h"
 #include "sim/io.h"
+#include "sim/random.h"
 #include "tests/sim/fixtures.h"
 #include "tests/viewer/helpers.h"
 #include "viewer/composer.h"
@@ -168,6 +169,34 @@ TEST_F(VideoTest, DescriptionPlacesMarkersAndMarksCollisions) {
   Composer big(houses_->get(record.episode.scene_id), record, ComposerSettings{2, 1});
   EXPECT_EQ(big.width(), 2 * composer.width());
   EXPECT_EQ(big.height() % 2, 0);
+}
+
+// The fog of war is kept as the cells each step sees first: a composer asked for frames in
+// any order (a user scrubbing back and forth) draws each exactly as one asked in sequence.
+TEST_F(VideoTest, FramesInAnyOrderEqualFramesInSequence) {
+  const EpisodeRecord record = load_record(episode_dir());
+  const House& house = houses_->get(record.episode.scene_id);
+  auto maps_of = [](const FrameDescription& f) {
+    std::vector<std::vector<uint8_t>> maps;
+    for (const auto& image : f.images)
+      if (image.name == "map" || image.name == "ego") maps.push_back(image.image.rgb);
+    return maps;
+  };
+  Composer in_sequence(house, record);
+  std::vector<std::vector<std::vector<uint8_t>>> expected;
+  for (int k = 0; k < in_sequence.frame_count(); ++k)
+    expected.push_back(maps_of(in_sequence.describe(k)));
+  ASSERT_GT(expected.size(), 6u);
+  EXPECT_NE(expected.front(), expected[expected.size() - 2]) << "the fog never lifted";
+
+  Composer scrubbed(house, record);
+  Rng rng(11);
+  std::vector<int> order;
+  for (int k = 0; k < 3 * scrubbed.frame_count(); ++k)
+    order.push_back(rng.uniform_int(0, scrubbed.frame_count() - 1));
+  order.push_back(scrubbed.frame_count() - 1);
+  order.push_back(0);
+  for (int k : order) EXPECT_EQ(maps_of(scrubbed.describe(k)), expected[k]) << "frame " << k;
 }
 
 TEST(VideoWriter, FailuresLeaveNothingUnderTheFinalName) {
