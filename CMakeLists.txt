@@ -59,6 +59,14 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+# MPI shares runs out over processes (mpirun, srun; docs/scale.md); without it the same
+# commands run in one process, and --shard I/N with `unscene merge` still scale out.
+set(MPI_CXX_SKIP_MPICXX ON)  # the C API from C++, not the deprecated C++ bindings
+find_package(MPI COMPONENTS CXX QUIET)
+option(UNSCENE_MPI "Run, eval and collect over MPI processes (needs libopenmpi-dev)" ${MPI_CXX_FOUND})
+if(UNSCENE_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "UNSCENE_MPI is ON but no MPI was found: install libopenmpi-dev")
+endif()
 
 # LibTorch (Debian's libtorch-dev, CPU): kept inside agent/.
 find_package(Torch REQUIRED)

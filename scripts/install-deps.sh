@@ -32,6 +32,7 @@ packages=(
   fonts-dejavu-core
   ffmpeg
   chromium
+  libopenmpi-dev openmpi-bin
 
 )
 if [ "$fuzz" -eq 1 ]; then

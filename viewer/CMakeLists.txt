@@ -24,13 +24,17 @@ unscene_module(viewer
     record.h record.cpp frame.h rasterizer.h rasterizer.cpp composer.h composer.cpp
     video_writer.h video_writer.cpp render_episode.h render_episode.cpp
     web_assets.h http_request.h http_request.cpp web_server.h web_server.cpp
-    view_command.h view_command.cpp
+    view_command.h view_command.cpp mpi_world.h mpi_world.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp
   MODULES sim render agent
   PUBLIC_LIBS CLI11::CLI11
   PRIVATE_LIBS benchmark::benchmark nlohmann_json::nlohmann_json Threads::Threads ${OpenCV_LIBS}
     PkgConfig::LIBAV PkgConfig::CAIRO)
 target_include_directories(viewer SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+if(UNSCENE_MPI)
+  target_link_libraries(viewer PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(viewer PRIVATE UNSCENE_HAVE_MPI)
+endif()
 
 # The hash of the code a run is made with, for its configuration binding: made at every build.
 add_custom_target(code_hash

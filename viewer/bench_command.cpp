@@ -1,10 +1,13 @@
 #include "viewer/bench_command.h"
 
 #include <benchmark/benchmark.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
+#include <map>
 
 #include <unistd.h>
 
@@ -435,6 +438,81 @@ void BM_DepthPlannerStep(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(planner.act(o, {8, 0.5}));
 }
 BENCHMARK(BM_DepthPlannerStep)->Unit(benchmark::kMillisecond);
+
+// Whole runs of `unscene run` as a user starts them, over ranks (mpirun) and threads: items per
+// second are episodes per second, and "efficiency" is that over ranks x threads times the one
+// process, one thread rate of the same preset in this session (registered first).
+void BM_RunScaling(benchmark::State& state) {
+  const int ranks = static_cast<int>(state.range(0)), threads = static_cast<int>(state.range(1));
+  const bool paper_model = state.range(2) == 1;
+  const std::string preset = paper_model ? "mapgen+pointpred+pointnav" : "shortest-path";
+  const int episodes = paper_model ? 16 : 64;
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                    ("unscene-bench-scaling-" + std::to_string(::getpid()));
+  if (!std::filesystem::exists(dir / "episodes.json.gz")) {
+    make_directories(dir / "houses");
+    std::vector<std::string> ids;
+    for (int i = 0; i < 4; ++i) {
+      const HousePlan plan = generate_house(Split::val, 7, i);
+      save_house_plan(plan, dir / "houses" / (plan.id + ".house.json"));
+      ids.push_back(plan.id);
+    }
+    save_episodes(generate_episodes(HouseSet(dir / "houses"), ids, 64, 5),
+                  dir / "episodes.json.gz");
+  }
+  const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
+  std::string launcher;
+  if (ranks > 1) {
+    if (std::system("command -v mpirun > /dev/null 2>&1") != 0) {
+      state.SkipWithError("no mpirun on PATH (install openmpi-bin)");
+      return;
+    }
+    launcher = "mpirun -np " + std::to_string(ranks) + " --oversubscribe " +
+               (::geteuid() == 0 ? "--allow-run-as-root " : "");
+  }
+  const std::string out = (dir / ("run-" + std::to_string(ranks) + "x" + std::to_string(threads) +
+                                  (paper_model ? "-paper" : "-oracle")))
+                              .string();
+  const std::string command = launcher + self + " run --houses " + (dir / "houses").string() +
+                              " --episodes " + (dir / "episodes.json.gz").string() + " --agent " +
+                              preset + " --max-episodes " + std::to_string(episodes) +
+                              " --threads " + std::to_string(threads) + " --force --out " + out +
+                              " > /dev/null 2>&1";
+  double seconds = 0, inside = 0;
+  for (auto _ : state) {
+    std::filesystem::remove_all(out);
+    const auto start = std::chrono::steady_clock::now();
+    if (std::system(command.c_str()) != 0) {
+      state.SkipWithError(("failed: " + command).c_str());
+      return;
+    }
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    state.SetIterationTime(elapsed);
+    seconds += elapsed;
+    // The run's own clock: from its start (houses loaded, models read) to its last file.
+    inside +=
+        nlohmann::json::parse(read_file(out + "/run.json"))["timing"]["wall_seconds"].get<double>();
+  }
+  const double n = episodes * static_cast<double>(state.iterations());
+  const double rate = n / seconds, run_rate = n / inside;
+  // Episodes/s of one process and one thread, per preset and clock.
+  static std::map<bool, std::pair<double, double>> single;
+  if (ranks == 1 && threads == 1) single[paper_model] = {rate, run_rate};
+  state.counters["episodes_per_s"] = rate;
+  state.counters["in_run_per_s"] = run_rate;
+  if (single.count(paper_model)) {
+    state.counters["efficiency"] = rate / (single[paper_model].first * ranks * threads);
+    state.counters["in_run_efficiency"] = run_rate / (single[paper_model].second * ranks * threads);
+  }
+  std::filesystem::remove_all(out);
+}
+BENCHMARK(BM_RunScaling)
+    ->ArgNames({"ranks", "threads", "paper"})
+    ->ArgsProduct({{1, 2}, {1, 2}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->Iterations(1);
 
 }  // namespace
 

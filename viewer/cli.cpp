@@ -10,6 +10,7 @@
 #include "viewer/eval_command.h"
 #include "viewer/figure_command.h"
 #include "viewer/houses_command.h"
+#include "viewer/mpi_world.h"
 #include "viewer/snapshot_command.h"
 #include "viewer/task_commands.h"
 #include "viewer/train_command.h"
@@ -32,6 +33,7 @@ int run_cli(int argc, char** argv) {
   add_figure_command(app);
   add_snapshot_command(app);
   add_render_command(app);
+  add_merge_command(app);
   add_view_command(app);
   add_demo_command(app);
   add_bench_command(app);
@@ -51,6 +53,8 @@ int run_cli(int argc, char** argv) {
     std::cerr << "unscene: usage: " << e.what() << "\n";
     std::cerr << "Run 'unscene <command> --help' for usage.\n";
     return 2;
+  } catch (const FailedOnAnotherRank&) {
+    return 1;  // the rank that failed said why
   } catch (const Error& e) {
     std::cerr << "unscene: error: " << e.what() << "\n";
     return 1;

@@ -9,6 +9,7 @@
 #include "sim/io.h"
 #include "sim/metrics.h"
 #include "viewer/cli_options.h"
+#include "viewer/mpi_world.h"
 #include "viewer/run_driver.h"
 #include "viewer/run_files.h"
 #include "viewer/tables.h"
@@ -98,10 +99,12 @@ void evaluate(const EvalOptions& o, const std::string& command_line) {
     const std::string& preset = c.agent.preset;
     std::fflush(stdout);
     const RunSummary s = run_episodes(c);
+    if (!MpiWorld::get().root()) continue;  // under mpirun the ranks share each run's episodes
     std::printf("%-36s %d episodes  success %.3f  SPL %.3f\n", preset.c_str(), s.episodes,
                 s.success, s.spl);
     results.emplace_back(preset, read_metrics(c.out));
   }
+  if (!MpiWorld::get().root()) return;  // rank 0 writes the tables
 
   // Table 1: SPL and success, overall and per target type.
   Table overall;

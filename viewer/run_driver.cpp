@@ -15,6 +15,7 @@ extern "C" {
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <map>
 #include <mutex>
 #include <set>
 #include <sstream>
@@ -30,6 +31,7 @@ extern "C" {
 #include "sim/io.h"
 #include "sim/random.h"
 #include "sim/rounding.h"
+#include "viewer/mpi_world.h"
 #include "viewer/progress.h"
 #include "viewer/record.h"
 #include "viewer/render_episode.h"
@@ -79,6 +81,10 @@ RunBinding make_binding(const RunConfig& c, const std::string& renderer,
               {"seed", std::to_string(c.seed)},
               {"record_version", std::to_string(kRunVersion)},
               {"code_sha256", code_sha256()}};
+  // A shard holds other episodes than the whole run and than the other shards.
+  if (c.shard_count > 1)
+    b.fields.emplace_back("shard",
+                          std::to_string(c.shard_index) + "/" + std::to_string(c.shard_count));
   return b;
 }
 
@@ -138,11 +144,11 @@ void check_out_location(const RunConfig& c) {
       throw Error(out + " holds " + input + ", an input of the run");
 }
 
-RunSummary run_into(const RunConfig& c, const fs::path& work, bool resume,
+enum class Target { fresh, resume, replace };
+
+RunSummary run_into(const RunConfig& c, const fs::path& work, Target target,
                     const std::vector<Episode>& episodes, const HouseSet& houses, json& run,
                     std::chrono::steady_clock::time_point started);
-
-enum class Target { fresh, resume, replace };
 
 // Where the run goes: into an empty or absent directory, on into a run of the same
 // configuration (--resume), or in place of a run (the same configuration without --resume,
@@ -279,6 +285,27 @@ void remove_dead_siblings(const fs::path& out) {
     fs::remove_all(path, ec);
     if (ec) throw Error(path.string() + ": cannot remove a dead run's temporary: " + ec.message());
   }
+}
+
+// Which of `parts` processes runs each episode: a house's episodes stay together (each
+// process builds only the houses it runs in: the navmesh and maps of a house cost more than
+// a short episode), and houses go, in order of first appearance, to the part with the fewest
+// episodes so far. Depends on the episodes alone, so every rank and `merge` agree.
+std::vector<int> share_out(const std::vector<Episode>& episodes, int parts) {
+  std::map<std::string, int> part_of_house;
+  std::vector<size_t> load(parts, 0);
+  std::map<std::string, size_t> count;
+  for (const Episode& e : episodes) ++count[e.scene_id];
+  std::vector<int> part;
+  for (const Episode& e : episodes) {
+    auto [it, fresh] = part_of_house.emplace(e.scene_id, 0);
+    if (fresh) {
+      it->second = static_cast<int>(std::min_element(load.begin(), load.end()) - load.begin());
+      load[it->second] += count[e.scene_id];
+    }
+    part.push_back(it->second);
+  }
+  return part;
 }
 
 uint64_t episode_seed(uint64_t run_seed, const std::string& episode_id) {
@@ -499,6 +526,9 @@ void check_run_options(const RunConfig& c) {
     camera.width = camera.height = c.resolution;
     check_camera(camera);
   }
+  if (c.shard_count < 1 || c.shard_index < 0 || c.shard_index >= c.shard_count)
+    throw UsageError("--shard must be I/N with 0 <= I < N, not " + std::to_string(c.shard_index) +
+                     "/" + std::to_string(c.shard_count));
   if (c.video_options.frames && !c.video) throw UsageError("--frames needs --video");
   if (c.video) check_video_options(c.video_options);
 }
@@ -521,6 +551,11 @@ RunSummary run_episodes(const RunConfig& config) {
   // Every option, input and the directory are checked before anything is written.
   check_run_options(config);
   check_agent_options(config.agent);
+  const MpiWorld& world = MpiWorld::get();
+  if (world.size() > 1 && config.shard_count > 1)
+    throw UsageError(
+        "--shard is for schedulers without MPI: under mpirun the ranks share out "
+        "the episodes themselves");
   RunConfig c = config;
   c.renderer = resolve_renderer(config.renderer, config.agent);
   const HouseSet houses(c.houses);
@@ -530,14 +565,49 @@ RunSummary run_episodes(const RunConfig& config) {
     episodes.resize(c.max_episodes);
   if (episodes.empty()) throw Error(c.episodes.string() + ": no episodes to run");
   check_episodes_against_houses(episodes, houses, c.episodes.string());
+  if (c.shard_count > 1) {
+    std::vector<Episode> shard;
+    const std::vector<int> part = share_out(episodes, c.shard_count);
+    for (size_t i = 0; i < episodes.size(); ++i)
+      if (part[i] == c.shard_index) shard.push_back(episodes[i]);
+    if (shard.empty())
+      throw Error(c.episodes.string() + ": no episodes for --shard " +
+                  std::to_string(c.shard_index) + "/" + std::to_string(c.shard_count) + " (" +
+                  std::to_string(episodes.size()) + " in all)");
+    episodes = std::move(shard);
+  }
   check_out_location(c);
-  const Target target = choose_target(c, binding);
-  remove_dead_siblings(c.out);
-  // A replacement is written beside the old run and moved into place when complete.
-  const fs::path work = target == Target::replace ? sibling(c.out, "new") : c.out;
-  if (target == Target::replace) remove_tree(work);  // left by a killed run of this process id
 
-  make_directories(work);
+  // Rank 0 alone chooses the directory and prepares it; the other ranks learn where it is.
+  Target target = Target::fresh;
+  fs::path work;
+  std::exception_ptr unprepared;
+  if (world.root()) {
+    try {
+      target = choose_target(c, binding);
+      remove_dead_siblings(c.out);
+      // A replacement is written beside the old run and moved into place when complete.
+      work = target == Target::replace ? sibling(c.out, "new") : c.out;
+      if (target == Target::replace) remove_tree(work);  // left by a killed run of this pid
+      make_directories(work / "episodes");
+      // Before any rank writes: those of dead processes only, never a live one's.
+      if (target == Target::resume) remove_dead_temporaries(work);
+    } catch (...) {
+      unprepared = std::current_exception();
+    }
+  }
+  if (world.size() > 1) {
+    const std::string where = world.broadcast(
+        unprepared ? std::string()
+                   : std::to_string(static_cast<int>(target)) + "\n" + work.string());
+    if (where.empty() && !unprepared) throw FailedOnAnotherRank();
+    if (!where.empty()) {
+      target = static_cast<Target>(where[0] - '0');
+      work = where.substr(2);
+    }
+  }
+  if (unprepared) std::rethrow_exception(unprepared);
+
   const auto started = std::chrono::steady_clock::now();
   const PresetModels models = preset_models(c.agent);
   json run = {{"format", kRunFormat},
@@ -545,6 +615,7 @@ RunSummary run_episodes(const RunConfig& config) {
               {"command", c.command},
               {"config",
                {{"houses", fs::absolute(c.houses).string()},
+                {"houses_given", c.houses.string()},
                 {"episodes", c.episodes.string()},
                 {"agent", c.agent.preset},
                 {"nav", c.agent.nav},
@@ -553,19 +624,20 @@ RunSummary run_episodes(const RunConfig& config) {
                 {"resolution", c.resolution},
                 {"max_episodes", c.max_episodes},
                 {"threads", c.threads},
+                {"ranks", world.size()},
+                {"shard", {{"index", c.shard_index}, {"count", c.shard_count}}},
                 {"resume", c.resume}}},
               {"binding", binding_json(binding)},
               {"versions", {{"unscene", "0.1.0"}, {"house_plan", kHousePlanVersion}}},
               {"seeds", {{"run", std::to_string(c.seed)}}},
               {"status", "running"}};
-  write_file_atomic(work / "run.json", run.dump(2) + "\n");
   try {
-    make_directories(work / "episodes");
-    RunSummary summary =
-        run_into(c, work, target == Target::resume, episodes, houses, run, started);
-    if (work != c.out) replace_directory(work, c.out);
-    return summary;
+    if (world.root()) write_file_atomic(work / "run.json", run.dump(2) + "\n");
+    return run_into(c, work, target, episodes, houses, run, started);
+  } catch (const FailedOnAnotherRank&) {
+    throw;  // that rank reports it
   } catch (const std::exception& e) {
+    if (!world.root()) throw;
     if (work != c.out) {
       std::error_code ec;
       fs::remove_all(work, ec);  // the old run stays as it was
@@ -585,22 +657,67 @@ RunSummary run_episodes(const RunConfig& config) {
 
 namespace {
 
-RunSummary run_into(const RunConfig& c, const fs::path& work, bool resume,
+// The episodes' metrics lines from their completion marks under `dir`; throws Error naming
+// the first episode without one.
+std::vector<std::string> completion_lines(const fs::path& dir,
+                                          const std::vector<Episode>& episodes) {
+  std::vector<std::string> lines;
+  for (const Episode& e : episodes) {
+    auto line = finished_line(dir / "episodes" / e.episode_id);
+    if (!line)
+      throw Error((dir / "episodes" / e.episode_id).string() +
+                  ": no completion mark (metrics.json)");
+    lines.push_back(std::move(*line));
+  }
+  return lines;
+}
+
+// metrics.jsonl, summary.json and summary.md of a run's episodes, in file order.
+RunSummary write_summaries(const RunConfig& c, const fs::path& dir,
+                           const std::vector<Episode>& episodes,
+                           const std::vector<std::string>& lines) {
+  std::string jsonl;
+  std::vector<EpisodeMetrics> metrics;
+  for (const std::string& line : lines) {
+    jsonl += line + "\n";
+    metrics.push_back(metrics_from_json_line(line));
+  }
+  write_file_atomic(dir / "metrics.jsonl", jsonl);
+  const RunSummary summary = summarise(episodes, metrics);
+  write_file_atomic(dir / "summary.json", summary_json(summary, c).dump(2) + "\n");
+  write_file_atomic(dir / "summary.md", summary_markdown(summary, c));
+  return summary;
+}
+
+RunSummary run_into(const RunConfig& c, const fs::path& work, Target target,
                     const std::vector<Episode>& episodes, const HouseSet& houses, json& run,
                     std::chrono::steady_clock::time_point started) {
+  const MpiWorld& world = MpiWorld::get();
   std::vector<std::string> lines(episodes.size());
-  std::vector<bool> done(episodes.size(), false);
+  std::vector<char> done(episodes.size(),
+                         0);  // here: resumed or run; one byte each, as threads write
   int resumed = 0;
-  if (resume) remove_dead_temporaries(work);
-  if (resume)
+  if (target == Target::resume)
     for (size_t i = 0; i < episodes.size(); ++i)
       if (auto line = finished_line(work / "episodes" / episodes[i].episode_id)) {
         lines[i] = *line;
         done[i] = true;
         ++resumed;
       }
+  // The episodes left are shared out among the ranks, so every rank must have read the
+  // completion marks before any rank writes one.
+  std::vector<size_t> left;
+  std::vector<Episode> left_episodes;
+  for (size_t i = 0; i < episodes.size(); ++i)
+    if (!done[i]) left.push_back(i), left_episodes.push_back(episodes[i]);
+  const std::vector<int> rank_of = share_out(left_episodes, world.size());
+  std::vector<size_t> mine;
+  for (size_t k = 0; k < left.size(); ++k)
+    if (rank_of[k] == world.rank()) mine.push_back(left[k]);
+  world.all(true);
 
-  Progress progress("run " + c.agent.preset, static_cast<long>(episodes.size()), c.progress);
+  Progress progress("run " + c.agent.preset, static_cast<long>(episodes.size()),
+                    c.progress && world.root());
   if (resumed) progress.advance(resumed);
   std::atomic<size_t> next{0};
   std::exception_ptr failure;
@@ -608,9 +725,9 @@ RunSummary run_into(const RunConfig& c, const fs::path& work, bool resume,
   auto worker = [&] {
     try {
       while (true) {
-        const size_t i = next++;
-        if (i >= episodes.size()) return;
-        if (done[i]) continue;
+        const size_t k = next++;
+        if (k >= mine.size()) return;
+        const size_t i = mine[k];
         const Episode& e = episodes[i];
         const House& house = houses.get(e.scene_id);
         std::unique_ptr<RendererSensors> sensors;
@@ -628,47 +745,64 @@ RunSummary run_into(const RunConfig& c, const fs::path& work, bool resume,
         save_record(record, dir, lines[i]);
         if (c.video) render_episode(work, e.episode_id, c.video_options, house);
         write_file_atomic(dir / "metrics.json", lines[i] + "\n");
-        progress.advance();
+        done[i] = true;
+        progress.advance(world.size());  // the others keep about the same pace
       }
     } catch (...) {
       std::lock_guard<std::mutex> lock(failure_mutex);
       if (!failure) failure = std::current_exception();
-      next = episodes.size();
+      next = mine.size();
     }
   };
   std::vector<std::thread> pool;
-  const int threads = std::min<int>(c.threads, static_cast<int>(episodes.size()));
+  const int threads = std::min<int>(c.threads, static_cast<int>(mine.size()));
   try {
     for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
   } catch (const std::system_error& e) {
     // The threads already started stop at their next episode; joined, not abandoned.
-    next = episodes.size();
+    next = mine.size();
     for (auto& t : pool) t.join();
-    throw Error("cannot start " + std::to_string(threads) + " threads: " + e.what());
+    if (!failure)
+      failure = std::make_exception_ptr(
+          Error("cannot start " + std::to_string(threads) + " threads: " + e.what()));
   }
   for (auto& t : pool) t.join();
+  const bool every_rank_ran = world.all(!failure);
   if (failure) std::rethrow_exception(failure);
-  progress.finish();
+  if (!every_rank_ran) throw FailedOnAnotherRank();
 
-  std::string jsonl;
-  std::vector<EpisodeMetrics> metrics;
-  for (const std::string& line : lines) {
-    jsonl += line + "\n";
-    metrics.push_back(metrics_from_json_line(line));
+  // Rank 0 writes the files that cover every episode, the others' from their completion
+  // marks, and moves the run into place; the other ranks wait for it.
+  RunSummary summary;
+  std::exception_ptr unwritten;
+  if (world.root()) {
+    try {
+      progress.finish();
+      for (size_t i = 0; i < episodes.size(); ++i)
+        if (!done[i]) lines[i] = completion_lines(work, {episodes[i]})[0];
+      summary = write_summaries(c, work, episodes, lines);
+      const double wall =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      run["status"] = "complete";
+      run["timing"] = {{"wall_seconds", wall},
+                       {"episodes_run", static_cast<int>(episodes.size()) - resumed},
+                       {"episodes_resumed", resumed},
+                       {"episodes_per_second", (episodes.size() - resumed) / std::max(wall, 1e-9)}};
+      write_file_atomic(work / "run.json", run.dump(2) + "\n");
+      if (work != c.out) replace_directory(work, c.out);
+    } catch (...) {
+      unwritten = std::current_exception();
+    }
   }
-  write_file_atomic(work / "metrics.jsonl", jsonl);
-  const RunSummary summary = summarise(episodes, metrics);
-  write_file_atomic(work / "summary.json", summary_json(summary, c).dump(2) + "\n");
-  write_file_atomic(work / "summary.md", summary_markdown(summary, c));
-
-  const double wall =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  run["status"] = "complete";
-  run["timing"] = {{"wall_seconds", wall},
-                   {"episodes_run", static_cast<int>(episodes.size()) - resumed},
-                   {"episodes_resumed", resumed},
-                   {"episodes_per_second", (episodes.size() - resumed) / std::max(wall, 1e-9)}};
-  write_file_atomic(work / "run.json", run.dump(2) + "\n");
+  const bool written = world.all(!unwritten);
+  if (unwritten) std::rethrow_exception(unwritten);
+  if (!written) throw FailedOnAnotherRank();
+  if (!world.root()) {
+    std::vector<EpisodeMetrics> metrics;
+    for (const std::string& line : completion_lines(c.out, episodes))
+      metrics.push_back(metrics_from_json_line(line));
+    summary = summarise(episodes, metrics);
+  }
   return summary;
 }
 
@@ -677,6 +811,157 @@ RunSummary run_into(const RunConfig& c, const fs::path& work, bool resume,
 }  // namespace unscene
 
 namespace unscene {
+
+RunSummary merge_runs(const std::vector<fs::path>& shard_dirs, const fs::path& out) {
+  if (shard_dirs.empty()) throw UsageError("merge needs the run directories of the shards");
+  struct Shard {
+    fs::path dir;
+    json run;
+    std::map<std::string, std::string> binding;  // without the shard
+    int index = 0, count = 1;
+  };
+  std::vector<Shard> shards;
+  for (const fs::path& dir : shard_dirs) {
+    const fs::path path = dir / "run.json";
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec))
+      throw Error(dir.string() + ": not a run directory (no run.json)");
+    const std::string text = read_file(path);
+    const RunFile file = parse_run_file(text, path.string());
+    if (!file.binding) throw Error(path.string() + ": no configuration binding (an older run)");
+    if (file.status != "complete")
+      throw Error(path.string() + ": the shard is " + file.status +
+                  ", not complete (finish it with --resume)");
+    Shard shard{dir, json::parse(text), {}, 0, 1};
+    std::string at;
+    for (const auto& [field, value] : *file.binding)
+      if (field == "shard")
+        at = value;
+      else
+        shard.binding[field] = value;
+    const size_t slash = at.find('/');
+    if (at.empty() || slash == std::string::npos)
+      throw Error(dir.string() + ": not a shard (run without --shard I/N)");
+    shard.index = std::stoi(at.substr(0, slash));
+    shard.count = std::stoi(at.substr(slash + 1));
+    shards.push_back(std::move(shard));
+  }
+  // One configuration, every shard once.
+  const Shard& first = shards.front();
+  for (const Shard& s : shards) {
+    for (const auto& [field, value] : first.binding) {
+      const auto there = s.binding.find(field);
+      const std::string theirs = there == s.binding.end() ? "missing" : there->second;
+      if (theirs != value)
+        throw Error(s.dir.string() + ": a shard of another configuration than " +
+                    first.dir.string() + ": " + field + " is " + shown(field, theirs) + " there, " +
+                    shown(field, value) + " here");
+    }
+    if (s.count != first.count)
+      throw Error(s.dir.string() + ": shard " + std::to_string(s.index) + "/" +
+                  std::to_string(s.count) + " of another split than " + first.dir.string() + " (" +
+                  std::to_string(first.index) + "/" + std::to_string(first.count) + ")");
+  }
+  std::vector<const Shard*> by_index(first.count, nullptr);
+  for (const Shard& s : shards) {
+    const Shard*& slot = by_index.at(s.index);
+    if (slot)
+      throw Error(slot->dir.string() + " and " + s.dir.string() + " are both shard " +
+                  std::to_string(s.index) + "/" + std::to_string(s.count));
+    slot = &s;
+  }
+  for (int i = 0; i < first.count; ++i)
+    if (!by_index[i])
+      throw Error("shard " + std::to_string(i) + "/" + std::to_string(first.count) +
+                  " is missing (given " + std::to_string(shards.size()) + " of " +
+                  std::to_string(first.count) + ")");
+
+  // The episodes, from the file the shards ran, unchanged since.
+  const json& config = first.run["config"];
+  const fs::path episodes_file = config.value("episodes", "");
+  if (sha256_hex(read_file(episodes_file)) != first.binding.at("episodes_sha256"))
+    throw Error(episodes_file.string() +
+                ": changed since the shards ran (its SHA-256 is not "
+                "the one they were bound to)");
+  std::vector<Episode> episodes = load_episodes(episodes_file);
+  const int max_episodes = config.value("max_episodes", -1);
+  if (max_episodes >= 0 && static_cast<int>(episodes.size()) > max_episodes)
+    episodes.resize(max_episodes);
+  const std::vector<int> part = share_out(episodes, first.count);
+  std::map<std::string, int> owner;  // episode id -> the shard that must hold it
+  for (size_t i = 0; i < episodes.size(); ++i) owner[episodes[i].episode_id] = part[i];
+  for (const Shard& s : shards) {
+    std::error_code ec;
+    for (const auto& entry : fs::directory_iterator(s.dir / "episodes", ec)) {
+      const std::string id = entry.path().filename().string();
+      const auto it = owner.find(id);
+      if (it == owner.end())
+        throw Error(entry.path().string() + ": not an episode of " + episodes_file.string());
+      if (it->second != s.index)
+        throw Error("episode " + id + " is in both " + s.dir.string() + " and " +
+                    by_index[it->second]->dir.string() + " (shards overlap)");
+    }
+    if (ec) throw Error((s.dir / "episodes").string() + ": cannot list: " + ec.message());
+  }
+  std::vector<std::string> lines;
+  for (size_t i = 0; i < episodes.size(); ++i)
+    lines.push_back(completion_lines(by_index[part[i]]->dir, {episodes[i]})[0]);
+
+  // Written beside `out` and moved into place whole.
+  std::error_code ec;
+  if (fs::exists(out, ec) && !(fs::is_directory(out, ec) && fs::is_empty(out, ec)))
+    throw Error(out.string() + ": exists and is not empty; choose another --out");
+  for (const Shard& s : shards)
+    if (within(out, s.dir) || within(s.dir, out))
+      throw Error("--out " + out.string() + " and the shard " + s.dir.string() + " overlap");
+  const fs::path work = sibling(out, "new");
+  remove_tree(work);
+  try {
+    make_directories(work / "episodes");
+    for (size_t i = 0; i < episodes.size(); ++i) {
+      const fs::path from = by_index[part[i]]->dir / "episodes" / episodes[i].episode_id;
+      fs::copy(from, work / "episodes" / episodes[i].episode_id, fs::copy_options::recursive, ec);
+      if (ec) throw Error(from.string() + ": cannot copy: " + ec.message());
+    }
+    RunConfig c;
+    c.agent.preset = config.value("agent", "");
+    c.agent.nav = config.value("nav", "");
+    c.episodes = episodes_file;
+    c.houses = config.value("houses_given", config.value("houses", ""));
+    const RunSummary summary = write_summaries(c, work, episodes, lines);
+
+    json run = first.run;
+    json binding = json::object();
+    for (const auto& [field, value] : run["binding"].items())
+      if (field != "shard") binding[field] = value;
+    run["binding"] = binding;
+    run["config"]["shard"] = {{"index", 0}, {"count", 1}};
+    double wall = 0;
+    int ran = 0, resumed = 0;
+    json merged_from = json::array();
+    for (const Shard* s : by_index) {
+      merged_from.push_back(fs::absolute(s->dir).string());
+      const json timing = s->run.value("timing", json::object());
+      wall += timing.value("wall_seconds", 0.0);
+      ran += timing.value("episodes_run", 0);
+      resumed += timing.value("episodes_resumed", 0);
+    }
+    run["merged_from"] = merged_from;
+    run["timing"] = {{"wall_seconds", wall},  // the shards' time added up, not the wall clock
+                     {"episodes_run", ran},
+                     {"episodes_resumed", resumed},
+                     {"episodes_per_second", ran / std::max(wall, 1e-9)}};
+    write_file_atomic(work / "run.json", run.dump(2) + "\n");
+    if (fs::exists(out, ec)) fs::remove(out, ec);  // empty
+    fs::rename(work, out, ec);
+    if (ec) throw Error(out.string() + ": cannot move the merged run into place: " + ec.message());
+    return summary;
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove_all(work, ignored);
+    throw;
+  }
+}
 
 namespace {
 

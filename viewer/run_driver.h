@@ -34,6 +34,9 @@ struct RunConfig {
   int resolution = 256;
   int max_episodes = -1;  // all
   int threads = 1;
+  // One of N independent shards (--shard I/N, for schedulers without MPI): whole houses'
+  // episodes, about 1/N of them, merged with the other shards by merge_runs.
+  int shard_index = 0, shard_count = 1;
   uint64_t seed = 0;
   bool resume = false;
   // Replace a run of another configuration (only once the new run is complete).
@@ -60,7 +63,18 @@ struct RunSummary {
   std::vector<int> outcomes;          // indexed by Outcome
 };
 
+// Under an MPI launcher the ranks share out the episodes (MpiWorld, docs/scale.md): every rank
+// writes its own episodes into the one run directory and rank 0 the files covering them all,
+// the same bytes as one process would write.
 RunSummary run_episodes(const RunConfig& config);
+
+// Merges the complete shards of one run (every I of --shard I/N, each its own directory, one
+// configuration) into `out`: the run directory one process would have written, but for the
+// timings and the merge's record in run.json. Throws Error in one line for a shard that is
+// missing, doubled, incomplete or of another configuration, or an episode in two shards; `out`
+// must be absent or empty and is written under a temporary name.
+RunSummary merge_runs(const std::vector<std::filesystem::path>& shards,
+                      const std::filesystem::path& out);
 
 // The SHA-256 of bytes, in lowercase hex.
 std::string sha256_hex(const std::string& bytes);

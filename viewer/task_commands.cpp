@@ -1,12 +1,15 @@
 #include "viewer/task_commands.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
+#include <tuple>
 
 #include "sim/episode_generator.h"
 #include "sim/error.h"
 #include "sim/house.h"
 #include "viewer/cli_options.h"
+#include "viewer/mpi_world.h"
 #include "viewer/record.h"
 #include "viewer/render_episode.h"
 #include "viewer/run_driver.h"
@@ -69,6 +72,27 @@ void add_episodes_command(CLI::App& app) {
   cmd->callback([o] { make_episodes(*o); });
 }
 
+namespace {
+
+// "I/N" with 0 <= I < N; throws UsageError naming --shard otherwise.
+std::pair<int, int> parse_shard(const std::string& text) {
+  const size_t slash = text.find('/');
+  const auto number = [&](const std::string& digits) {
+    if (digits.empty() || digits.size() > 6 ||
+        !std::all_of(digits.begin(), digits.end(), [](char ch) { return ch >= '0' && ch <= '9'; }))
+      throw UsageError("--shard must be I/N with 0 <= I < N (e.g. 3/8), not '" + text + "'");
+    return std::stoi(digits);
+  };
+  if (slash == std::string::npos)
+    throw UsageError("--shard must be I/N with 0 <= I < N (e.g. 3/8), not '" + text + "'");
+  const int index = number(text.substr(0, slash)), count = number(text.substr(slash + 1));
+  if (count < 1 || index >= count)
+    throw UsageError("--shard must be I/N with 0 <= I < N (e.g. 3/8), not '" + text + "'");
+  return {index, count};
+}
+
+}  // namespace
+
 void add_run_command(CLI::App& app, const std::string& command_line) {
   auto c = std::make_shared<RunConfig>();
   auto houses = std::make_shared<std::string>(), episodes = std::make_shared<std::string>(),
@@ -110,12 +134,18 @@ void add_run_command(CLI::App& app, const std::string& command_line) {
                   "x264 constant rate factor (quality; lower is better)")
       ->capture_default_str();
   cmd->add_option("--preset", c->video_options.preset, "x264 preset")->capture_default_str();
-  cmd->callback([c, houses, episodes, out, command_line] {
+  auto shard = std::make_shared<std::string>();
+  cmd->add_option("--shard", *shard,
+                  "I/N: run shard I of N (whole houses, about 1/N of the episodes); "
+                  "`unscene merge` joins the shards (Slurm arrays; mpirun needs none)");
+  cmd->callback([c, houses, episodes, out, shard, command_line] {
     c->houses = *houses;
     c->episodes = *episodes;
     c->out = *out;
     c->command = command_line;
+    if (!shard->empty()) std::tie(c->shard_index, c->shard_count) = parse_shard(*shard);
     const RunSummary s = run_episodes(*c);
+    if (!MpiWorld::get().root()) return;
     std::printf("%s: %d episodes  success %.3f  SPL %.3f\n", c->agent.preset.c_str(), s.episodes,
                 s.success, s.spl);
     for (int t = 0; t < kNumTargetTypes; ++t)
@@ -129,6 +159,22 @@ void add_run_command(CLI::App& app, const std::string& command_line) {
         std::printf(" %s %d", std::string(name_of(static_cast<Outcome>(o))).c_str(), s.outcomes[o]);
     std::printf("\nwrote %s (summary.md, metrics.jsonl, episodes/%s)\n", c->out.string().c_str(),
                 c->video ? "<id>/video.mp4" : "");
+  });
+}
+
+void add_merge_command(CLI::App& app) {
+  auto shards = std::make_shared<std::vector<std::string>>();
+  auto out = std::make_shared<std::string>();
+  CLI::App* cmd = app.add_subcommand(
+      "merge", "Merge the shards of one run (run --shard I/N) into one run directory");
+  cmd->add_option("shards", *shards, "the shards' run directories, every I of I/N once")
+      ->required();
+  cmd->add_option("--out", *out, "the merged run directory (absent or empty)")->required();
+  cmd->callback([shards, out] {
+    const std::vector<std::filesystem::path> dirs(shards->begin(), shards->end());
+    const RunSummary s = merge_runs(dirs, *out);
+    std::printf("merged %zu shards into %s: %d episodes  success %.3f  SPL %.3f\n", dirs.size(),
+                out->c_str(), s.episodes, s.success, s.spl);
   });
 }
 
