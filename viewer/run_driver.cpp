@@ -287,27 +287,6 @@ void remove_dead_siblings(const fs::path& out) {
   }
 }
 
-// Which of `parts` processes runs each episode: a house's episodes stay together (each
-// process builds only the houses it runs in: the navmesh and maps of a house cost more than
-// a short episode), and houses go, in order of first appearance, to the part with the fewest
-// episodes so far. Depends on the episodes alone, so every rank and `merge` agree.
-std::vector<int> share_out(const std::vector<Episode>& episodes, int parts) {
-  std::map<std::string, int> part_of_house;
-  std::vector<size_t> load(parts, 0);
-  std::map<std::string, size_t> count;
-  for (const Episode& e : episodes) ++count[e.scene_id];
-  std::vector<int> part;
-  for (const Episode& e : episodes) {
-    auto [it, fresh] = part_of_house.emplace(e.scene_id, 0);
-    if (fresh) {
-      it->second = static_cast<int>(std::min_element(load.begin(), load.end()) - load.begin());
-      load[it->second] += count[e.scene_id];
-    }
-    part.push_back(it->second);
-  }
-  return part;
-}
-
 uint64_t episode_seed(uint64_t run_seed, const std::string& episode_id) {
   uint64_t h = mix64(run_seed);
   for (char c : episode_id) h = mix64(h ^ static_cast<unsigned char>(c));
@@ -425,6 +404,23 @@ std::array<int64_t, 9> belief_confusion(
 }  // namespace
 
 std::string code_sha256() { return UNSCENE_CODE_SHA256; }
+
+std::vector<int> share_out(const std::vector<Episode>& episodes, int parts) {
+  std::map<std::string, int> part_of_house;
+  std::vector<size_t> load(parts, 0);
+  std::map<std::string, size_t> count;
+  for (const Episode& e : episodes) ++count[e.scene_id];
+  std::vector<int> part;
+  for (const Episode& e : episodes) {
+    auto [it, fresh] = part_of_house.emplace(e.scene_id, 0);
+    if (fresh) {
+      it->second = static_cast<int>(std::min_element(load.begin(), load.end()) - load.begin());
+      load[it->second] += count[e.scene_id];
+    }
+    part.push_back(it->second);
+  }
+  return part;
+}
 
 std::string sha256_hex(const std::string& bytes) {
   std::unique_ptr<AVSHA, void (*)(void*)> sha(av_sha_alloc(), av_free);

@@ -68,6 +68,12 @@ struct RunSummary {
 // the same bytes as one process would write.
 RunSummary run_episodes(const RunConfig& config);
 
+// Which of `parts` processes runs each episode (--shard, MPI ranks): a house's episodes stay
+// together, so each process builds only the houses it runs in, and houses go in order of
+// first appearance to the part with the fewest episodes so far. Depends on the episodes
+// alone, so every rank and merge_runs agree.
+std::vector<int> share_out(const std::vector<Episode>& episodes, int parts);
+
 // Merges the complete shards of one run (every I of --shard I/N, each its own directory, one
 // configuration) into `out`: the run directory one process would have written, but for the
 // timings and the merge's record in run.json. Throws Error in one line for a shard that is

@@ -21,6 +21,7 @@
 #include "sim/house_plan.h"
 #include "sim/io.h"
 #include "sim/random.h"
+#include "viewer/mpi_world.h"
 #include "viewer/progress.h"
 #include "viewer/run_driver.h"
 #include "viewer/train_all_command.h"
@@ -63,33 +64,66 @@ void collect(const CollectOptions& o, const std::string& command_line) {
   const std::vector<Episode> episodes = generate_episodes(houses, ids, o.episodes, o.seed);
   if (!o.mapper.empty()) make_model_mapper(o.mapper, 0);  // a bad file fails before any work
 
+  // Under mpirun each rank records whole houses' episodes (share_out) and hands them to rank
+  // 0 through a part file beside the output; rank 0 writes the data one process would.
+  const MpiWorld& world = MpiWorld::get();
+  const std::vector<int> rank_of = share_out(episodes, world.size());
+  std::vector<size_t> mine;
+  for (size_t i = 0; i < episodes.size(); ++i)
+    if (rank_of[i] == world.rank()) mine.push_back(i);
+  const auto part_dir = [&](int rank) {
+    return fs::path(o.out + ".rank-" + std::to_string(rank) + "-of-" +
+                    std::to_string(world.size()));
+  };
+
   TrainingData data;
   data.has_maps = !o.mapper.empty();
   data.trajectories.resize(episodes.size());
-  Progress progress("collect", static_cast<long>(episodes.size()));
+  Progress progress("collect", static_cast<long>(episodes.size()), world.root());
   std::atomic<size_t> next{0};
   std::exception_ptr failure;
   std::mutex failure_mutex;
   auto worker = [&] {
     try {
-      for (size_t i = next++; i < episodes.size(); i = next++) {
+      for (size_t k = next++; k < mine.size(); k = next++) {
+        const size_t i = mine[k];
         const House& house = houses.get(episodes[i].scene_id);
         RendererSensors sensors(make_renderer(o.renderer, house.scene, camera));
         std::unique_ptr<Mapper> mapper;
         if (!o.mapper.empty()) mapper = make_model_mapper(o.mapper, mix64(o.seed + i));
         data.trajectories[i] = record_shortest_path(house, episodes[i], sensors, mapper.get());
-        progress.advance();
+        progress.advance(world.size());
       }
     } catch (...) {
       std::lock_guard<std::mutex> lock(failure_mutex);
       if (!failure) failure = std::current_exception();
-      next = episodes.size();
+      next = mine.size();
     }
   };
   std::vector<std::thread> threads;
   for (int i = 0; i < o.threads; ++i) threads.emplace_back(worker);
   for (auto& t : threads) t.join();
+  if (!failure && !world.root()) {
+    try {
+      TrainingData part;
+      part.has_maps = data.has_maps;
+      for (size_t i : mine) part.trajectories.push_back(std::move(data.trajectories[i]));
+      write_training_data(part_dir(world.rank()), part, "{}");
+    } catch (...) {
+      failure = std::current_exception();
+    }
+  }
+  const bool every_rank_ran = world.all(!failure);
   if (failure) std::rethrow_exception(failure);
+  if (!every_rank_ran) throw FailedOnAnotherRank();
+  if (!world.root()) return;
+  for (int rank = 1; rank < world.size(); ++rank) {
+    TrainingData part = read_training_data(part_dir(rank));
+    size_t k = 0;
+    for (size_t i = 0; i < episodes.size(); ++i)
+      if (rank_of[i] == rank) data.trajectories[i] = std::move(part.trajectories.at(k++));
+    fs::remove_all(part_dir(rank));
+  }
   progress.finish();
 
   json manifest = {{"format", "unscene-trajectories/2"},

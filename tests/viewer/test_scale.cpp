@@ -201,5 +201,24 @@ TEST_F(ScaleTest, MpiRanksWriteTheRunOneProcessWritesAndResumeWithAnyCount) {
   EXPECT_EQ(refused.output.find(line, first + 1), std::string::npos) << refused.output;
 }
 
+TEST_F(ScaleTest, MpiRanksCollectTheDataOneProcessCollects) {
+  if (mpirun(2).empty()) GTEST_SKIP() << "no mpirun on this machine";
+  const std::string args = " train collect --houses " + houses_->string() +
+                           " --split val --episodes 4 --resolution 64 --out ";
+  const fs::path one = *root_ / "collect-one", two = *root_ / "collect-two";
+  fs::remove_all(one), fs::remove_all(two);
+  const auto alone = testing::run_unscene(args.substr(1) + one.string());
+  ASSERT_EQ(alone.status, 0) << alone.output;
+  const auto ranks = testing::run_shell(mpirun(2) + args + two.string() + " 2>&1");
+  if (ranks.output.find("built without MPI") != std::string::npos)
+    GTEST_SKIP() << "this unscene was built without MPI";
+  ASSERT_EQ(ranks.status, 0) << ranks.output;
+  EXPECT_EQ(read_file(two / "trajectories.bin.gz"), read_file(one / "trajectories.bin.gz"));
+  // The ranks' part files are gone.
+  for (const auto& entry : fs::directory_iterator(*root_))
+    EXPECT_EQ(entry.path().filename().string().find("collect-two.rank-"), std::string::npos)
+        << entry.path();
+}
+
 }  // namespace
 }  // namespace unscene
