@@ -17,6 +17,7 @@ extern "C" {
 #include <exception>
 #include <map>
 #include <mutex>
+#include <numeric>
 #include <set>
 #include <sstream>
 #include <system_error>
@@ -406,19 +407,17 @@ std::array<int64_t, 9> belief_confusion(
 std::string code_sha256() { return UNSCENE_CODE_SHA256; }
 
 std::vector<int> share_out(const std::vector<Episode>& episodes, int parts) {
-  std::map<std::string, int> part_of_house;
-  std::vector<size_t> load(parts, 0);
-  std::map<std::string, size_t> count;
-  for (const Episode& e : episodes) ++count[e.scene_id];
-  std::vector<int> part;
-  for (const Episode& e : episodes) {
-    auto [it, fresh] = part_of_house.emplace(e.scene_id, 0);
-    if (fresh) {
-      it->second = static_cast<int>(std::min_element(load.begin(), load.end()) - load.begin());
-      load[it->second] += count[e.scene_id];
-    }
-    part.push_back(it->second);
-  }
+  std::map<std::string, size_t> house_order;  // scene id -> rank of its first appearance
+  for (const Episode& e : episodes) house_order.emplace(e.scene_id, house_order.size());
+  std::vector<size_t> order(episodes.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return house_order[episodes[a].scene_id] < house_order[episodes[b].scene_id];
+  });
+  std::vector<int> part(episodes.size(), 0);
+  const size_t n = episodes.size();
+  for (int p = 0; p < parts; ++p)
+    for (size_t k = p * n / parts; k < (p + 1) * n / parts; ++k) part[order[k]] = p;
   return part;
 }
 

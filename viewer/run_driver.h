@@ -34,8 +34,8 @@ struct RunConfig {
   int resolution = 256;
   int max_episodes = -1;  // all
   int threads = 1;
-  // One of N independent shards (--shard I/N, for schedulers without MPI): whole houses'
-  // episodes, about 1/N of them, merged with the other shards by merge_runs.
+  // One of N independent shards (--shard I/N, for schedulers without MPI): 1/N of the
+  // episodes, grouped by house (share_out), merged with the other shards by merge_runs.
   int shard_index = 0, shard_count = 1;
   uint64_t seed = 0;
   bool resume = false;
@@ -68,10 +68,11 @@ struct RunSummary {
 // the same bytes as one process would write.
 RunSummary run_episodes(const RunConfig& config);
 
-// Which of `parts` processes runs each episode (--shard, MPI ranks): a house's episodes stay
-// together, so each process builds only the houses it runs in, and houses go in order of
-// first appearance to the part with the fewest episodes so far. Depends on the episodes
-// alone, so every rank and merge_runs agree.
+// Which of `parts` processes runs each episode (--shard, MPI ranks): the episodes grouped by
+// house (in order of first appearance), cut into `parts` runs of equal length (within one).
+// Each process gets the same share and builds only the houses in its run, at most two of them
+// shared with a neighbour; the navmesh and maps of a house cost more than a short episode.
+// Depends on the episodes alone, so every rank and merge_runs agree.
 std::vector<int> share_out(const std::vector<Episode>& episodes, int parts);
 
 // Merges the complete shards of one run (every I of --shard I/N, each its own directory, one

@@ -136,7 +136,7 @@ void add_run_command(CLI::App& app, const std::string& command_line) {
   cmd->add_option("--preset", c->video_options.preset, "x264 preset")->capture_default_str();
   auto shard = std::make_shared<std::string>();
   cmd->add_option("--shard", *shard,
-                  "I/N: run shard I of N (whole houses, about 1/N of the episodes); "
+                  "I/N: run shard I of N (1/N of the episodes, grouped by house); "
                   "`unscene merge` joins the shards (Slurm arrays; mpirun needs none)");
   cmd->callback([c, houses, episodes, out, shard, command_line] {
     c->houses = *houses;

@@ -64,8 +64,8 @@ void collect(const CollectOptions& o, const std::string& command_line) {
   const std::vector<Episode> episodes = generate_episodes(houses, ids, o.episodes, o.seed);
   if (!o.mapper.empty()) make_model_mapper(o.mapper, 0);  // a bad file fails before any work
 
-  // Under mpirun each rank records whole houses' episodes (share_out) and hands them to rank
-  // 0 through a part file beside the output; rank 0 writes the data one process would.
+  // Under mpirun each rank records 1/N of the episodes, grouped by house (share_out), and hands
+  // them to rank 0 through a part file beside the output; rank 0 writes the data one process would.
   const MpiWorld& world = MpiWorld::get();
   const std::vector<int> rank_of = share_out(episodes, world.size());
   std::vector<size_t> mine;

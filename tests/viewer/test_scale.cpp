@@ -89,15 +89,15 @@ TEST_F(ScaleTest, ShardsMergeIntoTheRunOneProcessWrites) {
   ASSERT_EQ(expected.count("metrics.jsonl"), 1u);
   std::vector<fs::path> shards;
   std::set<std::string> seen_houses;
-  size_t episodes = 0;
   for (int i = 0; i < 3; ++i) {
     const RunConfig c = config("shard" + std::to_string(i), i, 3);
-    episodes += run_episodes(c).episodes;
-    // Whole houses to each shard: none builds a house another one needs.
-    for (const std::string& id : houses_of(c.out)) EXPECT_TRUE(seen_houses.insert(id).second) << id;
+    // An equal share, grouped by house: 4 of the 12 episodes in at most 2 of the 4 houses.
+    EXPECT_EQ(run_episodes(c).episodes, 4);
+    const std::set<std::string> houses = houses_of(c.out);
+    EXPECT_LE(houses.size(), 2u);
+    seen_houses.insert(houses.begin(), houses.end());
     shards.push_back(c.out);
   }
-  EXPECT_EQ(episodes, 12u);
   EXPECT_EQ(seen_houses.size(), 4u);
   const fs::path merged = *root_ / "merged";
   fs::remove_all(merged);
