@@ -6,9 +6,16 @@
 
 #include <nlohmann/json.hpp>
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <cstdlib>
 #include <map>
 #include <set>
+#include <sstream>
+#include <thread>
 
 #include "sim/episode_generator.h"
 #include "sim/error.h"
@@ -199,6 +206,103 @@ TEST_F(ScaleTest, MpiRanksWriteTheRunOneProcessWritesAndResumeWithAnyCount) {
   const size_t first = refused.output.find(line);
   EXPECT_NE(first, std::string::npos) << refused.output;
   EXPECT_EQ(refused.output.find(line, first + 1), std::string::npos) << refused.output;
+}
+
+// Starts `mpirun -np RANKS unscene ARGS...` as our child, its output discarded.
+pid_t start_mpirun(int ranks, const std::vector<std::string>& args) {
+  std::vector<std::string> text = {"mpirun", "-np", std::to_string(ranks), "--oversubscribe",
+                                   UNSCENE_BINARY};
+  text.insert(text.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& a : text) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  std::fflush(stdout);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1);
+    ::setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
+    std::freopen("/dev/null", "w", stdout);
+    std::freopen("/dev/null", "w", stderr);
+    ::execvp("mpirun", argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+// The processes whose parent is `pid` (mpirun's ranks).
+std::vector<pid_t> children_of(pid_t pid) {
+  std::vector<pid_t> children;
+  for (const auto& entry : fs::directory_iterator("/proc")) {
+    const std::string name = entry.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::string stat;
+    try {
+      stat = read_file(entry.path() / "stat");
+    } catch (const std::exception&) {
+      continue;  // gone meanwhile
+    }
+    // pid (comm) state ppid ...: comm may hold spaces, so read after its closing parenthesis.
+    std::istringstream rest(stat.substr(stat.rfind(')') + 1));
+    std::string state;
+    pid_t parent = 0;
+    rest >> state >> parent;
+    if (parent == pid) children.push_back(std::stoi(name));
+  }
+  return children;
+}
+
+TEST_F(ScaleTest, ARankKilledMidRunLeavesItsEpisodesAndAResumeFinishesTheRun) {
+  if (mpirun(2).empty()) GTEST_SKIP() << "no mpirun on this machine";
+  const RunConfig c = config("killed");
+  const std::vector<std::string> args = {
+      "run",     "--houses",      houses_->string(), "--episodes", c.episodes.string(),
+      "--agent", "shortest-path", "--seed",          "4",          "--video",
+      "--out",   c.out.string()};
+  const pid_t launcher = start_mpirun(2, args);
+  auto finished = [&] {
+    int n = 0;
+    std::error_code ec;
+    for (const auto& entry : fs::directory_iterator(c.out / "episodes", ec))
+      n += fs::exists(entry.path() / "metrics.json") ? 1 : 0;
+    return n;
+  };
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (finished() < 2 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const std::vector<pid_t> ranks = children_of(launcher);
+  ASSERT_EQ(ranks.size(), 2u) << "mpirun's ranks not found";
+  ::kill(ranks.back(), SIGKILL);
+  int status = 0;
+  ::waitpid(launcher, &status, 0);
+  ASSERT_FALSE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "the run ended before the kill";
+  // mpirun may end before the ranks it told to stop: the job is over once they are gone.
+  for (pid_t rank : ranks)
+    while (::kill(rank, 0) == 0 && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const int survived = finished();
+  EXPECT_GE(survived, 2);
+  EXPECT_LT(survived, 12) << "every episode had finished: nothing was killed";
+  EXPECT_FALSE(fs::exists(c.out / "metrics.jsonl"));
+
+  std::vector<std::string> resume = args;
+  resume.push_back("--resume");
+  const pid_t again = start_mpirun(2, resume);
+  ::waitpid(again, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  auto without_videos = [](std::map<std::string, std::string> files) {
+    for (auto it = files.begin(); it != files.end();)
+      it = it->first.find("video.mp4") != std::string::npos ? files.erase(it) : std::next(it);
+    return files;
+  };
+  const auto resumed = files(c.out);
+  EXPECT_EQ(without_videos(resumed), files(*single_));
+  int videos = 0;
+  for (const auto& [name, bytes] : resumed) {
+    EXPECT_EQ(name.find(".tmp."), std::string::npos) << name << " was left behind";
+    videos += name.size() > 9 && name.compare(name.size() - 9, 9, "video.mp4") == 0;
+  }
+  EXPECT_EQ(videos, 12);
+  EXPECT_EQ(json::parse(read_file(c.out / "run.json"))["timing"]["episodes_resumed"], survived);
 }
 
 TEST_F(ScaleTest, MpiRanksCollectTheDataOneProcessCollects) {
