@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <cstring>
 
 #include "agent/anticipation.h"
 #include "agent/depth_planner.h"
+#include "agent/exec_agent.h"
 #include "agent/geodesic_follower.h"
 #include "agent/learned.h"
 #include "agent/oracle_navigator.h"
@@ -108,6 +110,13 @@ PresetModels preset_models(const AgentOptions& o) {
 }
 
 void check_agent_options(const AgentOptions& o) {
+  if (o.preset.rfind(kExecPrefix, 0) == 0) {
+    if (!is_exec_preset(o.preset))
+      throw UsageError("--agent exec: needs a command, e.g. exec:\"python3 agent.py\"");
+    if (!(o.exec_timeout_s > 0 && o.exec_timeout_s <= 3600))
+      throw UsageError("--agent-timeout must lie in (0, 3600] seconds");
+    return;
+  }
   const auto names = preset_names();
   if (std::find(names.begin(), names.end(), o.preset) == names.end()) {
     std::string list;
@@ -138,6 +147,7 @@ void check_agent_options(const AgentOptions& o) {
 }
 
 bool agent_needs_images(const AgentOptions& o) {
+  if (is_exec_preset(o.preset)) return true;  // it may look; it is sent what the sensors see
   const PresetParts* parts = parts_of(o.preset);
   if (!parts) return false;
   const PresetModels models = preset_models(o);
@@ -154,6 +164,9 @@ std::unique_ptr<Agent> make_agent(const AgentOptions& o, const GroundTruth& trut
   check_agent_options(o);
   if (o.preset == "random") return std::make_unique<RandomAgent>(episode_seed);
   if (o.preset == "shortest-path") return std::make_unique<ShortestPathAgent>(truth);
+  if (is_exec_preset(o.preset))  // the episode's ids only: no ground truth leaves this process
+    return std::make_unique<ExecAgent>(o.preset.substr(std::strlen(kExecPrefix)), o.exec_timeout_s,
+                                       truth.episode().episode_id, truth.episode().scene_id);
   const PresetParts& parts = *parts_of(o.preset);
   const PresetModels models = preset_models(o);
   std::unique_ptr<Mapper> mapper;

@@ -13,6 +13,8 @@
 //  - anticipation+pointpred+pointnav: the project's own anticipation mapper
 //    (agent/anticipation.h) and a point predictor trained on its own maps (recorded along
 //    shortest paths by `train collect --mapper`).
+//  - exec:COMMAND: an agent in any language, a process speaking docs/agents.md's protocol
+//    (agent/exec_agent.h).
 // `nav` picks the point navigator: planner (the classical depth planner, no ground truth;
 // the default) or oracle (the navmesh geodesic follower). The learned policy does not
 // exist yet.
@@ -38,6 +40,7 @@ struct AgentOptions {
   std::string models_dir;  // the shipped weights (assets/models) unless overridden
   std::string mapper;      // a mapper model file in place of the preset's
   std::string point;       // a point model file in place of the preset's
+  double exec_timeout_s = 30;  // exec:COMMAND agents: the longest wait for one reply
 };
 
 std::vector<std::string> preset_names();

@@ -12,6 +12,7 @@ std::string_view name_of(Outcome outcome) {
     case Outcome::elsewhere: return "elsewhere";
     case Outcome::stuck: return "stuck";
     case Outcome::timeout: return "timeout";
+    case Outcome::agent_error: return "agent_error";
   }
   return "timeout";
 }

@@ -4,6 +4,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -19,8 +20,9 @@ enum class Outcome {
   elsewhere,    // STOP anywhere else (hallway, entryway, closet, ...)
   stuck,        // no STOP; most of the last actions collided, with little progress
   timeout,      // no STOP within the action budget
+  agent_error,  // an external agent broke the protocol (crashed, hung, garbage, bad action)
 };
-constexpr int kNumOutcomes = 6;
+constexpr int kNumOutcomes = 7;
 std::string_view name_of(Outcome outcome);
 
 // One entry per step: the pose after the action (t = 0 is the start, with no action).
@@ -46,6 +48,7 @@ struct EpisodeMetrics {
   std::optional<double> point_error;  // mean |predicted point - P_GT| over steps, metres
   // Belief-map cells counted by [true class][predicted class], over every type and step.
   std::optional<std::array<int64_t, 9>> map_confusion;
+  std::optional<std::string> agent_error;  // what an external agent did wrong (agent_error)
 };
 
 // Mean IoU of the three classes from a confusion count [truth * 3 + prediction], percent.

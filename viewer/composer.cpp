@@ -262,6 +262,20 @@ FrameDescription Composer::describe(int frame_index) {
         m.success ? Color{0, 150, 0} : Color{200, 0, 0}, true, 16.0 * s);
     say("SPL " + fmt("%.3f", m.spl) + "   path " + fmt("%.2f m", m.path_length));
     say("steps " + std::to_string(m.steps) + "   collisions " + std::to_string(m.collisions));
+    if (m.agent_error) {
+      // What the external agent did, wrapped to the panel: the two lines it has room for.
+      std::string line, rest = *m.agent_error;
+      int lines = 0;
+      while (!rest.empty() && lines < 2) {
+        const size_t fit = rest.size() <= 32 ? rest.size() : rest.rfind(' ', 32);
+        const size_t cut =
+            fit == std::string::npos || fit == 0 ? std::min<size_t>(32, rest.size()) : fit;
+        line = rest.substr(0, cut);
+        rest = rest.substr(std::min(rest.size(), cut + (cut < rest.size() && rest[cut] == ' ')));
+        if (++lines == 2 && !rest.empty()) line += "...";
+        say(line, Color{200, 0, 0});
+      }
+    }
   }
 
   // Rows 2 and 3: ground-truth crops and predicted belief maps, per type.

@@ -138,6 +138,7 @@ EpisodeMetrics read_metrics(const json& j, const std::string& where) {
       m.outcome = static_cast<Outcome>(o), known = true;
   if (!known) f.fail("unknown outcome '" + outcome + "'");
   if (j.contains("point_error")) m.point_error = f.optional_number("point_error", 0, 1e6);
+  if (j.contains("error")) m.agent_error = f.string("error");
   if (j.contains("map_confusion") && !j.at("map_confusion").is_null()) {
     const json& c = j.at("map_confusion");
     std::array<int64_t, 9> counts{};
@@ -221,6 +222,7 @@ std::string metrics_to_json_line(const std::string& episode_id, const std::strin
       {"map_miou",
        m.map_confusion ? json(round_to(confusion_miou(*m.map_confusion), 3)) : json(nullptr)},
       {"map_confusion", m.map_confusion ? json(*m.map_confusion) : json(nullptr)}};
+  if (m.agent_error) j["error"] = *m.agent_error;
   return j.dump();
 }
 

@@ -23,6 +23,7 @@ extern "C" {
 #include <system_error>
 #include <thread>
 
+#include "agent/exec_agent.h"
 #include "code_hash.h"
 #include "render/renderer.h"
 #include "sim/env.h"
@@ -55,7 +56,7 @@ constexpr int kRunVersion = 1;
 
 // Presets that never consult a point navigator: --nav changes nothing for them.
 bool uses_navigator(const std::string& preset) {
-  return preset != "random" && preset != "shortest-path";
+  return preset != "random" && preset != "shortest-path" && !is_exec_preset(preset);
 }
 
 RunBinding make_binding(const RunConfig& c, const std::string& renderer,
@@ -439,7 +440,6 @@ EpisodeRecord run_episode(const House& house, const Episode& e, const AgentOptio
   Env env(house, sensors);
   Observation obs = env.reset(e);
   auto agent = make_agent(options, env.ground_truth(), seed);
-  agent->reset(obs);
   EpisodeRecord record;
   record.episode = e;
   bool has_beliefs = false;
@@ -484,15 +484,27 @@ EpisodeRecord run_episode(const House& house, const Episode& e, const AgentOptio
     record.beliefs.push_back(debug.beliefs);
     has_beliefs |= debug.beliefs.has_value();
   };
-  while (!env.done()) {
-    const Action action = agent->act(obs);
-    const AgentDebug debug = agent->debug();  // what the agent believed when it acted
-    if (record.steps.empty()) note(debug);
-    obs = env.step(action);
-    note(debug);
+  // An external agent that breaks the protocol ends its episode, not the run.
+  std::optional<std::string> agent_error;
+  try {
+    agent->reset(obs);
+    while (!env.done()) {
+      const Action action = agent->act(obs);
+      const AgentDebug debug = agent->debug();  // what the agent believed when it acted
+      if (record.steps.empty()) note(debug);
+      obs = env.step(action);
+      note(debug);
+    }
+  } catch (const AgentError& e) {
+    agent_error = "at step " + std::to_string(env.trajectory().size() - 1) + ": " + e.what();
+    if (record.steps.empty()) note({});
   }
   if (!has_beliefs) record.beliefs.clear();
   record.metrics = env.metrics();
+  if (agent_error) {
+    record.metrics.outcome = Outcome::agent_error;
+    record.metrics.agent_error = agent_error;
+  }
   if (point_errors) record.metrics.point_error = point_error_sum / point_errors;
   if (has_beliefs) record.metrics.map_confusion = confusion;
   return record;

@@ -101,10 +101,15 @@ void add_run_command(CLI::App& app, const std::string& command_line) {
       app.add_subcommand("run", "Run an agent preset on episodes: records, metrics, summary");
   cmd->add_option("--houses", *houses, "directory of *.house.json plans")->required();
   cmd->add_option("--episodes", *episodes, "episode file, FILE.json.gz")->required();
-  cmd->add_option("--agent", c->agent.preset, "agent preset (docs/paper.md): " + preset_list())
+  cmd->add_option("--agent", c->agent.preset,
+                  "agent preset (docs/paper.md): " + preset_list() +
+                      "; or exec:COMMAND, an agent in any language (docs/agents.md)")
       ->required();
   cmd->add_option("--nav", c->agent.nav,
                   "point navigator: planner (depth, no ground truth) or oracle (navmesh)")
+      ->capture_default_str();
+  cmd->add_option("--agent-timeout", c->agent.exec_timeout_s,
+                  "exec:COMMAND agents: seconds to wait for each reply (docs/agents.md)")
       ->capture_default_str();
   cmd->add_option("--models", c->agent.models_dir,
                   "directory of model files (default: the shipped assets/models)");

@@ -4,7 +4,7 @@
 // step, nothing fetched from outside this server.
 
 const TYPES = ["bathroom", "bedroom", "dining_room", "kitchen", "living_room"];
-const OUTCOMES = ["success", "near_target", "wrong_room", "elsewhere", "stuck", "timeout"];
+const OUTCOMES = ["success", "near_target", "wrong_room", "elsewhere", "stuck", "timeout", "agent_error"];
 const ROW_LIMIT = 400;
 
 const app = document.getElementById("app");
