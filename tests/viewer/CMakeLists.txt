@@ -10,3 +10,8 @@ add_dependencies(test_viewer unscene)
 add_test(NAME ViewerBrowser.FailuresEpisodeTenSteps
          COMMAND ${PROJECT_SOURCE_DIR}/tests/e2e/run.sh $<TARGET_FILE:unscene> ${CMAKE_BINARY_DIR}/test-artifacts/viewer-e2e)
 set_tests_properties(ViewerBrowser.FailuresEpisodeTenSteps PROPERTIES TIMEOUT 180)
+
+# The C++ example agent of docs/agents.md, run by ExecAgentTest.
+add_executable(walker_agent ${PROJECT_SOURCE_DIR}/tests/data/agents/walker.cpp)
+add_dependencies(test_viewer walker_agent)
+target_compile_definitions(test_viewer PRIVATE UNSCENE_WALKER_AGENT="$<TARGET_FILE:walker_agent>")

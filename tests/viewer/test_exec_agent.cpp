@@ -76,6 +76,23 @@ TEST_F(ExecAgentTest, APythonAgentRunsTwentyEpisodesAndItsPointsAreRecorded) {
   EXPECT_EQ(run["binding"]["agent"].get<std::string>().rfind("exec:", 0), 0u);
 }
 
+// The C++ agent of docs/agents.md walks as the Python one does, to the same episodes.
+TEST_F(ExecAgentTest, TheCppExampleAgentWalksLikeThePythonOne) {
+  const auto outcome =
+      run(std::string("'exec:") + UNSCENE_WALKER_AGENT + "'", "walker-cpp", "--max-episodes 5");
+  ASSERT_EQ(outcome.status, 0) << outcome.output;
+  const auto py = run(agent("walker.py"), "walker-python", "--max-episodes 5");
+  ASSERT_EQ(py.status, 0) << py.output;
+  const auto cpp = metrics_lines(*root_ / "walker-cpp");
+  const auto python = metrics_lines(*root_ / "walker-python");
+  ASSERT_EQ(cpp.size(), 5u);
+  for (size_t i = 0; i < cpp.size(); ++i) {
+    EXPECT_EQ(cpp[i]["steps"], python[i]["steps"]) << i;
+    EXPECT_EQ(cpp[i]["outcome"], python[i]["outcome"]) << i;
+    EXPECT_EQ(cpp[i]["path_length"], python[i]["path_length"]) << i;
+  }
+}
+
 TEST_F(ExecAgentTest, AgentsThatFailEndTheirEpisodesAsAgentErrorsAndTheRunCompletes) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"crash", "the agent exited (exit status 3) before replying"},
