@@ -33,6 +33,7 @@ packages=(
   ffmpeg
   chromium
   libopenmpi-dev openmpi-bin
+  python3
 
 )
 if [ "$fuzz" -eq 1 ]; then
