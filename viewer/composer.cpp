@@ -281,8 +281,21 @@ FrameDescription Composer::describe(int frame_index) {
   // Rows 2 and 3: ground-truth crops and predicted belief maps, per type.
   const auto crops = ego_crops(maps_, step.pose);
   const int cells = EgoCropSettings{}.cells;
-  const BeliefMaps* beliefs =
-      record_.beliefs.empty() || !record_.beliefs[k] ? nullptr : &*record_.beliefs[k];
+  // The belief maps made at this pose, from its observation: the record keeps them with the
+  // step they led to (step k + 1), since an agent's maps describe the pose it acted from. At
+  // the last pose the agent acted no more: its maps of the step before still hold if that
+  // step was a STOP (the pose did not change), else there are none to show.
+  const BeliefMaps* beliefs = nullptr;
+  bool ended = false;
+  if (!record_.beliefs.empty()) {
+    const size_t next = static_cast<size_t>(k) + 1;
+    if (next < record_.beliefs.size())
+      beliefs = record_.beliefs[next] ? &*record_.beliefs[next] : nullptr;
+    else if (step.action == Action::stop && record_.beliefs[k])
+      beliefs = &*record_.beliefs[k];
+    else
+      ended = true;
+  }
   for (int t = 0; t < kNumTargetTypes; ++t) {
     const Color type = from(room_color(static_cast<RoomType>(t)));
     const Color classes[3] = {{250, 250, 250}, {150, 150, 150}, type};
@@ -313,7 +326,8 @@ FrameDescription Composer::describe(int frame_index) {
                             "no belief maps:", 13.0 * s, kMuted, false});
       if (t == 0)
         f.labels.push_back({Eigen::Vector2d(L.belief[t].x + 8 * s, L.belief[t].y + 26 * s),
-                            "this agent has no mapper", 13.0 * s, kMuted, false});
+                            ended ? "the episode ended here" : "this agent has no mapper", 13.0 * s,
+                            kMuted, false});
     }
     for (const Box& b : {L.truth[t], L.belief[t]})
       f.rectangles.push_back({b, Color{90, 90, 90}, std::max(1, s)});

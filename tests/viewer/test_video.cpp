@@ -5,6 +5,7 @@
 
 #include <map>
 
+#include "agent/mapper.h"
 #include "sim/error.h"
 #include "sim/io.h"
 #include "sim/random.h"
@@ -197,6 +198,37 @@ TEST_F(VideoTest, FramesInAnyOrderEqualFramesInSequence) {
   order.push_back(scrubbed.frame_count() - 1);
   order.push_back(0);
   for (int k : order) EXPECT_EQ(maps_of(scrubbed.describe(k)), expected[k]) << "frame " << k;
+}
+
+// Row 3 shows the maps the agent made at the pose rows 1 and 2 show. The record keeps an
+// agent's maps with the step they led to (they describe the pose before it), so with the
+// ground-truth mapper's maps, recorded as run_episode records them, rows 2 and 3 of every
+// frame are the same picture.
+TEST_F(VideoTest, RowsTwoAndThreeShowOnePoseWithGroundTruthMaps) {
+  EpisodeRecord record = load_record(episode_dir());
+  const House& house = houses_->get(record.episode.scene_id);
+  const int cells = EgoCropSettings{}.cells;
+  record.beliefs.clear();
+  for (size_t k = 0; k < record.steps.size(); ++k) {
+    const Pose& made_at = record.steps[k == 0 ? 0 : k - 1].pose;
+    record.beliefs.push_back(one_hot_beliefs(ego_crops(house.topdown, made_at), cells));
+  }
+  ASSERT_EQ(record.steps.back().action, Action::stop);
+  Composer composer(house, record);
+  for (int frame = 0; frame < composer.frame_count(); ++frame) {
+    const FrameDescription f = composer.describe(frame);
+    for (int t = 0; t < kNumTargetTypes; ++t) {
+      const std::string type(name_of(static_cast<RoomType>(t)));
+      const ImageLayer* truth = nullptr;
+      const ImageLayer* belief = nullptr;
+      for (const ImageLayer& layer : f.images) {
+        if (layer.name == "truth_" + type) truth = &layer;
+        if (layer.name == "belief_" + type) belief = &layer;
+      }
+      ASSERT_TRUE(truth && belief) << "frame " << frame;
+      EXPECT_EQ(belief->image.rgb, truth->image.rgb) << "frame " << frame << ", " << type;
+    }
+  }
 }
 
 TEST(VideoWriter, FailuresLeaveNothingUnderTheFinalName) {
