@@ -106,6 +106,33 @@ Composer::Composer(const House& house, const EpisodeRecord& record,
 
 Composer::~Composer() = default;
 
+void Composer::scale_bar(FrameDescription& f, const Box& panel, double pixels_per_metre) const {
+  // The round length (1, 2 or 5 times a power of ten metres) nearest below a fifth of the
+  // panel's width, in its bottom-left corner on a pale ground that keeps it readable over
+  // walls and rooms alike.
+  const int s = layout_->s;
+  const double most = panel.width / 5.0 / pixels_per_metre;
+  const double base = std::pow(10.0, std::floor(std::log10(most)));
+  double metres = base;
+  for (double k : {2.0, 5.0})
+    if (base * k <= most) metres = base * k;
+  const double length = metres * pixels_per_metre;
+  const double x0 = panel.x + 8.0 * s, y0 = panel.y + panel.height - 8.0 * s;
+  const std::string words = fmt("%g m", metres);
+  f.rectangles.push_back(
+      {Box{panel.x + 3 * s, panel.y + panel.height - 21 * s,
+           static_cast<int>(std::lround(length + (14 + 7.5 * words.size()) * s)), 18 * s},
+       Color{255, 255, 255}, 0, 0.75f});
+  Polyline bar;
+  bar.points = {{x0, y0 - 5.0 * s}, {x0, y0}, {x0 + length, y0}, {x0 + length, y0 - 5.0 * s}};
+  bar.colors = {kText};
+  bar.width = 2.0 * s;
+  bar.clip = panel;
+  f.lines.push_back(bar);
+  f.labels.push_back(
+      {Eigen::Vector2d(x0 + length + 4.0 * s, y0 - 12.0 * s), words, 12.0 * s, kText, false});
+}
+
 Eigen::Vector2d Composer::map_to_panel(const Vec3& w) const {
   const MapGrid& g = maps_.grid;
   return layout_->map_offset +
@@ -345,6 +372,12 @@ FrameDescription Composer::describe(int frame_index) {
       add_marker("crop_agent", Eigen::Vector2d(b.x + b.width / 2.0, b.y + b.height / 2.0),
                  MarkerShape::arrow, kAgent, 5.0 * s, b, -M_PI / 2);
   }
+
+  // Scale bars: on both maps and on the first crop (the crops share one scale).
+  const double crop_ppm = L.truth[0].width / EgoCropSettings{}.size_m;
+  scale_bar(f, L.map, L.map_scale / g.metres_per_cell);
+  scale_bar(f, L.ego, ego_ppm);
+  scale_bar(f, L.truth[0], crop_ppm);
 
   // The legend.
   double x = L.margin;

@@ -41,6 +41,8 @@ class Composer {
  private:
   struct Layout;
   Eigen::Vector2d map_to_panel(const Vec3& world) const;
+  // A scale bar of a round length in the panel's bottom-left corner.
+  void scale_bar(FrameDescription& f, const Box& panel, double pixels_per_metre) const;
   void advance_fog(int step);
 
   const House& house_;

@@ -200,6 +200,43 @@ TEST_F(VideoTest, FramesInAnyOrderEqualFramesInSequence) {
   for (int k : order) EXPECT_EQ(maps_of(scrubbed.describe(k)), expected[k]) << "frame " << k;
 }
 
+// Each map panel and the crops carry a scale bar of a round length, drawn to their scale: the
+// egocentric map spans 10 m, a crop 26 m, and the allocentric map's scale is what separates
+// the start and goal markers.
+TEST_F(VideoTest, ScaleBarsMeasureTheirPanels) {
+  const EpisodeRecord record = load_record(episode_dir());
+  Composer composer(houses_->get(record.episode.scene_id), record);
+  const FrameDescription f = composer.describe(3);
+  auto same = [](const Box& a, const Box& b) {
+    return a.x == b.x && a.y == b.y && a.width == b.width && a.height == b.height;
+  };
+  // Pixels per metre of the bar in `panel`, from its length and its label.
+  auto bar_scale = [&](const Box& panel) {
+    for (const Polyline& line : f.lines) {
+      if (!same(line.clip, panel) || line.points.size() != 4) continue;
+      const double length = line.points[2].x() - line.points[1].x();
+      for (const Label& label : f.labels)
+        if (std::abs(label.at.x() - (line.points[2].x() + 4)) < 1e-9 && label.text.size() > 2 &&
+            label.text.compare(label.text.size() - 2, 2, " m") == 0) {
+          const double metres = std::stod(label.text);
+          EXPECT_TRUE(metres == 1 || metres == 2 || metres == 5 || metres == 10) << label.text;
+          EXPECT_LE(length, panel.width / 5.0 + 1e-9);
+          return length / metres;
+        }
+    }
+    ADD_FAILURE() << "no scale bar in the panel at x " << panel.x;
+    return 0.0;
+  };
+  const Box ego = f.marker("ego_agent")->clip, map = f.marker("agent")->clip,
+            crop = f.marker("crop_agent")->clip;
+  EXPECT_NEAR(bar_scale(ego), ego.width / 10.0, 1e-9);
+  EXPECT_NEAR(bar_scale(crop), crop.width / 26.0, 1e-9);
+  const Vec3 start = record.episode.start_pose().position, goal = record.episode.goal_position();
+  const double map_ppm = (f.marker("goal")->at - f.marker("start")->at).norm() /
+                         std::hypot(goal.x() - start.x(), goal.z() - start.z());
+  EXPECT_NEAR(bar_scale(map), map_ppm, 1e-6 * map_ppm);
+}
+
 // Row 3 shows the maps the agent made at the pose rows 1 and 2 show. The record keeps an
 // agent's maps with the step they led to (they describe the pose before it), so with the
 // ground-truth mapper's maps, recorded as run_episode records them, rows 2 and 3 of every
