@@ -38,6 +38,9 @@ void run_demo(const std::string& out, int houses, int episodes, int threads) {
   config.video = true;
   config.renderer = "gl";
   config.command = "unscene demo --out " + out;
+  // The demo's run is its own: one left by other code or other settings is replaced, not
+  // refused (once the new one is complete, as every replacement).
+  config.force = true;
   std::fflush(stdout);  // before the progress bar on stderr
   const RunSummary s = run_episodes(config);
   std::printf(

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sim/io.h"
+#include "tests/sim/fixtures.h"
 #include "tests/viewer/helpers.h"
 #include "viewer/run_driver.h"
 
@@ -162,9 +163,8 @@ TEST(Cli, EpisodesRefuseASplitMismatchAndRunRefusesBadInput) {
                 " --split train --count 6 --seed 1 --out " + train.string())
                 .status,
             0);
-  const Outcome ok =
-      run("run --houses " + houses.string() + " --episodes " + train.string() +
-          " --agent shortest-path --out " + scratch("task_run").string());
+  const Outcome ok = run("run --houses " + houses.string() + " --episodes " + train.string() +
+                         " --agent shortest-path --out " + scratch("task_run").string());
   EXPECT_EQ(ok.status, 0) << ok.output;
   EXPECT_NE(ok.output.find("success 1.000"), std::string::npos) << ok.output;
   EXPECT_EQ(run("run --houses " + houses.string() + " --episodes " + train.string() +
@@ -433,7 +433,8 @@ TEST_F(RunDirCli, ARunOfOtherCodeIsRefused) {
   write_file_atomic(path("D") / "run.json", info);
   EXPECT_TRUE(one_line(run(run_cmd(d, oracle + " --resume")), 1,
                        "D: holds a run of another configuration: code_sha256 is '000000000000' "
-                       "there, '" + here.substr(0, 12) + "' here"));
+                       "there, '" +
+                           here.substr(0, 12) + "' here"));
 }
 
 TEST_F(RunDirCli, ARerunOrForceReplacesTheWholeDirectory) {
@@ -506,6 +507,20 @@ TEST_F(RunDirCli, EvalsWithOtherSettingsNeverShareEpisodes) {
 // Issue 15, section 2: plans are validated before any command builds them.
 namespace unscene {
 namespace {
+
+// `make demo` after an upgrade: the demo replaces its own run left by other code.
+TEST(Cli, DemoReplacesItsRunOfOtherCode) {
+  const fs::path out = testing::scratch_dir("demo");
+  const std::string demo = "demo --out " + out.string() + " --houses 1 --episodes 1 --threads 1";
+  ASSERT_EQ(testing::run_unscene(demo).status, 0);
+  const fs::path run_json = out / "run-anticipation" / "run.json";
+  nlohmann::json run = nlohmann::json::parse(read_file(run_json));
+  run["binding"]["code_sha256"] = "0000";
+  write_file_atomic(run_json, run.dump(2) + "\n");
+  const auto again = testing::run_unscene(demo);
+  EXPECT_EQ(again.status, 0) << again.output;
+  EXPECT_NE(nlohmann::json::parse(read_file(run_json))["binding"]["code_sha256"], "0000");
+}
 
 TEST(Cli, BadPlansAreRefusedInOneLineByEveryCommand) {
   const fs::path dir = scratch("bad_plans");
