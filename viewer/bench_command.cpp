@@ -216,12 +216,64 @@ BENCHMARK(BM_RenderRGBD)
     ->Args({1, 256})
     ->Unit(benchmark::kMillisecond);
 
+// RGB-D frames per second of one back-end over both cores, as `run --threads 2` renders:
+// one renderer per thread, each on its own frames. Counters: frames per second with 1 and 2
+// threads (measured in turn, in the same run) and their ratio, the scaling. Arguments:
+// back-end (0 gl, 1 embree), resolution.
+void BM_RenderRGBDTwoThreads(benchmark::State& state) {
+  const bool embree = state.range(0) == 1;
+  const int size = static_cast<int>(state.range(1));
+  const auto house = House::build(generate_house(Split::val, 7, 1));
+  CameraSettings camera;
+  camera.width = camera.height = size;
+  Rng rng(9);
+  std::vector<Pose> poses;
+  for (int i = 0; i < 32; ++i)
+    poses.push_back({house->navmesh.random_point(rng), rng.uniform(-M_PI, M_PI)});
+  constexpr int kFrames = 400;  // per thread
+  auto frames_per_second = [&](int threads) {
+    std::vector<std::unique_ptr<Renderer>> renderers;
+    for (int t = 0; t < threads; ++t)
+      renderers.push_back(make_renderer(embree ? "embree" : "gl", house->scene, camera));
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t)
+      pool.emplace_back([&, t] {
+        Frame frame;
+        for (int i = 0; i < kFrames; ++i)
+          renderers[t]->render(poses[(i + t) % poses.size()], frame);
+      });
+    for (auto& thread : pool) thread.join();
+    return threads * kFrames /
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  double one = 0, two = 0;
+  for (auto _ : state) {
+    one = frames_per_second(1);
+    two = frames_per_second(2);
+    state.SetIterationTime(2.0 * kFrames / two);
+  }
+  state.counters["fps_1_thread"] = one;
+  state.counters["fps_2_threads"] = two;
+  state.counters["scaling"] = two / one;
+}
+BENCHMARK(BM_RenderRGBDTwoThreads)
+    ->ArgNames({"embree", "px"})
+    ->Args({0, 128})
+    ->Args({1, 128})
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->Iterations(1);
+
 // The whole loop behind `unscene run --video` at the default canvas, one oracle episode per
 // iteration: sim and agent, then each frame composed (describe, re-render the RGB view,
 // rasterise) while libx264 encodes the previous ones on the second core. Counters: wall-clock
 // frames per second end to end; each stage's cost per frame and share of the work; and, in
 // the same run, libx264 alone re-encoding the same frames.
 void BM_VideoLoop(benchmark::State& state) {
+  // x264's preset: ours (superfast) or what a Habitat user gets by default (medium).
+  VideoSettings settings;
+  settings.preset = state.range(0) == 1 ? "medium" : "superfast";
   const BenchHouse bench("video");
   const House& house = bench.house();
   const std::filesystem::path dir =
@@ -243,7 +295,7 @@ void BM_VideoLoop(benchmark::State& state) {
     std::vector<Image> images;
     {
       Composer composer(house, record);
-      VideoWriter video(dir / "loop.mp4", composer.width(), composer.height());
+      VideoWriter video(dir / "loop.mp4", composer.width(), composer.height(), settings);
       for (int i = 0; i < composer.frame_count(); ++i) {
         const auto t = std::chrono::steady_clock::now();
         images.push_back(rasterizer.draw(composer.describe(i)));
@@ -257,7 +309,7 @@ void BM_VideoLoop(benchmark::State& state) {
     state.PauseTiming();
     const auto t = std::chrono::steady_clock::now();
     {
-      VideoSettings alone;
+      VideoSettings alone = settings;
       alone.background = false;
       VideoWriter video(dir / "alone.mp4", images[0].width, images[0].height, alone);
       for (const Image& image : images) video.write(image);
@@ -275,9 +327,15 @@ void BM_VideoLoop(benchmark::State& state) {
   state.counters["compose_share"] = compose / work;
   state.counters["encode_share"] = x264 / work;
   state.counters["x264_alone_fps"] = frames / x264;
+  state.counters["ratio"] = (frames / wall) / (frames / x264);  // of the encoder's limit
   std::filesystem::remove_all(dir);
 }
-BENCHMARK(BM_VideoLoop)->Unit(benchmark::kMillisecond)->Iterations(8);
+BENCHMARK(BM_VideoLoop)
+    ->ArgNames({"medium"})
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(8);
 
 // The web viewer's on-demand frame at the default scale: describe, rasterise and PNG-encode
 // one frame of a recorded episode, jumping around its steps as a user scrubbing would.
