@@ -101,8 +101,11 @@ TEST_F(ExecAgentTest, AgentsThatFailEndTheirEpisodesAsAgentErrorsAndTheRunComple
       {"bad-action", "unknown action \"FLY\""}};
   for (const auto& [mode, message] : cases) {
     const std::string out = "faulty-" + mode;
-    const auto outcome =
-        run(agent("faulty.py", " " + mode + " 4"), out, "--max-episodes 3 --agent-timeout 1");
+    // A short timeout where the agent hangs, a long one elsewhere: a loaded machine may take
+    // more than a second to start Python, and that is not the failure under test.
+    const std::string timeout = mode == "hang" ? "2" : "60";
+    const auto outcome = run(agent("faulty.py", " " + mode + " 4"), out,
+                             "--max-episodes 3 --agent-timeout " + timeout);
     ASSERT_EQ(outcome.status, 0) << mode << ": " << outcome.output;
     const auto lines = metrics_lines(*root_ / out);
     ASSERT_EQ(lines.size(), 3u) << mode;
