@@ -30,6 +30,7 @@ struct EvalOptions {
   int threads = 1;
   int max_episodes = -1;
   uint64_t seed = 0;
+  double agent_timeout_s = 30;  // exec:COMMAND presets
 };
 
 std::string mapper_label(const std::string& preset) {
@@ -83,6 +84,7 @@ void evaluate(const EvalOptions& o, const std::string& command_line) {
     c.houses = o.houses;
     c.episodes = o.episodes;
     c.agent = {preset, o.nav};
+    c.agent.exec_timeout_s = o.agent_timeout_s;
     c.renderer = o.renderer;
     c.threads = o.threads;
     c.max_episodes = o.max_episodes;
@@ -232,6 +234,9 @@ void add_eval_command(CLI::App& app, const std::string& command_line) {
   cmd->add_option("--seed", o->seed, "seed for stochastic agents")
       ->capture_default_str()
       ->check(seed_check());
+  cmd->add_option("--agent-timeout", o->agent_timeout_s,
+                  "exec:COMMAND presets: seconds to wait for each reply (docs/agents.md)")
+      ->capture_default_str();
   cmd->callback([o, command_line] { evaluate(*o, command_line); });
 }
 

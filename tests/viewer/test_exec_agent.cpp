@@ -131,6 +131,14 @@ TEST_F(ExecAgentTest, AnEmptyCommandOrTimeoutIsAUsageError) {
   const auto zero = run(agent("walker.py"), "zero", "--agent-timeout 0");
   EXPECT_EQ(zero.status, 2);
   EXPECT_NE(zero.output.find("--agent-timeout"), std::string::npos) << zero.output;
+  // eval checks it too, before any run.
+  const auto eval = testing::run_unscene("eval --houses " + houses_->string() + " --episodes " +
+                                         (*root_ / "episodes.json.gz").string() +
+                                         " --presets random," + agent("walker.py") +
+                                         " --agent-timeout -1 --out " + (*root_ / "eval").string());
+  EXPECT_EQ(eval.status, 2) << eval.output;
+  EXPECT_NE(eval.output.find("--agent-timeout"), std::string::npos) << eval.output;
+  EXPECT_FALSE(fs::exists(*root_ / "eval" / "runs"));
 }
 
 }  // namespace
