@@ -42,7 +42,7 @@ bool is_exec_preset(const std::string& preset) {
 // Its own process group, so that a hanging agent and whatever it started are killed together.
 class AgentProcess {
  public:
-  explicit AgentProcess(const std::string& command) : command_(command) {
+  explicit AgentProcess(const std::string& command) {
     // A write to an agent that exited must fail with EPIPE, not end this process.
     static const bool ignored = [] { return ::signal(SIGPIPE, SIG_IGN) != SIG_ERR; }();
     (void)ignored;
@@ -161,7 +161,6 @@ class AgentProcess {
     return "";
   }
 
-  std::string command_;
   pid_t pid_ = -1;
   int to_ = -1, from_ = -1;
   bool exited_ = false;

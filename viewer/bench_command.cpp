@@ -153,20 +153,28 @@ void BM_OracleEpisode(benchmark::State& state) {
 }
 BENCHMARK(BM_OracleEpisode)->Unit(benchmark::kMillisecond);
 
+// The sensor benchmarks' scene: one typical house, a square camera, 32 seeded poses on the
+// navmesh.
+struct SensorScene {
+  explicit SensorScene(int size) : house(House::build(generate_house(Split::val, 7, 1))) {
+    camera.width = camera.height = size;
+    Rng rng(9);
+    for (int i = 0; i < 32; ++i)
+      poses.push_back({house->navmesh.random_point(rng), rng.uniform(-M_PI, M_PI)});
+  }
+  std::unique_ptr<House> house;
+  CameraSettings camera;
+  std::vector<Pose> poses;
+};
+
 // RGB-D frames per second of one back-end on one core, with the raw ceiling measured in the
 // same run (Embree: the bare intersection of the same rays; GL: a clear with no geometry
 // and the same readback) and the ratio of the two. Arguments: back-end (0 gl, 1 embree),
 // resolution.
 void BM_RenderRGBD(benchmark::State& state) {
   const bool embree = state.range(0) == 1;
-  const int size = static_cast<int>(state.range(1));
-  const auto house = House::build(generate_house(Split::val, 7, 1));
-  CameraSettings camera;
-  camera.width = camera.height = size;
-  Rng rng(9);
-  std::vector<Pose> poses;
-  for (int i = 0; i < 32; ++i)
-    poses.push_back({house->navmesh.random_point(rng), rng.uniform(-M_PI, M_PI)});
+  const SensorScene scene(static_cast<int>(state.range(1)));
+  const auto& [house, camera, poses] = scene;
   std::unique_ptr<GlRenderer> gl;
   std::unique_ptr<EmbreeRenderer> ray;
   if (embree) {
@@ -222,14 +230,8 @@ BENCHMARK(BM_RenderRGBD)
 // back-end (0 gl, 1 embree), resolution.
 void BM_RenderRGBDTwoThreads(benchmark::State& state) {
   const bool embree = state.range(0) == 1;
-  const int size = static_cast<int>(state.range(1));
-  const auto house = House::build(generate_house(Split::val, 7, 1));
-  CameraSettings camera;
-  camera.width = camera.height = size;
-  Rng rng(9);
-  std::vector<Pose> poses;
-  for (int i = 0; i < 32; ++i)
-    poses.push_back({house->navmesh.random_point(rng), rng.uniform(-M_PI, M_PI)});
+  const SensorScene scene(static_cast<int>(state.range(1)));
+  const auto& [house, camera, poses] = scene;
   constexpr int kFrames = 400;  // per thread
   auto frames_per_second = [&](int threads) {
     std::vector<std::unique_ptr<Renderer>> renderers;

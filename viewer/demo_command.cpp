@@ -6,6 +6,7 @@
 #include "sim/episode_generator.h"
 #include "sim/house_generator.h"
 #include "sim/io.h"
+#include "viewer/mpi_world.h"
 #include "viewer/run_driver.h"
 
 namespace unscene {
@@ -43,6 +44,7 @@ void run_demo(const std::string& out, int houses, int episodes, int threads) {
   config.force = true;
   std::fflush(stdout);  // before the progress bar on stderr
   const RunSummary s = run_episodes(config);
+  if (!MpiWorld::get().root()) return;  // under mpirun, rank 0 reports
   std::printf(
       "\nanticipation+pointpred+pointnav (the anticipation mapper, --nav planner): %d "
       "episodes  success %.3f  SPL %.3f\n",

@@ -422,6 +422,14 @@ std::vector<int> share_out(const std::vector<Episode>& episodes, int parts) {
   return part;
 }
 
+std::vector<size_t> share_of(const std::vector<Episode>& episodes, int parts, int part) {
+  const std::vector<int> owner = share_out(episodes, parts);
+  std::vector<size_t> mine;
+  for (size_t i = 0; i < episodes.size(); ++i)
+    if (owner[i] == part) mine.push_back(i);
+  return mine;
+}
+
 std::string sha256_hex(const std::string& bytes) {
   std::unique_ptr<AVSHA, void (*)(void*)> sha(av_sha_alloc(), av_free);
   if (!sha) throw Error("out of memory (SHA-256)");
@@ -574,9 +582,7 @@ RunSummary run_episodes(const RunConfig& config) {
   check_episodes_against_houses(episodes, houses, c.episodes.string());
   if (c.shard_count > 1) {
     std::vector<Episode> shard;
-    const std::vector<int> part = share_out(episodes, c.shard_count);
-    for (size_t i = 0; i < episodes.size(); ++i)
-      if (part[i] == c.shard_index) shard.push_back(episodes[i]);
+    for (size_t i : share_of(episodes, c.shard_count, c.shard_index)) shard.push_back(episodes[i]);
     if (shard.empty())
       throw Error(c.episodes.string() + ": no episodes for --shard " +
                   std::to_string(c.shard_index) + "/" + std::to_string(c.shard_count) + " (" +
@@ -664,19 +670,13 @@ RunSummary run_episodes(const RunConfig& config) {
 
 namespace {
 
-// The episodes' metrics lines from their completion marks under `dir`; throws Error naming
-// the first episode without one.
-std::vector<std::string> completion_lines(const fs::path& dir,
-                                          const std::vector<Episode>& episodes) {
-  std::vector<std::string> lines;
-  for (const Episode& e : episodes) {
-    auto line = finished_line(dir / "episodes" / e.episode_id);
-    if (!line)
-      throw Error((dir / "episodes" / e.episode_id).string() +
-                  ": no completion mark (metrics.json)");
-    lines.push_back(std::move(*line));
-  }
-  return lines;
+// An episode's metrics line from its completion mark under the run `dir`; throws Error naming
+// the episode's directory when it has none.
+std::string completion_line(const fs::path& dir, const Episode& e) {
+  const fs::path episode_dir = dir / "episodes" / e.episode_id;
+  auto line = finished_line(episode_dir);
+  if (!line) throw Error(episode_dir.string() + ": no completion mark (metrics.json)");
+  return std::move(*line);
 }
 
 // metrics.jsonl, summary.json and summary.md of a run's episodes, in file order.
@@ -701,8 +701,8 @@ RunSummary run_into(const RunConfig& c, const fs::path& work, Target target,
                     std::chrono::steady_clock::time_point started) {
   const MpiWorld& world = MpiWorld::get();
   std::vector<std::string> lines(episodes.size());
-  std::vector<char> done(episodes.size(),
-                         0);  // here: resumed or run; one byte each, as threads write
+  // Resumed or run by this process; one byte each, since worker threads write them.
+  std::vector<char> done(episodes.size(), 0);
   int resumed = 0;
   if (target == Target::resume)
     for (size_t i = 0; i < episodes.size(); ++i)
@@ -717,10 +717,8 @@ RunSummary run_into(const RunConfig& c, const fs::path& work, Target target,
   std::vector<Episode> left_episodes;
   for (size_t i = 0; i < episodes.size(); ++i)
     if (!done[i]) left.push_back(i), left_episodes.push_back(episodes[i]);
-  const std::vector<int> rank_of = share_out(left_episodes, world.size());
   std::vector<size_t> mine;
-  for (size_t k = 0; k < left.size(); ++k)
-    if (rank_of[k] == world.rank()) mine.push_back(left[k]);
+  for (size_t k : share_of(left_episodes, world.size(), world.rank())) mine.push_back(left[k]);
   world.all(true);
 
   Progress progress("run " + c.agent.preset, static_cast<long>(episodes.size()),
@@ -786,7 +784,7 @@ RunSummary run_into(const RunConfig& c, const fs::path& work, Target target,
     try {
       progress.finish();
       for (size_t i = 0; i < episodes.size(); ++i)
-        if (!done[i]) lines[i] = completion_lines(work, {episodes[i]})[0];
+        if (!done[i]) lines[i] = completion_line(work, episodes[i]);
       summary = write_summaries(c, work, episodes, lines);
       const double wall =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
@@ -804,13 +802,7 @@ RunSummary run_into(const RunConfig& c, const fs::path& work, Target target,
   const bool written = world.all(!unwritten);
   if (unwritten) std::rethrow_exception(unwritten);
   if (!written) throw FailedOnAnotherRank();
-  if (!world.root()) {
-    std::vector<EpisodeMetrics> metrics;
-    for (const std::string& line : completion_lines(c.out, episodes))
-      metrics.push_back(metrics_from_json_line(line));
-    summary = summarise(episodes, metrics);
-  }
-  return summary;
+  return summary;  // rank 0's; the other ranks' is empty
 }
 
 }  // namespace
@@ -824,9 +816,9 @@ RunSummary merge_runs(const std::vector<fs::path>& shard_dirs, const fs::path& o
   struct Shard {
     fs::path dir;
     json run;
-    std::map<std::string, std::string> binding;  // without the shard
     int index = 0, count = 1;
   };
+  RunBinding binding;  // the first shard's, without the shard: every shard must hold it
   std::vector<Shard> shards;
   for (const fs::path& dir : shard_dirs) {
     const fs::path path = dir / "run.json";
@@ -839,13 +831,13 @@ RunSummary merge_runs(const std::vector<fs::path>& shard_dirs, const fs::path& o
     if (file.status != "complete")
       throw Error(path.string() + ": the shard is " + file.status +
                   ", not complete (finish it with --resume)");
-    Shard shard{dir, json::parse(text), {}, 0, 1};
+    Shard shard{dir, json::parse(text), 0, 1};
     std::string at;
     for (const auto& [field, value] : *file.binding)
       if (field == "shard")
         at = value;
-      else
-        shard.binding[field] = value;
+      else if (shards.empty())
+        binding.fields.emplace_back(field, value);
     const size_t slash = at.find('/');
     if (at.empty() || slash == std::string::npos)
       throw Error(dir.string() + ": not a shard (run without --shard I/N)");
@@ -856,14 +848,9 @@ RunSummary merge_runs(const std::vector<fs::path>& shard_dirs, const fs::path& o
   // One configuration, every shard once.
   const Shard& first = shards.front();
   for (const Shard& s : shards) {
-    for (const auto& [field, value] : first.binding) {
-      const auto there = s.binding.find(field);
-      const std::string theirs = there == s.binding.end() ? "missing" : there->second;
-      if (theirs != value)
-        throw Error(s.dir.string() + ": a shard of another configuration than " +
-                    first.dir.string() + ": " + field + " is " + shown(field, theirs) + " there, " +
-                    shown(field, value) + " here");
-    }
+    if (const auto difference = binding_difference(s.dir / "run.json", binding))
+      throw Error(s.dir.string() + ": a shard of another configuration than " + first.dir.string() +
+                  ": " + *difference);
     if (s.count != first.count)
       throw Error(s.dir.string() + ": shard " + std::to_string(s.index) + "/" +
                   std::to_string(s.count) + " of another split than " + first.dir.string() + " (" +
@@ -886,7 +873,10 @@ RunSummary merge_runs(const std::vector<fs::path>& shard_dirs, const fs::path& o
   // The episodes, from the file the shards ran, unchanged since.
   const json& config = first.run["config"];
   const fs::path episodes_file = config.value("episodes", "");
-  if (sha256_hex(read_file(episodes_file)) != first.binding.at("episodes_sha256"))
+  const auto bound =
+      std::find_if(binding.fields.begin(), binding.fields.end(),
+                   [](const auto& field) { return field.first == "episodes_sha256"; });
+  if (bound == binding.fields.end() || sha256_hex(read_file(episodes_file)) != bound->second)
     throw Error(episodes_file.string() +
                 ": changed since the shards ran (its SHA-256 is not "
                 "the one they were bound to)");
@@ -912,7 +902,7 @@ RunSummary merge_runs(const std::vector<fs::path>& shard_dirs, const fs::path& o
   }
   std::vector<std::string> lines;
   for (size_t i = 0; i < episodes.size(); ++i)
-    lines.push_back(completion_lines(by_index[part[i]]->dir, {episodes[i]})[0]);
+    lines.push_back(completion_line(by_index[part[i]]->dir, episodes[i]));
 
   // Written beside `out` and moved into place whole.
   std::error_code ec;

@@ -65,7 +65,8 @@ struct RunSummary {
 
 // Under an MPI launcher the ranks share out the episodes (MpiWorld, docs/scale.md): every rank
 // writes its own episodes into the one run directory and rank 0 the files covering them all,
-// the same bytes as one process would write.
+// the same bytes as one process would write. The summary returned is rank 0's; the other
+// ranks get an empty one (they need not read every episode's mark again).
 RunSummary run_episodes(const RunConfig& config);
 
 // Which of `parts` processes runs each episode (--shard, MPI ranks): the episodes grouped by
@@ -74,6 +75,8 @@ RunSummary run_episodes(const RunConfig& config);
 // shared with a neighbour; the navmesh and maps of a house cost more than a short episode.
 // Depends on the episodes alone, so every rank and merge_runs agree.
 std::vector<int> share_out(const std::vector<Episode>& episodes, int parts);
+// The positions of the episodes share_out gives to `part`, in file order.
+std::vector<size_t> share_of(const std::vector<Episode>& episodes, int parts, int part);
 
 // Merges the complete shards of one run (every I of --shard I/N, each its own directory, one
 // configuration) into `out`: the run directory one process would have written, but for the

@@ -76,18 +76,19 @@ namespace {
 
 // "I/N" with 0 <= I < N; throws UsageError naming --shard otherwise.
 std::pair<int, int> parse_shard(const std::string& text) {
-  const size_t slash = text.find('/');
+  const auto refuse = [&] {
+    return UsageError("--shard must be I/N with 0 <= I < N (e.g. 3/8), not '" + text + "'");
+  };
   const auto number = [&](const std::string& digits) {
     if (digits.empty() || digits.size() > 6 ||
         !std::all_of(digits.begin(), digits.end(), [](char ch) { return ch >= '0' && ch <= '9'; }))
-      throw UsageError("--shard must be I/N with 0 <= I < N (e.g. 3/8), not '" + text + "'");
+      throw refuse();
     return std::stoi(digits);
   };
-  if (slash == std::string::npos)
-    throw UsageError("--shard must be I/N with 0 <= I < N (e.g. 3/8), not '" + text + "'");
+  const size_t slash = text.find('/');
+  if (slash == std::string::npos) throw refuse();
   const int index = number(text.substr(0, slash)), count = number(text.substr(slash + 1));
-  if (count < 1 || index >= count)
-    throw UsageError("--shard must be I/N with 0 <= I < N (e.g. 3/8), not '" + text + "'");
+  if (count < 1 || index >= count) throw refuse();
   return {index, count};
 }
 

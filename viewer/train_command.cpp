@@ -67,10 +67,7 @@ void collect(const CollectOptions& o, const std::string& command_line) {
   // Under mpirun each rank records 1/N of the episodes, grouped by house (share_out), and hands
   // them to rank 0 through a part file beside the output; rank 0 writes the data one process would.
   const MpiWorld& world = MpiWorld::get();
-  const std::vector<int> rank_of = share_out(episodes, world.size());
-  std::vector<size_t> mine;
-  for (size_t i = 0; i < episodes.size(); ++i)
-    if (rank_of[i] == world.rank()) mine.push_back(i);
+  const std::vector<size_t> mine = share_of(episodes, world.size(), world.rank());
   const auto part_dir = [&](int rank) {
     return fs::path(o.out + ".rank-" + std::to_string(rank) + "-of-" +
                     std::to_string(world.size()));
@@ -119,9 +116,9 @@ void collect(const CollectOptions& o, const std::string& command_line) {
   if (!world.root()) return;
   for (int rank = 1; rank < world.size(); ++rank) {
     TrainingData part = read_training_data(part_dir(rank));
-    size_t k = 0;
-    for (size_t i = 0; i < episodes.size(); ++i)
-      if (rank_of[i] == rank) data.trajectories[i] = std::move(part.trajectories.at(k++));
+    const std::vector<size_t> theirs = share_of(episodes, world.size(), rank);
+    for (size_t k = 0; k < theirs.size(); ++k)
+      data.trajectories[theirs[k]] = std::move(part.trajectories.at(k));
     fs::remove_all(part_dir(rank));
   }
   progress.finish();
