@@ -5,6 +5,7 @@
 #include <cstring>
 #include <limits>
 
+#include "agent/evidence_map.h"
 #include "agent/mapper.h"
 #include "agent/presets.h"
 #include "sim/env.h"
@@ -16,10 +17,12 @@
 namespace unscene {
 namespace {
 
-constexpr char kMagic[] = "USTRAJ2\n";
+constexpr char kMagic[] = "USTRAJ3\n";
+constexpr char kFormat2Magic[] = "USTRAJ2\n";  // no geometry
 constexpr char kOldMagic[] = "USTRAJ1\n";
 constexpr size_t kMapBytes = 3 * kCropCells * kCropCells;
 constexpr size_t kCropBytes = kCropCells * kCropCells / 4;
+constexpr size_t kViewColourBytes = kViewColourChannels * kCropCells * kCropCells;
 
 class Writer {
  public:
@@ -137,6 +140,9 @@ Trajectory record_shortest_path(const House& house, const Episode& e, Sensors& s
     s.gps = o.gps;
     s.compass = o.compass;
     s.crops = env.ground_truth().ego_crops(env.pose());
+    ViewCells view = project_view(o.rgb, o.depth, o.width, o.height, kCropCells);
+    s.geometry = std::move(view.geometry);
+    s.colour = std::move(view.colour);
     if (mapper) {
       const BeliefMaps maps = mapper->update(o);
       require(maps.size == kCropCells, "the mapper's belief maps are not 64 x 64");
@@ -154,7 +160,7 @@ Trajectory record_shortest_path(const House& house, const Episode& e, Sensors& s
 void write_training_data(const std::filesystem::path& dir, const TrainingData& data,
                          const std::string& manifest_json) {
   Writer w;
-  w.bytes() = kMagic;
+  w.bytes() = data.has_geometry ? kMagic : kFormat2Magic;
   w.put<uint8_t>(data.has_maps ? 1 : 0);
   w.put<uint32_t>(static_cast<uint32_t>(data.trajectories.size()));
   for (const Trajectory& t : data.trajectories) {
@@ -175,6 +181,12 @@ void write_training_data(const std::filesystem::path& dir, const TrainingData& d
       w.put<float>(static_cast<float>(s.compass));
       w.put(s.rgb.data(), s.rgb.size());
       for (const auto& crop : s.crops) pack_crop(crop, w);
+      if (data.has_geometry) {
+        require(s.geometry.size() == kCropCells * kCropCells && s.colour.size() == kViewColourBytes,
+                "a step's view cells have the wrong size");
+        pack_crop(s.geometry, w);
+        w.put(s.colour.data(), s.colour.size());
+      }
       if (data.has_maps) {
         require(s.maps.size() == kMapBytes, "a step's recorded maps have the wrong size");
         w.put(s.maps.data(), s.maps.size());
@@ -200,9 +212,11 @@ TrainingData read_training_data(const std::filesystem::path& dir) {
   if (bytes.compare(0, sizeof kOldMagic - 1, kOldMagic) == 0)
     r.fail(
         "trajectories of format 1 (no aim point): collect them again with `unscene train collect`");
-  if (bytes.compare(0, sizeof kMagic - 1, kMagic) != 0) r.fail("not an unscene trajectory file");
-  r.take(sizeof kMagic - 1);
   TrainingData data;
+  data.has_geometry = bytes.compare(0, sizeof kMagic - 1, kMagic) == 0;
+  if (!data.has_geometry && bytes.compare(0, sizeof kFormat2Magic - 1, kFormat2Magic) != 0)
+    r.fail("not an unscene trajectory file");
+  r.take(sizeof kMagic - 1);
   const uint8_t has_maps = r.get<uint8_t>();
   if (has_maps > 1) r.fail("a maps flag other than 0 or 1");
   data.has_maps = has_maps == 1;
@@ -232,6 +246,11 @@ TrainingData read_training_data(const std::filesystem::path& dir) {
       const char* rgb = r.take(n);
       s.rgb.assign(rgb, rgb + n);
       for (auto& crop : s.crops) crop = unpack_crop(r.take(kCropBytes), r);
+      if (data.has_geometry) {
+        s.geometry = unpack_crop(r.take(kCropBytes), r);
+        const char* colour = r.take(kViewColourBytes);
+        s.colour.assign(colour, colour + kViewColourBytes);
+      }
       if (data.has_maps) {
         const char* maps = r.take(kMapBytes);
         s.maps.assign(maps, maps + kMapBytes);

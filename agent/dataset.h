@@ -4,11 +4,13 @@
 // on (the five egocentric 3-class crops, P_GT and the aim point in the episode frame), and,
 // when a mapper rode along, the belief maps of the target type it gave at each step (what a
 // point predictor for that mapper learns from; the anticipation mapper needs depth, which
-// the records do not keep).
+// the records do not keep, beyond the one view's projection the paper's aligned mapper
+// reads).
 //
 // On disk (docs/formats.md): DIR/manifest.json and DIR/trajectories.bin.gz, a gzipped
-// little-endian stream of episodes (magic "USTRAJ2\n", whether maps are recorded, then per
-// episode its ids, target, P_GT, aim point and steps; crops packed four cells to a byte).
+// little-endian stream of episodes (magic "USTRAJ3\n", whether maps are recorded, then per
+// episode its ids, target, P_GT, aim point and steps; crops and the view's geometry packed
+// four cells to a byte, and its colours). Data without them is written and read as format 2.
 #pragma once
 
 #include <array>
@@ -33,6 +35,11 @@ struct TrainingStep {
   double compass = 0;
   // The five types' crops, kCropCells^2 each, classes 0..2.
   std::array<std::vector<uint8_t>, kNumTargetTypes> crops;
+  // This view projected with its depth into the crop (agent/evidence_map.h, project_view):
+  // kCropCells^2 cells, 0 unseen, 1 floor, 2 obstacle, and 6 x kCropCells^2 mean colours of
+  // their floor and obstacle points; both empty in data of format 2.
+  std::vector<uint8_t> geometry;
+  std::vector<uint8_t> colour;
   // The mapper's belief maps of the target type, 3 x kCropCells^2 probabilities scaled to
   // 0..255; empty when no mapper rode along.
   std::vector<uint8_t> maps;
@@ -49,7 +56,8 @@ struct Trajectory {
 
 struct TrainingData {
   std::vector<Trajectory> trajectories;
-  bool has_maps = false;  // every step carries `maps`
+  bool has_maps = false;      // every step carries `maps`
+  bool has_geometry = false;  // every step carries `geometry` and `colour` (format 3)
   size_t step_count() const;
 };
 

@@ -1,5 +1,6 @@
 #include "agent/evidence_map.h"
 
+#include <array>
 #include <cmath>
 
 #include "sim/episode_frame.h"
@@ -54,6 +55,51 @@ void EvidenceMap::add_view(const std::vector<float>& depth, int width, int heigh
       add_point(point, above_floor > v.floor_height, label);
     }
   }
+}
+
+ViewCells project_view(const std::vector<uint8_t>& rgb, const std::vector<float>& depth, int width,
+                       int height, int cells, double crop_size_m, const ViewGeometry& v) {
+  const double cell_m = crop_size_m / cells;
+  const double tan_h = std::tan(v.hfov_deg * M_PI / 360.0);
+  const double tan_v = tan_h * height / width;
+  const size_t plane = static_cast<size_t>(cells) * cells;
+  // Per cell and kind (floor, obstacle): the point count and the colour sums.
+  std::vector<std::array<int, 4>> sums(2 * plane, std::array<int, 4>{});
+  for (int y = v.stride / 2; y < height; y += v.stride) {
+    const double sy = (1.0 - 2.0 * (y + 0.5) / height) * tan_v;
+    for (int x = v.stride / 2; x < width; x += v.stride) {
+      const size_t pixel = static_cast<size_t>(y) * width + x;
+      const float d_norm = depth[pixel];
+      if (d_norm <= 0 || d_norm >= v.usable_depth) continue;
+      const double d = d_norm * v.max_depth;
+      const double above_floor = v.sensor_height + d * sy;
+      if (above_floor > v.obstacle_top) continue;
+      const double right = d * (2.0 * (x + 0.5) / width - 1.0) * tan_h;
+      // The inverse of ego_crop_point's cell centres: row 0 farthest ahead, column 0 left.
+      const int row = static_cast<int>(std::floor(cells / 2.0 - d / cell_m));
+      const int col = static_cast<int>(std::floor(cells / 2.0 + right / cell_m));
+      if (row < 0 || col < 0 || row >= cells || col >= cells) continue;
+      const size_t kind = above_floor > v.floor_height ? 1 : 0;
+      std::array<int, 4>& sum = sums[kind * plane + static_cast<size_t>(row) * cells + col];
+      ++sum[0];
+      for (int c = 0; c < 3; ++c) sum[1 + c] += rgb.empty() ? 0 : rgb[pixel * 3 + c];
+    }
+  }
+  ViewCells out;
+  out.geometry.assign(plane, 0);
+  out.colour.assign(kViewColourChannels * plane, 0);
+  for (size_t i = 0; i < plane; ++i) {
+    const int floor = sums[i][0], obstacle = sums[plane + i][0];
+    if (floor + obstacle > 0) out.geometry[i] = obstacle > floor ? 2 : 1;
+    for (size_t kind = 0; kind < 2; ++kind) {
+      const std::array<int, 4>& sum = sums[kind * plane + i];
+      if (sum[0] == 0) continue;
+      for (int c = 0; c < 3; ++c)
+        out.colour[(kind * 3 + c) * plane + i] =
+            static_cast<uint8_t>((sum[1 + c] + sum[0] / 2) / sum[0]);
+    }
+  }
+  return out;
 }
 
 std::vector<float> EvidenceMap::ego_input(const Eigen::Vector2d& gps, double compass) const {

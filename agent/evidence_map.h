@@ -45,6 +45,23 @@ struct ViewGeometry {
   int stride = 2;               // every stride-th depth pixel is projected
 };
 
+// One view alone, projected with its depth into an egocentric crop laid out as the
+// ground-truth ego crops (agent at the centre heading up; sim/topdown.h): per cell its
+// class, 0 for nothing seen, 1 for floor, 2 for an obstacle (more obstacle points than floor
+// points), and the mean colour of the floor points and of the obstacle points in it (0
+// where there are none). The aligned input of the paper's mapper (agent/nets.h,
+// MapperConfig::aligned); no memory, no labels, no learning.
+constexpr int kGeometryClasses = 3;
+constexpr int kViewColourChannels = 6;  // floor R, G, B, obstacle R, G, B
+struct ViewCells {
+  std::vector<uint8_t> geometry;  // cells^2
+  std::vector<uint8_t> colour;    // kViewColourChannels x cells^2, channel-major
+};
+// `rgb` is width x height x 3 (row-major, as Observation::rgb), `depth` width x height.
+ViewCells project_view(const std::vector<uint8_t>& rgb, const std::vector<float>& depth, int width,
+                       int height, int cells = 64, double crop_size_m = 26,
+                       const ViewGeometry& view = {});
+
 class EvidenceMap {
  public:
   // A square grid around the episode's start, `half_extent_m` on each side.

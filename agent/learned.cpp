@@ -4,6 +4,7 @@
 #include <mutex>
 
 #include "agent/dataset.h"
+#include "agent/evidence_map.h"
 #include "agent/nets.h"
 #include "sim/error.h"
 
@@ -45,7 +46,8 @@ struct LearnedMapper::Impl {
   nets::MapperNet net{nullptr};
   uint64_t seed;
   nets::LstmState state;
-  torch::Tensor previous;  // the last prediction's probabilities [1, 15, 64, 64]
+  torch::Tensor previous;       // the last prediction's probabilities [1, 15, 64, 64]
+  torch::Tensor previous_pose;  // [1, 3]: the GPS and compass it was made at; undefined at first
 };
 
 LearnedMapper::LearnedMapper(const std::string& path, uint64_t seed) : impl_(new Impl) {
@@ -58,7 +60,8 @@ LearnedMapper::~LearnedMapper() = default;
 void LearnedMapper::reset() {
   impl_->state = {};
   torch::Generator generator = at::detail::createCPUGenerator(impl_->seed);
-  impl_->previous = nets::random_maps(1, generator);
+  impl_->previous = nets::first_maps(impl_->net->config, 1, generator);
+  impl_->previous_pose = torch::Tensor();
 }
 
 BeliefMaps LearnedMapper::update(const Observation& o) {
@@ -68,7 +71,22 @@ BeliefMaps LearnedMapper::update(const Observation& o) {
   const torch::Tensor features = m.net->encode_images(image_tensor(o));
   const torch::Tensor action = torch::full(
       {1}, o.previous_action ? static_cast<int64_t>(*o.previous_action) : -1, torch::kLong);
-  const torch::Tensor logits = m.net->step(features, action, m.previous, m.state);
+  torch::Tensor input = m.previous, view;
+  if (m.net->config.aligned) {
+    const torch::Tensor pose =
+        torch::tensor({static_cast<float>(o.gps.x()), static_cast<float>(o.gps.y()),
+                       static_cast<float>(o.compass)})
+            .view({1, 3});
+    if (m.previous_pose.defined()) input = nets::warp_maps(m.previous, m.previous_pose, pose);
+    m.previous_pose = pose;
+    require(!o.depth.empty(), "the aligned mapper needs a depth view");
+    ViewCells cells = project_view(o.rgb, o.depth, o.width, o.height, kCropCells);
+    view = nets::view_input(
+        torch::from_blob(cells.geometry.data(), {1, kCropCells, kCropCells}, torch::kUInt8),
+        torch::from_blob(cells.colour.data(), {1, kViewColourChannels, kCropCells, kCropCells},
+                         torch::kUInt8));
+  }
+  const torch::Tensor logits = m.net->step(features, action, input, view, m.state);
   const torch::Tensor probability = torch::softmax(logits, 2).contiguous();  // [1, 5, 3, 64, 64]
   m.previous = probability.view({1, kNumTargetTypes * 3, kCropCells, kCropCells});
   BeliefMaps maps(kCropCells);
@@ -96,7 +114,8 @@ Eigen::Vector2d LearnedPointPredictor::predict(const Observation& o, const Belie
   require(!net->config.uses_maps() || beliefs->size == kCropCells,
           "the point predictor needs " + std::to_string(kCropCells) + " x " +
               std::to_string(kCropCells) + " belief maps");
-  const torch::Tensor target = torch::full({1}, static_cast<int64_t>(index_of(o.target)), torch::kLong);
+  const torch::Tensor target =
+      torch::full({1}, static_cast<int64_t>(index_of(o.target)), torch::kLong);
   const torch::Tensor maps =
       net->config.uses_maps() ? nets::target_maps(maps_tensor(*beliefs), target) : torch::Tensor();
   const torch::Tensor out = net->point(net->forward(image_tensor(o), maps, target));

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "agent/evidence_map.h"
 #include "sim/error.h"
 
 namespace unscene::nets {
@@ -89,6 +90,40 @@ MapperNetImpl::MapperNetImpl(const MapperConfig& c) : config(c) {
   if (c.recurrent())
     lstm = register_module("lstm", nn::LSTM(nn::LSTMOptions(c.fuse, c.hidden).num_layers(2)));
   decoder = register_module("decoder", Decoder(c.hidden, kMapChannels));
+  if (c.aligned) {
+    // Dilations 1, 2, 4, 8: a 31-cell (12.6 m) receptive field, enough to carry a room's
+    // floor seen in depth to its walls, at full resolution.
+    aligned_head = register_module("aligned_head", nn::Sequential());
+    int channels = kViewChannels + (c.uses_maps() ? kMapChannels : 0);
+    for (int dilation : {1, 2, 4, 8}) {
+      aligned_head->push_back(
+          FastConv2d(nn::Conv2dOptions(channels, 32, 3).padding(dilation).dilation(dilation)));
+      aligned_head->push_back(nn::ReLU());
+      channels = 32;
+    }
+    aligned_head->push_back(FastConv2d(nn::Conv2dOptions(channels, kMapChannels, 1)));
+  }
+  // He initialisation: with LibTorch's default the map encoder's gradient was 1e-5 against
+  // the decoder's 4e-3 at the start (docs/results.md).
+  for (auto& module : modules(/*include_self=*/false)) {
+    if (auto* conv = module->as<nn::Conv2d>())
+      nn::init::kaiming_normal_(conv->weight, 0, torch::kFanIn, torch::kReLU);
+    else if (auto* linear = module->as<nn::Linear>())
+      nn::init::kaiming_normal_(linear->weight, 0, torch::kFanIn, torch::kReLU);
+  }
+  // The layers that make logits start at zero, so that a new mapper starts at its cell
+  // prior (He-scaled noise on top of it would first have to be unlearnt).
+  const auto zero_last_convolution = [](nn::Sequential& layers) {
+    torch::NoGradGuard no_grad;
+    for (auto it = layers->children().rbegin(); it != layers->children().rend(); ++it)
+      if (auto* conv = (*it)->as<nn::Conv2d>()) {
+        conv->weight.zero_();
+        conv->bias.zero_();
+        return;
+      }
+  };
+  zero_last_convolution(decoder->deconvs);
+  if (c.aligned) zero_last_convolution(aligned_head);
   cell_prior = register_parameter("cell_prior", torch::zeros({kMapChannels, 64, 64}));
   use_channels_last(*this);
 }
@@ -98,7 +133,7 @@ torch::Tensor MapperNetImpl::encode_images(torch::Tensor rgb) {
 }
 
 torch::Tensor MapperNetImpl::step(torch::Tensor image_features, torch::Tensor previous_actions,
-                                  torch::Tensor input_maps, LstmState& state) {
+                                  torch::Tensor input_maps, torch::Tensor view, LstmState& state) {
   std::vector<torch::Tensor> parts{image_features};
   if (config.recurrent()) parts.push_back(action_one_hot(previous_actions));
   if (config.uses_maps()) parts.push_back(map_encoder->forward(channels_last(input_maps)));
@@ -114,7 +149,13 @@ torch::Tensor MapperNetImpl::step(torch::Tensor image_features, torch::Tensor pr
     state.c = std::get<1>(hc);
     x = out.squeeze(0);
   }
-  return (decoder->forward(x) + cell_prior).reshape({x.size(0), kNumTargetTypes, kClasses, 64, 64});
+  torch::Tensor logits = decoder->forward(x) + cell_prior;
+  if (config.aligned) {
+    std::vector<torch::Tensor> grid{view};
+    if (config.uses_maps()) grid.push_back(input_maps);
+    logits = logits + aligned_head->forward(channels_last(torch::cat(grid, 1)));
+  }
+  return logits.reshape({x.size(0), kNumTargetTypes, kClasses, 64, 64});
 }
 
 PointNetImpl::PointNetImpl(const PointConfig& c) : config(c) {
@@ -205,6 +246,43 @@ torch::Tensor target_maps(torch::Tensor maps, torch::Tensor targets) {
   return per_type.index({torch::arange(batch), targets});
 }
 
+torch::Tensor view_input(torch::Tensor geometry, torch::Tensor colour) {
+  static_assert(kViewChannels == kGeometryClasses + kViewColourChannels);
+  return torch::cat({torch::one_hot(geometry.to(torch::kLong), kGeometryClasses)
+                         .permute({0, 3, 1, 2})
+                         .to(torch::kFloat),
+                     colour.to(torch::kFloat).div(255)},
+                    1);
+}
+
+torch::Tensor warp_maps(torch::Tensor maps, torch::Tensor from, torch::Tensor to) {
+  // A cell's point q in `to`'s frame (ahead, right) is R(c_to)^T q + g_to in the episode
+  // frame and q' = R(c_from) (R(c_to)^T q + g_to - g_from) in `from`'s, with R(c) =
+  // [[cos c, -sin c], [sin c, cos c]] (sim/episode_frame.h): q' = R(c_from - c_to) q + t.
+  const torch::Tensor delta = from.select(1, 2) - to.select(1, 2);  // [B]
+  const torch::Tensor cd = delta.cos(), sd = delta.sin();
+  const torch::Tensor rotation =
+      torch::stack({torch::stack({cd, -sd}, 1), torch::stack({sd, cd}, 1)}, 1);  // [B, 2, 2]
+  const torch::Tensor cf = from.select(1, 2).cos(), sf = from.select(1, 2).sin();
+  const torch::Tensor move = to.slice(1, 0, 2) - from.slice(1, 0, 2);  // [B, 2]
+  const torch::Tensor shift = torch::stack({cf * move.select(1, 0) - sf * move.select(1, 1),
+                                            sf * move.select(1, 0) + cf * move.select(1, 1)},
+                                           1);  // [B, 2]
+  const torch::Tensor q = crop_cell_points();   // [4096, 2]
+  const torch::Tensor moved =
+      torch::matmul(q.unsqueeze(0), rotation.transpose(1, 2)) + shift.unsqueeze(1);  // [B, 4096, 2]
+  // grid_sample's normalised coordinates (align_corners false): x = right / 13 m, y =
+  // -ahead / 13 m (row 0 ahead).
+  const torch::Tensor grid = torch::stack({moved.select(2, 1), -moved.select(2, 0)}, 2)
+                                 .div(kPointScale)
+                                 .view({-1, 64, 64, 2});
+  return torch::nn::functional::grid_sample(maps.contiguous(), grid.to(maps.dtype()),
+                                            torch::nn::functional::GridSampleFuncOptions()
+                                                .mode(torch::kBilinear)
+                                                .padding_mode(torch::kZeros)
+                                                .align_corners(false));
+}
+
 torch::Tensor action_one_hot(torch::Tensor previous_actions) {
   const torch::Tensor valid = previous_actions.ge(0);
   const torch::Tensor hot =
@@ -225,6 +303,11 @@ torch::Tensor random_maps(int batch, torch::Generator& generator) {
   torch::Tensor r = torch::rand({batch, kNumTargetTypes, kClasses, 64, 64}, generator);
   r = r / r.sum(2, true);
   return r.view({batch, kMapChannels, 64, 64});
+}
+
+torch::Tensor first_maps(const MapperConfig& config, int batch, torch::Generator& generator) {
+  if (config.aligned) return torch::zeros({batch, kMapChannels, 64, 64});
+  return random_maps(batch, generator);
 }
 
 int64_t parameter_count(torch::nn::Module& module) {
@@ -266,7 +349,8 @@ void save_mapper(MapperNet& net, const std::string& path) {
         {"width", c.width},
         {"feature", c.feature},
         {"fuse", c.fuse},
-        {"hidden", c.hidden}},
+        {"hidden", c.hidden},
+        {"aligned", c.aligned}},
        path);
 }
 
@@ -290,6 +374,7 @@ MapperNet load_mapper(const std::string& path) {
   c.feature = field(j, "feature", c.feature, path);
   c.fuse = field(j, "fuse", c.fuse, path);
   c.hidden = field(j, "hidden", c.hidden, path);
+  c.aligned = field(j, "aligned", c.aligned, path);
   return built_and_loaded<MapperNet>(c, archive, path);
 }
 

@@ -5,6 +5,12 @@
 //    a 2-layer LSTM f_seq and a decoder f_dec of 5 transposed convolutions (BatchNorm and
 //    ReLU between them) to 5 types x 3 classes x 64 x 64 logits. Variants (Table 2):
 //    "lstm" (the paper's), "lstm-nomaps" (no map input), "cnn" (no memory: f_i only).
+//    `aligned` (docs/paper.md, deviation 13) adds a path that stays on the output grid: a
+//    small dilated conv head over the view projected with its depth into the crop (floor
+//    and obstacles, and their colours) and, for
+//    "lstm", its previous maps warped by the GPS+compass change, whose logits are added to
+//    the decoder's. The global path through the 256-wide bottleneck alone stays at the
+//    prior on this machine's budget.
 //  - PointNet, f_point: a spatial heatmap over the 64 x 64 cells of the agent's 26 m
 //    egocentric crop (not the paper's MLP; docs/paper.md says why). Its input per cell is
 //    the target type's 3 belief-map classes, the cell's position (ahead, right and distance
@@ -44,6 +50,7 @@ struct MapperConfig {
   int feature = 256;  // f_i and f_m output (the paper's 256)
   int fuse = 512;     // the LSTM input (the paper's 512)
   int hidden = 256;   // the LSTM's hidden units (the paper's 512)
+  bool aligned = false;
   bool uses_maps() const { return variant == "lstm"; }
   bool recurrent() const { return variant != "cnn"; }
 };
@@ -87,16 +94,19 @@ struct MapperNetImpl : torch::nn::Module {
   // RGB [N, 3, 64, 64] in [0, 1] -> [N, feature].
   torch::Tensor encode_images(torch::Tensor rgb);
   // One step for a batch: image features [B, feature], previous actions [B] (-1 for none),
-  // the input maps [B, 15, 64, 64] (probabilities; ignored by variants without maps).
+  // the input maps [B, 15, 64, 64] (probabilities; ignored by variants without maps; for
+  // an aligned mapper, warped into this step's crop: warp_maps), the view projected into
+  // the crop [B, kViewChannels, 64, 64] (view_input; only read by an aligned mapper).
   // Returns logits [B, 5, 3, 64, 64].
   torch::Tensor step(torch::Tensor image_features, torch::Tensor previous_actions,
-                     torch::Tensor input_maps, LstmState& state);
+                     torch::Tensor input_maps, torch::Tensor view, LstmState& state);
 
   MapperConfig config;
   Encoder image_encoder{nullptr}, map_encoder{nullptr};
   torch::nn::Linear fuse{nullptr};
   torch::nn::LSTM lstm{nullptr};
   Decoder decoder{nullptr};
+  torch::nn::Sequential aligned_head{nullptr};  // only with config.aligned
   // A learned logit per type, class and cell added to the decoder's output, initialised
   // to the log class frequencies of the training crops: the spatial prior, which Adam's
   // bounded steps would otherwise take thousands of updates to learn (docs/paper.md).
@@ -140,6 +150,15 @@ torch::Tensor mean_points(torch::Tensor logits);
 // The target type's three class channels of belief maps [B, 15, 64, 64] -> [B, 3, 64, 64].
 torch::Tensor target_maps(torch::Tensor maps, torch::Tensor targets);
 
+// The aligned mapper's view input: project_view's cell classes [B, 64, 64] (integer) one-hot
+// and its colours [B, 6, 64, 64] (uint8) in [0, 1]: [B, kViewChannels, 64, 64] float.
+constexpr int kViewChannels = 9;
+torch::Tensor view_input(torch::Tensor geometry, torch::Tensor colour);
+
+// Maps [B, C, 64, 64] laid out as the crops of poses `from` [B, 3] (GPS x, y, compass) as
+// the crops of poses `to` lay them out: bilinear, zero where `from`'s crop saw nothing.
+torch::Tensor warp_maps(torch::Tensor maps, torch::Tensor from, torch::Tensor to);
+
 // The 32-way one-hot of previous actions [B] (-1 gives zeros).
 torch::Tensor action_one_hot(torch::Tensor previous_actions);
 // Class maps [B, 5, 64, 64] (long) -> one-hot probabilities [B, 15, 64, 64].
@@ -147,6 +166,9 @@ torch::Tensor one_hot_maps(torch::Tensor classes);
 // A random input map for t = 0, as at inference in the paper: per cell, random class
 // probabilities. [B, 15, 64, 64].
 torch::Tensor random_maps(int batch, torch::Generator& generator);
+// The input map at t = 0 for `config`: random (the paper) or, for an aligned mapper, all
+// zeros, which its warped maps read as "nothing known" (random ones would be copied).
+torch::Tensor first_maps(const MapperConfig& config, int batch, torch::Generator& generator);
 
 // Model files: a LibTorch archive holding the kind, the config as JSON and the parameters
 // and buffers (in half precision, to keep shipped weights small). Writes atomically.

@@ -5,9 +5,11 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <numeric>
 
+#include "agent/evidence_map.h"
 #include "agent/model_file.h"
 #include "agent/nets.h"
 #include "sim/episode_frame.h"
@@ -22,14 +24,17 @@ constexpr int kImage = kModelImageSize;
 
 // The data as tensors: every step of every trajectory, in order.
 struct Tensors {
-  torch::Tensor rgb;            // [N, 3, 64, 64] uint8
-  torch::Tensor crops;          // [N, 5, 64, 64] uint8
-  torch::Tensor actions;        // [N] long, -1 for none
-  torch::Tensor targets;        // [N] long
-  torch::Tensor points;         // [N, 2] float: the label in the agent's frame / kPointScale
-  torch::Tensor goals;          // [N, 2] float: P_GT in the agent's frame, metres
-  torch::Tensor reach;          // [N] float: distance to P_GT, metres
-  torch::Tensor maps;           // [N, 3, 64, 64] uint8: the recorded maps, if the data has them
+  torch::Tensor rgb;       // [N, 3, 64, 64] uint8
+  torch::Tensor crops;     // [N, 5, 64, 64] uint8
+  torch::Tensor actions;   // [N] long, -1 for none
+  torch::Tensor targets;   // [N] long
+  torch::Tensor points;    // [N, 2] float: the label in the agent's frame / kPointScale
+  torch::Tensor goals;     // [N, 2] float: P_GT in the agent's frame, metres
+  torch::Tensor reach;     // [N] float: distance to P_GT, metres
+  torch::Tensor maps;      // [N, 3, 64, 64] uint8: the recorded maps, if the data has them
+  torch::Tensor poses;     // [N, 3] float: GPS x, y and compass
+  torch::Tensor geometry;  // [N, 64, 64] uint8: the view's cells in the crop, if the data has them
+  torch::Tensor colour;    // [N, 6, 64, 64] uint8: their colours
   std::vector<int64_t> first;   // per trajectory, its first step's index
   std::vector<int64_t> length;  // per trajectory, its step count
 };
@@ -46,6 +51,11 @@ Tensors to_tensors(const TrainingData& data, const std::string& label = "goal") 
   t.goals = torch::empty({n, 2}, torch::kFloat);
   t.reach = torch::empty({n}, torch::kFloat);
   if (data.has_maps) t.maps = torch::empty({n, 3, kCells, kCells}, torch::kUInt8);
+  t.poses = torch::empty({n, 3}, torch::kFloat);
+  if (data.has_geometry) {
+    t.geometry = torch::empty({n, kCells, kCells}, torch::kUInt8);
+    t.colour = torch::empty({n, kViewColourChannels, kCells, kCells}, torch::kUInt8);
+  }
   uint8_t* rgb = t.rgb.data_ptr<uint8_t>();
   uint8_t* crops = t.crops.data_ptr<uint8_t>();
   uint8_t* maps = data.has_maps ? t.maps.data_ptr<uint8_t>() : nullptr;
@@ -61,6 +71,15 @@ Tensors to_tensors(const TrainingData& data, const std::string& label = "goal") 
       t.actions[i] = s.previous_action;
       t.targets[i] = index_of(traj.target);
       if (maps) std::copy(s.maps.begin(), s.maps.end(), maps + i * 3 * kCells * kCells);
+      if (data.has_geometry) {
+        std::copy(s.geometry.begin(), s.geometry.end(),
+                  t.geometry.data_ptr<uint8_t>() + i * kCells * kCells);
+        std::copy(s.colour.begin(), s.colour.end(),
+                  t.colour.data_ptr<uint8_t>() + i * kViewColourChannels * kCells * kCells);
+      }
+      t.poses[i][0] = static_cast<float>(s.gps.x());
+      t.poses[i][1] = static_cast<float>(s.gps.y());
+      t.poses[i][2] = static_cast<float>(s.compass);
       const Eigen::Vector2d goal = to_agent_frame(s.gps, s.compass, traj.goal);
       const Eigen::Vector2d point =
           label == "aim" ? to_agent_frame(s.gps, s.compass, traj.aim) : goal;
@@ -132,46 +151,80 @@ EpisodeBatch make_batch(const Tensors& t, const std::vector<int>& episodes) {
   return b;
 }
 
+// The mapper's map input at a step from its output at the step before (probabilities
+// [B, 15, 64, 64]), made at poses `from` [B, 3]: an aligned mapper reads it warped into the
+// crop of this step's poses `to`.
+torch::Tensor carried_maps(const nets::MapperNet& net, const torch::Tensor& maps,
+                           const torch::Tensor& from, const torch::Tensor& to) {
+  return net->config.aligned ? nets::warp_maps(maps, from, to) : maps;
+}
+
+// The aligned mapper's view input at steps `index`; undefined for data without it.
+torch::Tensor step_view(const Tensors& t, const torch::Tensor& index) {
+  if (!t.geometry.defined()) return {};
+  return nets::view_input(t.geometry.index_select(0, index), t.colour.index_select(0, index));
+}
+
 // Runs the mapper over a batch of episodes. With `teacher` > 0 the previous-map input is
-// the ground truth with that probability (scheduled sampling); the first step gets a
-// random map. Returns the summed masked loss and, if `confusion`, accumulates it.
+// the ground truth with that probability (scheduled sampling); the first step gets
+// first_maps. Returns the summed masked loss and, if `confusion`, accumulates it. With a
+// `window` of k > 0 steps (truncated backpropagation through time), `update` receives each
+// k steps' summed loss and their count of real steps, and the LSTM state is cut from the
+// graph after it; the returned loss is then detached.
 torch::Tensor run_mapper(nets::MapperNet& net, const Tensors& t, const EpisodeBatch& b,
-                         double teacher, torch::Generator& generator, Confusion* confusion) {
+                         double teacher, torch::Generator& generator, Confusion* confusion,
+                         int window = 0,
+                         const std::function<void(torch::Tensor, double)>& update = {}) {
   const int64_t n = b.index.size(1);
-  const torch::Tensor flat = b.index.flatten();
-  const torch::Tensor features =
-      net->encode_images(as_input(t.rgb.index_select(0, flat))).view({b.steps, n, -1});
-  const torch::Tensor crops = t.crops.index_select(0, flat)
-                                  .to(torch::kLong)
-                                  .view({b.steps, n, kNumTargetTypes, kCells, kCells});
-  const torch::Tensor actions = t.actions.index_select(0, flat).view({b.steps, n});
+  require(!net->config.aligned || t.geometry.defined(),
+          "the aligned mapper needs data of format 3, with each view's geometry: collect it "
+          "again with `unscene train collect`");
+  const torch::Tensor crops_all = t.crops.index_select(0, b.index.flatten())
+                                      .to(torch::kLong)
+                                      .view({b.steps, n, kNumTargetTypes, kCells, kCells});
   nets::LstmState state;
-  torch::Tensor input = nets::random_maps(static_cast<int>(n), generator);
-  torch::Tensor loss = torch::zeros({});
-  for (int64_t s = 0; s < b.steps; ++s) {
-    const torch::Tensor logits = net->step(features[s], actions[s], input, state);  // [B,5,3,64,64]
-    const torch::Tensor ce = torch::nn::functional::cross_entropy(
-        logits.transpose(1, 2), crops[s],
-        torch::nn::functional::CrossEntropyFuncOptions().reduction(torch::kNone));  // [B,5,64,64]
-    // Summed over room types, averaged over cells.
-    loss = loss + (ce.sum(1).mean({1, 2}) * b.valid[s]).sum();
-    if (confusion) {
-      const torch::Tensor real = b.valid[s].gt(0);
-      confusion->add(logits.argmax(2).index({real}), crops[s].index({real}));
+  torch::Tensor input = nets::first_maps(net->config, static_cast<int>(n), generator);
+  torch::Tensor total = torch::zeros({});
+  for (int64_t w0 = 0; w0<b.steps; w0 += window> 0 ? window : b.steps) {
+    const int64_t w1 = window > 0 ? std::min(b.steps, w0 + window) : b.steps;
+    const torch::Tensor flat = b.index.slice(0, w0, w1).flatten();
+    const torch::Tensor features =
+        net->encode_images(as_input(t.rgb.index_select(0, flat))).view({w1 - w0, n, -1});
+    torch::Tensor loss = torch::zeros({});
+    for (int64_t s = w0; s < w1; ++s) {
+      const torch::Tensor index = b.index[s];
+      const torch::Tensor& crops = crops_all[s];
+      const torch::Tensor logits = net->step(features[s - w0], t.actions.index_select(0, index),
+                                             input, step_view(t, index), state);
+      const torch::Tensor ce = torch::nn::functional::cross_entropy(
+          logits.transpose(1, 2), crops,
+          torch::nn::functional::CrossEntropyFuncOptions().reduction(torch::kNone));  // [B,5,64,64]
+      // Summed over room types, averaged over cells.
+      loss = loss + (ce.sum(1).mean({1, 2}) * b.valid[s]).sum();
+      if (confusion) {
+        const torch::Tensor real = b.valid[s].gt(0);
+        confusion->add(logits.argmax(2).index({real}), crops.index({real}));
+      }
+      if (!net->config.uses_maps() || s + 1 == b.steps) continue;
+      torch::Tensor previous =
+          torch::softmax(logits, 2).detach().view({n, kNumTargetTypes * 3, kCells, kCells});
+      if (teacher > 0) {
+        const torch::Tensor truth = nets::one_hot_maps(crops);
+        const torch::Tensor use_truth =
+            torch::rand({n, 1, 1, 1}, generator).lt(teacher).to(torch::kFloat);
+        previous = use_truth * truth + (1 - use_truth) * previous;
+      }
+      input = carried_maps(net, previous, t.poses.index_select(0, index),
+                           t.poses.index_select(0, b.index[s + 1]));
     }
-    if (!net->config.uses_maps()) continue;
-    const torch::Tensor predicted =
-        torch::softmax(logits, 2).detach().view({n, kNumTargetTypes * 3, kCells, kCells});
-    if (teacher > 0) {
-      const torch::Tensor truth = nets::one_hot_maps(crops[s]);
-      const torch::Tensor use_truth =
-          torch::rand({n, 1, 1, 1}, generator).lt(teacher).to(torch::kFloat);
-      input = use_truth * truth + (1 - use_truth) * predicted;
-    } else {
-      input = predicted;
+    if (update) {
+      update(loss, b.valid.slice(0, w0, w1).sum().item<double>());
+      loss = loss.detach();
+      if (state.h.defined()) state = {state.h.detach(), state.c.detach()};
     }
+    total = total + loss;
   }
-  return loss;
+  return total;
 }
 
 double seconds_since(std::chrono::steady_clock::time_point start) {
@@ -220,6 +273,7 @@ EpochReport train_mapper(const TrainingData& train_data, const TrainingData& val
   config.feature = s.feature;
   config.fuse = s.fuse;
   config.hidden = s.hidden;
+  config.aligned = s.aligned;
   nets::MapperNet net(config);
   const Tensors train = to_tensors(train_data), val = to_tensors(val_data);
   if (s.prior_init) {
@@ -247,11 +301,15 @@ EpochReport train_mapper(const TrainingData& train_data, const TrainingData& val
     const auto batches = episode_batches(train, s.batch, rng);
     for (const auto& episodes : batches) {
       const EpisodeBatch b = make_batch(train, episodes);
-      const torch::Tensor loss = run_mapper(net, train, b, s.teacher_forcing, generator, nullptr);
+      const auto update = [&](torch::Tensor loss, double count) {
+        optimizer.zero_grad();
+        (loss / count).backward();
+        optimizer.step();
+      };
+      const torch::Tensor loss =
+          run_mapper(net, train, b, s.teacher_forcing, generator, nullptr,
+                     s.window > 0 ? s.window : static_cast<int>(b.steps), update);
       const double count = b.valid.sum().item<double>();
-      optimizer.zero_grad();
-      (loss / count).backward();
-      optimizer.step();
       loss_sum += loss.item<double>();
       steps += count;
       samples += count;
@@ -339,21 +397,31 @@ torch::Tensor point_input_maps(const PointTrainSettings& s, const Tensors& t) {
   if (s.maps == "recorded") return t.maps;
   if (s.maps != "predicted") return {};
   nets::MapperNet mapper = nets::load_mapper(s.mapper);
+  require(!mapper->config.aligned || t.geometry.defined(),
+          s.mapper +
+              ": an aligned mapper needs data of format 3, with each view's geometry: "
+              "collect it again with `unscene train collect`");
   torch::NoGradGuard no_grad;
   torch::Tensor out = torch::empty({n, 3, kCells, kCells}, torch::kUInt8);
   torch::Generator generator = at::detail::createCPUGenerator(s.seed);
   for (size_t e = 0; e < t.length.size(); ++e) {
     nets::LstmState state;
-    torch::Tensor input = nets::random_maps(1, generator);
+    torch::Tensor input = nets::first_maps(mapper->config, 1, generator);
     const torch::Tensor rgb = as_input(t.rgb.slice(0, t.first[e], t.first[e] + t.length[e]));
     const torch::Tensor features = mapper->encode_images(rgb);
     for (int64_t k = 0; k < t.length[e]; ++k) {
       const int64_t i = t.first[e] + k;
+      const torch::Tensor index = torch::full({1}, i, torch::kLong);
       const torch::Tensor logits =
-          mapper->step(features.slice(0, k, k + 1), t.actions.slice(0, i, i + 1), input, state);
-      input = torch::softmax(logits, 2).view({1, kNumTargetTypes * 3, kCells, kCells});
-      out[i] = nets::target_maps(input, t.targets.slice(0, i, i + 1))[0].mul(255).round().to(
+          mapper->step(features.slice(0, k, k + 1), t.actions.slice(0, i, i + 1), input,
+                       step_view(t, index), state);
+      const torch::Tensor maps =
+          torch::softmax(logits, 2).view({1, kNumTargetTypes * 3, kCells, kCells});
+      out[i] = nets::target_maps(maps, t.targets.slice(0, i, i + 1))[0].mul(255).round().to(
           torch::kUInt8);
+      if (k + 1 < t.length[e])
+        input =
+            carried_maps(mapper, maps, t.poses.slice(0, i, i + 1), t.poses.slice(0, i + 1, i + 2));
     }
   }
   return out;

@@ -70,6 +70,11 @@ struct MapperTrainSettings : TrainSettings {
   int hidden = 256;
   double teacher_forcing = 0.5;  // probability of the ground-truth previous map
   bool prior_init = true;        // start the cell prior at the crops' log class frequencies
+  // The aligned path (nets::MapperConfig::aligned); needs data of format 3.
+  bool aligned = false;
+  // Truncated backpropagation through time: an update every `window` steps of a batch's
+  // episodes (0: one per batch, through whole episodes).
+  int window = 0;
 };
 
 struct PointTrainSettings : TrainSettings {

@@ -363,6 +363,7 @@ BENCHMARK(BM_ViewerFrame)->Unit(benchmark::kMillisecond);
 TrainingData synthetic_trajectories(int episodes, int steps) {
   Rng rng(5);
   TrainingData data;
+  data.has_geometry = true;
   for (int e = 0; e < episodes; ++e) {
     Trajectory t;
     t.house_id = "bench";
@@ -379,6 +380,10 @@ TrainingData synthetic_trajectories(int episodes, int steps) {
         crop.resize(kCropCells * kCropCells);
         for (uint8_t& v : crop) v = static_cast<uint8_t>(rng.uniform_int(0, 2));
       }
+      s.geometry.resize(kCropCells * kCropCells);
+      for (uint8_t& v : s.geometry) v = static_cast<uint8_t>(rng.uniform_int(0, 2));
+      s.colour.resize(kViewColourChannels * kCropCells * kCropCells);
+      for (uint8_t& v : s.colour) v = static_cast<uint8_t>(rng.next() & 255);
       t.steps.push_back(std::move(s));
     }
     data.trajectories.push_back(std::move(t));
@@ -397,14 +402,18 @@ std::string bench_model(const std::string& name) {
   return dir + "/" + name;
 }
 
-// One epoch of mapper training at the default sizes on one core (the paper's LSTM with
-// map input, 8 episodes of 40 steps); items per second = training samples per second.
+// One epoch of mapper training at the default sizes on one core, in the shipped recipe (the
+// paper's LSTM with map input and the aligned path, 8-step windows, batches of 8 episodes;
+// 8 episodes of 40 steps); items per second = training samples per second.
 void BM_TrainMapper(benchmark::State& state) {
   const TrainingData data = synthetic_trajectories(8, 40);
   MapperTrainSettings s;
   s.out = bench_model("mapper.pt");
   s.epochs = 1;
-  s.batch = 4;
+  s.batch = 8;
+  s.aligned = true;
+  s.window = 8;
+  s.teacher_forcing = 0;
   s.threads = 1;
   for (auto _ : state) benchmark::DoNotOptimize(train_mapper(data, data, s).train_loss);
   state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(data.step_count()));

@@ -32,12 +32,14 @@ std::vector<Stage> stages(const std::string& dir) {
   // from its maps, and the other three from the larger set's crops and views.
   const std::string data_ant = dir + "/data-train-anticipation",
                     val_ant = dir + "/data-val-anticipation";
-  auto mapper = [&](const std::string& variant, const std::string& file,
-                    const std::string& epochs) {
-    return Stage{
-        file,
-        {"train", "mapper", "--data", data, "--val", val, "--out", models + "/" + file + ".pt",
-         "--variant", variant, "--epochs", epochs, "--threads", "1", "--resume"}};
+  const std::string data_point = dir + "/data-train-point", val_point = dir + "/data-val-point";
+  auto mapper = [&](const std::string& variant, const std::string& file, const std::string& epochs,
+                    std::vector<std::string> extra = {}) {
+    Stage s{file,
+            {"train", "mapper", "--data", data, "--val", val, "--out", models + "/" + file + ".pt",
+             "--variant", variant, "--epochs", epochs, "--threads", "1", "--resume"}};
+    s.args.insert(s.args.end(), extra.begin(), extra.end());
+    return s;
   };
   auto point = [&](const std::string& maps, const std::string& file, std::vector<std::string> extra,
                    const std::string& train_data, const std::string& val_data) {
@@ -53,12 +55,12 @@ std::vector<Stage> stages(const std::string& dir) {
       {"houses-val",
        {"houses", "--split", "val", "--count", "20", "--seed", "8", "--out", houses_val}},
       {"collect-train",
-       {"train", "collect", "--houses", houses_train, "--split", "train", "--episodes", "200",
-        "--seed", "1", "--out", data, "--threads", "2"}},
+       {"train", "collect", "--houses", houses_train, "--split", "train", "--episodes", "300",
+        "--seed", "21", "--out", data, "--threads", "2"}},
       {"collect-val",
        {"train", "collect", "--houses", houses_val, "--split", "val", "--episodes", "40", "--seed",
-        "2", "--out", val, "--threads", "2"}},
-      mapper("lstm", "mapper-lstm", "6"),
+        "22", "--out", val, "--threads", "2"}},
+      mapper("lstm", "mapper-lstm", "4", {"--aligned", "--window", "8", "--batch", "8"}),
       mapper("cnn", "mapper-cnn", "3"),
       mapper("lstm-nomaps", "mapper-lstm-nomaps", "3"),
       {"seg-rooms",
@@ -80,13 +82,20 @@ std::vector<Stage> stages(const std::string& dir) {
       {"collect-val-anticipation",
        {"train", "collect", "--houses", houses_val, "--split", "val", "--episodes", "100", "--seed",
         "22", "--out", val_ant, "--threads", "2", "--mapper", models + "/mapper-anticipation.pt"}},
-      // Every point predictor learns from the larger set (the shipped cards' commands).
+      // The point predictors learn from the larger set (the shipped cards' commands), but the
+      // paper's: it learns from its mapper's maps on episodes that mapper was not trained on.
       point("gt", "point-gtmaps", {"--epochs", "4", "--max-minutes", "16"}, data_ant, val_ant),
       point("recorded", "point-anticipation", {"--epochs", "1"}, data_ant, val_ant),
       point("none", "point-nomaps", {"--epochs", "3", "--max-minutes", "10"}, data_ant, val_ant),
+      {"collect-train-point",
+       {"train", "collect", "--houses", houses_train, "--split", "train", "--episodes", "400",
+        "--seed", "31", "--out", data_point, "--threads", "2"}},
+      {"collect-val-point",
+       {"train", "collect", "--houses", houses_val, "--split", "val", "--episodes", "100", "--seed",
+        "32", "--out", val_point, "--threads", "2"}},
       point("predicted", "point-predmaps",
             {"--mapper", models + "/mapper-lstm.pt", "--epochs", "2", "--max-minutes", "10"},
-            data_ant, val_ant),
+            data_point, val_point),
   };
 }
 

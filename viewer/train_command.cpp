@@ -75,6 +75,7 @@ void collect(const CollectOptions& o, const std::string& command_line) {
 
   TrainingData data;
   data.has_maps = !o.mapper.empty();
+  data.has_geometry = true;  // record_shortest_path projects every view's depth
   data.trajectories.resize(episodes.size());
   Progress progress("collect", static_cast<long>(episodes.size()), world.root());
   std::atomic<size_t> next{0};
@@ -104,6 +105,7 @@ void collect(const CollectOptions& o, const std::string& command_line) {
     try {
       TrainingData part;
       part.has_maps = data.has_maps;
+      part.has_geometry = data.has_geometry;
       for (size_t i : mine) part.trajectories.push_back(std::move(data.trajectories[i]));
       write_training_data(part_dir(world.rank()), part, "{}");
     } catch (...) {
@@ -123,7 +125,7 @@ void collect(const CollectOptions& o, const std::string& command_line) {
   }
   progress.finish();
 
-  json manifest = {{"format", "unscene-trajectories/2"},
+  json manifest = {{"format", "unscene-trajectories/3"},
                    {"command", command_line},
                    {"houses", fs::absolute(o.houses).string()},
                    {"house_ids", ids},
@@ -226,14 +228,16 @@ void train_mapper_command(const TrainCommon& c, MapperTrainSettings s, const std
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::ostringstream md;
-  md << "| | mIoU | class 1 (outside) | class 2 (inside, other) | class 3 (in room) | avg |\n"
-     << "|---|---|---|---|---|---|\n"
-     << "| this mapper (" << s.variant << ") | " << percent(last.map.miou) << " | "
-     << percent(last.map.class_accuracy[0]) << " | " << percent(last.map.class_accuracy[1]) << " | "
-     << percent(last.map.class_accuracy[2]) << " | " << percent(last.map.mean_accuracy) << " |\n"
-     << "| per-class frequency prior | " << percent(prior.miou) << " | "
-     << percent(prior.class_accuracy[0]) << " | " << percent(prior.class_accuracy[1]) << " | "
-     << percent(prior.class_accuracy[2]) << " | " << percent(prior.mean_accuracy) << " |\n\n"
+  const auto row = [](const std::string& name, const MapMetrics& m) {
+    return "| " + name + " | " + percent(m.miou) + " | " + percent(m.class_accuracy[0]) + " | " +
+           percent(m.class_accuracy[1]) + " | " + percent(m.class_accuracy[2]) + " | " +
+           percent(m.mean_accuracy) + " | " + percent(m.class_iou[2]) + " |\n";
+  };
+  md << "| | mIoU | class 1 (outside) | class 2 (inside, other) | class 3 (in room) | avg | "
+        "class-3 IoU |\n"
+     << "|---|---|---|---|---|---|---|\n"
+     << row("this mapper (" + s.variant + (s.aligned ? ", aligned" : "") + ")", last.map)
+     << row("per-class frequency prior", prior) << "\n"
      << "Percentages over " << last.map.cells << " crop cells; epochs " << last.epochs
      << ", final training loss " << last.train_loss << ", validation loss " << last.val_loss
      << ".\n";
@@ -249,7 +253,10 @@ void train_mapper_command(const TrainCommon& c, MapperTrainSettings s, const std
                     {"lr", s.learning_rate},
                     {"batch", s.batch},
                     {"teacher_forcing", s.teacher_forcing},
-                    {"prior_init", s.prior_init}},
+                    {"prior_init", s.prior_init},
+                    {"aligned", s.aligned},
+                    {"window", s.window},
+                    {"threads", s.threads}},
                    data_manifest, val_manifest, seconds, md.str());
 }
 
@@ -394,6 +401,7 @@ void add_train_command(CLI::App& app, const std::string& command_line) {
   ms->epochs = 6;
   ms->batch = 4;
   ms->learning_rate = 1e-3;
+  ms->threads = 1;  // on 2 busy cores, two LibTorch threads fight (docs/performance.md)
   CLI::App* mapper_cmd = train->add_subcommand("mapper", "Train the map generator f_map");
   add_common(mapper_cmd, *mc, *ms);
   mapper_cmd->add_option("--variant", ms->variant, "lstm (the paper's), lstm-nomaps or cnn")
@@ -410,7 +418,20 @@ void add_train_command(CLI::App& app, const std::string& command_line) {
       ->capture_default_str();
   mapper_cmd->add_flag("--no-prior-init{false}", ms->prior_init,
                        "start the cell prior at zero, not at the crops' log class frequencies");
-  mapper_cmd->callback([mc, ms, command_line] { train_mapper_command(*mc, *ms, command_line); });
+  mapper_cmd->add_flag("--aligned", ms->aligned,
+                       "add the aligned path: the view's depth and the previous maps warped by "
+                       "GPS+compass, on the output grid (docs/paper.md, deviation 13); "
+                       "--teacher-forcing then defaults to 0");
+  mapper_cmd
+      ->add_option("--window", ms->window,
+                   "truncated backpropagation: an update every N steps (0: per batch)")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+  mapper_cmd->callback([mc, ms, command_line, mapper_cmd] {
+    // Fed the truth, an aligned path learns to copy it, and collapses at inference.
+    if (ms->aligned && mapper_cmd->count("--teacher-forcing") == 0) ms->teacher_forcing = 0;
+    train_mapper_command(*mc, *ms, command_line);
+  });
 
   auto pc = std::make_shared<TrainCommon>();
   auto ps = std::make_shared<PointTrainSettings>();

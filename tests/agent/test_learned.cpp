@@ -5,6 +5,7 @@
 #include <functional>
 #include <map>
 
+#include "agent/evidence_map.h"
 #include "agent/learned.h"
 #include "agent/model_header.h"
 #include "agent/nets.h"
@@ -92,7 +93,7 @@ TEST(Nets, MapperAndPointShapes) {
     nets::LstmState state;
     const torch::Tensor actions = torch::tensor({-1, 0, 3}, torch::kLong);
     const torch::Tensor logits =
-        net->step(features, actions, nets::random_maps(3, generator), state);
+        net->step(features, actions, nets::random_maps(3, generator), {}, state);
     EXPECT_EQ(logits.sizes(), (std::vector<int64_t>{3, 5, 3, 64, 64}));
     EXPECT_EQ(state.h.defined(), std::string(variant) != "cnn");
   }
@@ -129,6 +130,7 @@ const TrainingData& two_house_data() {
     settings.min_geodesic = 2;
     const auto episodes = generate_episodes(houses, houses.ids(), 6, 3, settings);
     TrainingData d;
+    d.has_geometry = true;
     for (const Episode& e : episodes) {
       const House& house = houses.get(e.scene_id);
       CameraSettings camera;
@@ -156,6 +158,9 @@ TEST(Dataset, RoundTripsAndRejectsATruncatedFile) {
   const TrainingStep& b = back.trajectories[2].steps[3];
   EXPECT_EQ(a.rgb, b.rgb);
   EXPECT_EQ(a.crops, b.crops);
+  EXPECT_EQ(a.geometry, b.geometry);
+  EXPECT_EQ(a.colour, b.colour);
+  EXPECT_TRUE(back.has_geometry);
   EXPECT_EQ(a.previous_action, b.previous_action);
   EXPECT_NEAR(a.gps.x(), b.gps.x(), 1e-5);
   // Cut the file short: the error names it.
@@ -271,6 +276,107 @@ TEST(Training, ATinyMapperRunOnTwoHousesHalvesItsLoss) {
   s.epochs = 13;
   train_mapper(data, data, s, hooks);
   EXPECT_EQ(losses.size(), 1u);
+}
+
+torch::Tensor step_pose(const TrainingStep& s) {
+  return torch::tensor({static_cast<float>(s.gps.x()), static_cast<float>(s.gps.y()),
+                        static_cast<float>(s.compass)})
+      .view({1, 3});
+}
+
+torch::Tensor step_crops(const TrainingStep& s) {
+  torch::Tensor t = torch::empty({1, kNumTargetTypes, kCropCells, kCropCells}, torch::kLong);
+  for (int r = 0; r < kNumTargetTypes; ++r)
+    for (int i = 0; i < kCropCells * kCropCells; ++i) t[0][r].view({-1})[i] = s.crops[r][i];
+  return t;
+}
+
+// The aligned mapper's memory: the true crops of one step, warped by the GPS+compass change
+// to the next, are that step's true crops (but where the move uncovers cells), and more so
+// than the unwarped crops on the steps that turn.
+TEST(Nets, WarpedCropsOfOneStepAreTheCropsOfTheNext) {
+  const TrainingData& data = two_house_data();
+  double warped_agree = 0, unwarped_agree = 0, cells = 0;
+  int turns = 0;
+  for (const Trajectory& t : data.trajectories)
+    for (size_t k = 0; k + 1 < t.steps.size(); ++k) {
+      const TrainingStep &a = t.steps[k], &b = t.steps[k + 1];
+      if (b.previous_action == 1) continue;  // forward: a small shift either way
+      ++turns;
+      const torch::Tensor maps = nets::one_hot_maps(step_crops(a));
+      const torch::Tensor warped = nets::warp_maps(maps, step_pose(a), step_pose(b))
+                                       .view({1, kNumTargetTypes, 3, kCropCells, kCropCells});
+      const torch::Tensor truth = step_crops(b);
+      // Cells whose source lies inside the earlier crop carry a whole distribution.
+      const torch::Tensor inside = warped.sum(2).gt(0.99);
+      const torch::Tensor before = step_crops(a);
+      warped_agree += warped.argmax(2).eq(truth).logical_and(inside).sum().item<double>();
+      unwarped_agree += before.eq(truth).logical_and(inside).sum().item<double>();
+      cells += inside.sum().item<double>();
+    }
+  ASSERT_GT(turns, 5);
+  ASSERT_GT(cells, 0);
+  EXPECT_GT(warped_agree / cells, 0.97);
+  EXPECT_LT(unwarped_agree / cells, warped_agree / cells - 0.02);
+  // No motion is the identity.
+  const TrainingStep& s = data.trajectories[0].steps[0];
+  const torch::Tensor maps = nets::one_hot_maps(step_crops(s));
+  EXPECT_TRUE(torch::allclose(nets::warp_maps(maps, step_pose(s), step_pose(s)), maps, 1e-4, 1e-4));
+}
+
+// The view in the crop: what it calls floor lies inside the house, it sees some, and cells
+// it did not see have no colour.
+TEST(Nets, ViewGeometryPutsTheFloorItSeesInsideTheHouse) {
+  const TrainingData& data = two_house_data();
+  double floor = 0, floor_inside = 0;
+  for (const Trajectory& t : data.trajectories)
+    for (const TrainingStep& s : t.steps) {
+      ASSERT_EQ(s.geometry.size(), static_cast<size_t>(kCropCells * kCropCells));
+      ASSERT_EQ(s.colour.size(), s.geometry.size() * kViewColourChannels);
+      for (size_t i = 0; i < s.geometry.size(); ++i) {
+        if (s.geometry[i] == 1) {
+          ++floor;
+          floor_inside += s.crops[0][i] != 0;  // class 0: outside the house
+        }
+        // A cell with no floor point has no floor colour.
+        const size_t plane = s.geometry.size();
+        if (s.geometry[i] == 0)
+          EXPECT_EQ(s.colour[i] + s.colour[plane + i] + s.colour[2 * plane + i], 0);
+      }
+    }
+  EXPECT_GT(floor / data.step_count(), 20);  // cells a view
+  // Not all: the lawn seen through windows, and floor at a wall in a cell the crop calls outside.
+  EXPECT_GT(floor_inside / floor, 0.9);
+}
+
+// Issue 13's check that the paper's mapper can learn at all: with the aligned path, 20
+// epochs of 3 episodes (4-step windows, 100 updates) fit them better than their own per-cell
+// frequency prior, the room class included (measured: mIoU 49.6 against 44.7, room IoU 20.2
+// against 13.5; a mapper that learns nothing stays on the prior), and its model file says
+// the same at inference. The global path alone stays on the prior (docs/results.md).
+TEST(Training, TheAlignedMapperFitsThreeEpisodesBeyondTheirPrior) {
+  TrainingData few;
+  few.has_geometry = true;
+  few.trajectories.assign(two_house_data().trajectories.begin(),
+                          two_house_data().trajectories.begin() + 3);
+  MapperTrainSettings s;
+  s.out = scratch_model("aligned-mapper");
+  s.epochs = 20;
+  s.batch = 3;
+  s.learning_rate = 1e-2;
+  s.width = 8;
+  s.feature = 32;
+  s.fuse = 32;
+  s.hidden = 32;
+  s.threads = 1;
+  s.aligned = true;
+  s.teacher_forcing = 0;
+  s.window = 4;
+  const MapMetrics prior = evaluate_frequency_prior(few, few);
+  const EpochReport last = train_mapper(few, few, s, {});
+  EXPECT_GT(last.map.miou, prior.miou + 3) << "prior " << prior.miou;
+  EXPECT_GT(last.map.class_iou[2], prior.class_iou[2] + 4) << "prior " << prior.class_iou[2];
+  EXPECT_NEAR(evaluate_mapper(s.out, few).miou, last.map.miou, 2.0);
 }
 
 // The first trajectories of `data` holding at least `steps` steps, and the rest.
@@ -421,15 +527,22 @@ TEST(LearnedModels, SaveAndLoadGiveIdenticalOutputs) {
   torch::Generator g1 = at::detail::createCPUGenerator(9), g2 = at::detail::createCPUGenerator(9);
   nets::LstmState s1, s2;
   const torch::Tensor actions = torch::tensor({-1, 1}, torch::kLong);
-  const torch::Tensor a = net->step(net->encode_images(rgb), actions, nets::random_maps(2, g1), s1);
+  const torch::Tensor a =
+      net->step(net->encode_images(rgb), actions, nets::random_maps(2, g1), {}, s1);
   const torch::Tensor b =
-      loaded->step(loaded->encode_images(rgb), actions, nets::random_maps(2, g2), s2);
+      loaded->step(loaded->encode_images(rgb), actions, nets::random_maps(2, g2), {}, s2);
   EXPECT_TRUE(torch::equal(a, b));
 }
 
 TEST(LearnedModels, SeededInferenceIsDeterministic) {
   torch::manual_seed(4);
   nets::MapperNet net(small_mapper("lstm"));
+  {
+    // A new mapper's logit layers start at zero (it outputs its prior whatever it is given);
+    // random weights stand in for a trained mapper that reads its input.
+    torch::NoGradGuard no_grad;
+    for (torch::Tensor& p : net->parameters()) p.normal_(0, 0.1);
+  }
   net->eval();
   const std::string path = saved_mapper("deterministic", net);
   const auto obs = observations(8);

@@ -18,7 +18,7 @@ using Outcome = testing::CommandOutcome;
 
 Outcome unscene(const std::string& args) { return testing::run_unscene(args); }
 
-const std::array<const char*, 16> kStages = {"houses-train",
+const std::array<const char*, 18> kStages = {"houses-train",
                                              "houses-val",
                                              "collect-train",
                                              "collect-val",
@@ -26,6 +26,8 @@ const std::array<const char*, 16> kStages = {"houses-train",
                                              "mapper-cnn",
                                              "mapper-lstm-nomaps",
                                              "point-nomaps",
+                                             "collect-train-point",
+                                             "collect-val-point",
                                              "point-predmaps",
                                              "seg-rooms",
                                              "mapper-anticipation-synthetic",
