@@ -60,7 +60,7 @@ std::vector<Stage> stages(const std::string& dir) {
       {"collect-val",
        {"train", "collect", "--houses", houses_val, "--split", "val", "--episodes", "40", "--seed",
         "22", "--out", val, "--threads", "2"}},
-      mapper("lstm", "mapper-lstm", "4", {"--aligned", "--window", "8", "--batch", "8"}),
+      mapper("lstm", "mapper-lstm", "6", {"--aligned", "--window", "8", "--batch", "8"}),
       mapper("cnn", "mapper-cnn", "3"),
       mapper("lstm-nomaps", "mapper-lstm-nomaps", "3"),
       {"seg-rooms",
