@@ -207,6 +207,7 @@ void train_mapper_command(const TrainCommon& c, MapperTrainSettings s, const std
   const auto start = std::chrono::steady_clock::now();
   const MapMetrics prior = evaluate_frequency_prior(train, val);
   std::printf("frequency prior on validation: %s\n", map_line(prior).c_str());
+  std::fflush(stdout);  // a log file is block-buffered: show the baseline before the epochs
   EpochLog log(c.out, s.resume);
   EpochBar bar;
   TrainHooks hooks;
@@ -294,6 +295,7 @@ void train_point_command(const TrainCommon& c, PointTrainSettings s, const std::
     std::printf("belief-map rule (recorded maps) on validation: point error %.2f m (%.1f%%)\n",
                 belief_rule->error_m, belief_rule->relative_error);
   }
+  std::fflush(stdout);
   EpochLog log(c.out, s.resume);
   EpochBar bar;
   TrainHooks hooks;
