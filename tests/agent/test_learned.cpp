@@ -243,18 +243,26 @@ TrainingData with_true_crops_recorded(TrainingData data) {
   return data;
 }
 
+// A mapper run at small_mapper's sizes on one thread.
+MapperTrainSettings small_mapper_run(const std::string& name, int epochs, int batch,
+                                     double learning_rate) {
+  MapperTrainSettings s;
+  s.out = scratch_model(name);
+  s.epochs = epochs;
+  s.batch = batch;
+  s.learning_rate = learning_rate;
+  const nets::MapperConfig c = small_mapper("lstm");
+  s.width = c.width;
+  s.feature = c.feature;
+  s.fuse = c.fuse;
+  s.hidden = c.hidden;
+  s.threads = 1;
+  return s;
+}
+
 TEST(Training, ATinyMapperRunOnTwoHousesHalvesItsLoss) {
   const TrainingData& data = two_house_data();
-  MapperTrainSettings s;
-  s.out = scratch_model("tiny-mapper");
-  s.epochs = 12;
-  s.batch = 2;
-  s.learning_rate = 3e-3;
-  s.width = 8;
-  s.feature = 32;
-  s.fuse = 32;
-  s.hidden = 32;
-  s.threads = 1;
+  MapperTrainSettings s = small_mapper_run("tiny-mapper", 12, 2, 3e-3);
   s.prior_init = false;  // from chance, so that the loss shows what the network learns
   std::vector<double> losses;
   TrainHooks hooks;
@@ -340,8 +348,9 @@ TEST(Nets, ViewGeometryPutsTheFloorItSeesInsideTheHouse) {
         }
         // A cell with no floor point has no floor colour.
         const size_t plane = s.geometry.size();
-        if (s.geometry[i] == 0)
+        if (s.geometry[i] == 0) {
           EXPECT_EQ(s.colour[i] + s.colour[plane + i] + s.colour[2 * plane + i], 0);
+        }
       }
     }
   EXPECT_GT(floor / data.step_count(), 20);  // cells a view
@@ -359,16 +368,7 @@ TEST(Training, TheAlignedMapperFitsThreeEpisodesBeyondTheirPrior) {
   few.has_geometry = true;
   few.trajectories.assign(two_house_data().trajectories.begin(),
                           two_house_data().trajectories.begin() + 3);
-  MapperTrainSettings s;
-  s.out = scratch_model("aligned-mapper");
-  s.epochs = 20;
-  s.batch = 3;
-  s.learning_rate = 1e-2;
-  s.width = 8;
-  s.feature = 32;
-  s.fuse = 32;
-  s.hidden = 32;
-  s.threads = 1;
+  MapperTrainSettings s = small_mapper_run("aligned-mapper", 20, 3, 1e-2);
   s.aligned = true;
   s.teacher_forcing = 0;
   s.window = 4;
