@@ -34,57 +34,62 @@ void EvidenceMap::add_point(const Eigen::Vector2d& point, bool occupied, int evi
   if (evidence >= 0) c.evidence[evidence] += 1;
 }
 
-void EvidenceMap::add_view(const std::vector<float>& depth, int width, int height,
-                           const std::vector<uint8_t>& labels, int labels_size,
-                           const Eigen::Vector2d& gps, double compass, const ViewGeometry& v) {
-  const double tan_h = std::tan(v.hfov_deg * M_PI / 360.0);
-  const double tan_v = tan_h * height / width;
-  for (int y = v.stride / 2; y < height; y += v.stride) {
-    const double sy = (1.0 - 2.0 * (y + 0.5) / height) * tan_v;
-    const int label_row = y * labels_size / height;
-    for (int x = v.stride / 2; x < width; x += v.stride) {
-      const float d_norm = depth[static_cast<size_t>(y) * width + x];
-      if (d_norm <= 0 || d_norm >= v.usable_depth) continue;
-      const double d = d_norm * v.max_depth;  // z-depth: the distance ahead
-      const double above_floor = v.sensor_height + d * sy;
-      if (above_floor > v.obstacle_top) continue;
-      const double sx = (2.0 * (x + 0.5) / width - 1.0) * tan_h;
-      const Eigen::Vector2d point = from_agent_frame(gps, compass, {d, d * sx});
-      const int label =
-          labels[static_cast<size_t>(label_row) * labels_size + x * labels_size / width];
-      add_point(point, above_floor > v.floor_height, label);
-    }
-  }
-}
+namespace {
 
-ViewCells project_view(const std::vector<uint8_t>& rgb, const std::vector<float>& depth, int width,
-                       int height, int cells, double crop_size_m, const ViewGeometry& v) {
-  const double cell_m = crop_size_m / cells;
+// Every stride-th depth pixel that hits something below the obstacle top, as the point it
+// shows in the agent's frame: visit(pixel index, ahead, right, height above the floor).
+template <typename Visit>
+void for_each_view_point(const std::vector<float>& depth, int width, int height,
+                         const ViewGeometry& v, Visit visit) {
   const double tan_h = std::tan(v.hfov_deg * M_PI / 360.0);
   const double tan_v = tan_h * height / width;
-  const size_t plane = static_cast<size_t>(cells) * cells;
-  // Per cell and kind (floor, obstacle): the point count and the colour sums.
-  std::vector<std::array<int, 4>> sums(2 * plane, std::array<int, 4>{});
   for (int y = v.stride / 2; y < height; y += v.stride) {
     const double sy = (1.0 - 2.0 * (y + 0.5) / height) * tan_v;
     for (int x = v.stride / 2; x < width; x += v.stride) {
       const size_t pixel = static_cast<size_t>(y) * width + x;
       const float d_norm = depth[pixel];
       if (d_norm <= 0 || d_norm >= v.usable_depth) continue;
-      const double d = d_norm * v.max_depth;
+      const double d = d_norm * v.max_depth;  // z-depth: the distance ahead
       const double above_floor = v.sensor_height + d * sy;
       if (above_floor > v.obstacle_top) continue;
-      const double right = d * (2.0 * (x + 0.5) / width - 1.0) * tan_h;
-      // The inverse of ego_crop_point's cell centres: row 0 farthest ahead, column 0 left.
-      const int row = static_cast<int>(std::floor(cells / 2.0 - d / cell_m));
-      const int col = static_cast<int>(std::floor(cells / 2.0 + right / cell_m));
-      if (row < 0 || col < 0 || row >= cells || col >= cells) continue;
-      const size_t kind = above_floor > v.floor_height ? 1 : 0;
-      std::array<int, 4>& sum = sums[kind * plane + static_cast<size_t>(row) * cells + col];
-      ++sum[0];
-      for (int c = 0; c < 3; ++c) sum[1 + c] += rgb.empty() ? 0 : rgb[pixel * 3 + c];
+      const double sx = (2.0 * (x + 0.5) / width - 1.0) * tan_h;
+      visit(pixel, d, d * sx, above_floor);
     }
   }
+}
+
+}  // namespace
+
+void EvidenceMap::add_view(const std::vector<float>& depth, int width, int height,
+                           const std::vector<uint8_t>& labels, int labels_size,
+                           const Eigen::Vector2d& gps, double compass, const ViewGeometry& v) {
+  for_each_view_point(
+      depth, width, height, v, [&](size_t pixel, double ahead, double right, double above_floor) {
+        const size_t y = pixel / width, x = pixel % width;
+        const int label = labels[y * labels_size / height * labels_size + x * labels_size / width];
+        add_point(from_agent_frame(gps, compass, {ahead, right}), above_floor > v.floor_height,
+                  label);
+      });
+}
+
+ViewCells project_view(const std::vector<uint8_t>& rgb, const std::vector<float>& depth, int width,
+                       int height, int cells, double crop_size_m, const ViewGeometry& v) {
+  const double cell_m = crop_size_m / cells;
+  const size_t plane = static_cast<size_t>(cells) * cells;
+  // Per cell and kind (floor, obstacle): the point count and the colour sums.
+  std::vector<std::array<int, 4>> sums(2 * plane, std::array<int, 4>{});
+  for_each_view_point(
+      depth, width, height, v, [&](size_t pixel, double ahead, double right, double above_floor) {
+        // The inverse of ego_crop_point's cell centres: row 0 farthest ahead,
+        // column 0 left.
+        const int row = static_cast<int>(std::floor(cells / 2.0 - ahead / cell_m));
+        const int col = static_cast<int>(std::floor(cells / 2.0 + right / cell_m));
+        if (row < 0 || col < 0 || row >= cells || col >= cells) return;
+        const size_t kind = above_floor > v.floor_height ? 1 : 0;
+        std::array<int, 4>& sum = sums[kind * plane + static_cast<size_t>(row) * cells + col];
+        ++sum[0];
+        for (int c = 0; c < 3; ++c) sum[1 + c] += rgb.empty() ? 0 : rgb[pixel * 3 + c];
+      });
   ViewCells out;
   out.geometry.assign(plane, 0);
   out.colour.assign(kViewColourChannels * plane, 0);

@@ -41,6 +41,16 @@ std::vector<Stage> stages(const std::string& dir) {
     s.args.insert(s.args.end(), extra.begin(), extra.end());
     return s;
   };
+  auto collect = [&](const std::string& name, const std::string& houses, const std::string& split,
+                     const std::string& episodes, const std::string& seed, const std::string& out,
+                     std::vector<std::string> extra = {}) {
+    Stage s{name,
+            {"train", "collect", "--houses", houses, "--split", split, "--episodes", episodes,
+             "--seed", seed, "--out", out, "--threads", "2"}};
+    s.args.insert(s.args.end(), extra.begin(), extra.end());
+    return s;
+  };
+  const std::vector<std::string> aligned = {"--aligned", "--window", "8", "--batch", "8"};
   auto point = [&](const std::string& maps, const std::string& file, std::vector<std::string> extra,
                    const std::string& train_data, const std::string& val_data) {
     Stage s{file,
@@ -54,16 +64,11 @@ std::vector<Stage> stages(const std::string& dir) {
        {"houses", "--split", "train", "--count", "200", "--seed", "3", "--out", houses_train}},
       {"houses-val",
        {"houses", "--split", "val", "--count", "20", "--seed", "8", "--out", houses_val}},
-      {"collect-train",
-       {"train", "collect", "--houses", houses_train, "--split", "train", "--episodes", "300",
-        "--seed", "21", "--out", data, "--threads", "2"}},
-      {"collect-val",
-       {"train", "collect", "--houses", houses_val, "--split", "val", "--episodes", "40", "--seed",
-        "22", "--out", val, "--threads", "2"}},
-      mapper("lstm", "mapper-lstm", "6", {"--aligned", "--window", "8", "--batch", "8"}),
-      mapper("cnn", "mapper-cnn", "2", {"--aligned", "--window", "8", "--batch", "8"}),
-      mapper("lstm-nomaps", "mapper-lstm-nomaps", "2",
-             {"--aligned", "--window", "8", "--batch", "8"}),
+      collect("collect-train", houses_train, "train", "300", "21", data),
+      collect("collect-val", houses_val, "val", "40", "22", val),
+      mapper("lstm", "mapper-lstm", "6", aligned),
+      mapper("cnn", "mapper-cnn", "2", aligned),
+      mapper("lstm-nomaps", "mapper-lstm-nomaps", "2", aligned),
       {"seg-rooms",
        {"train", "segmentation", "--houses", houses_train, "--val-houses", houses_val, "--episodes",
         "150", "--val-episodes", "30", "--width", "16", "--epochs", "6", "--out",
@@ -76,24 +81,17 @@ std::vector<Stage> stages(const std::string& dir) {
        {"train", "finetune", "--init", models + "/mapper-anticipation-synthetic.pt", "--houses",
         houses_train, "--val-houses", houses_val, "--episodes", "150", "--val-episodes", "30",
         "--epochs", "3", "--out", models + "/mapper-anticipation.pt", "--resume"}},
-      {"collect-train-anticipation",
-       {"train", "collect", "--houses", houses_train, "--split", "train", "--episodes", "600",
-        "--seed", "21", "--out", data_ant, "--threads", "2", "--mapper",
-        models + "/mapper-anticipation.pt"}},
-      {"collect-val-anticipation",
-       {"train", "collect", "--houses", houses_val, "--split", "val", "--episodes", "100", "--seed",
-        "22", "--out", val_ant, "--threads", "2", "--mapper", models + "/mapper-anticipation.pt"}},
+      collect("collect-train-anticipation", houses_train, "train", "600", "21", data_ant,
+              {"--mapper", models + "/mapper-anticipation.pt"}),
+      collect("collect-val-anticipation", houses_val, "val", "100", "22", val_ant,
+              {"--mapper", models + "/mapper-anticipation.pt"}),
       // The point predictors learn from the larger set (the shipped cards' commands), but the
       // paper's: it learns from its mapper's maps on episodes that mapper was not trained on.
       point("gt", "point-gtmaps", {"--epochs", "4", "--max-minutes", "16"}, data_ant, val_ant),
       point("recorded", "point-anticipation", {"--epochs", "1"}, data_ant, val_ant),
       point("none", "point-nomaps", {"--epochs", "3", "--max-minutes", "10"}, data_ant, val_ant),
-      {"collect-train-point",
-       {"train", "collect", "--houses", houses_train, "--split", "train", "--episodes", "400",
-        "--seed", "31", "--out", data_point, "--threads", "2"}},
-      {"collect-val-point",
-       {"train", "collect", "--houses", houses_val, "--split", "val", "--episodes", "100", "--seed",
-        "32", "--out", val_point, "--threads", "2"}},
+      collect("collect-train-point", houses_train, "train", "400", "31", data_point),
+      collect("collect-val-point", houses_val, "val", "100", "32", val_point),
       point("predicted", "point-predmaps",
             {"--mapper", models + "/mapper-lstm.pt", "--epochs", "2", "--max-minutes", "10"},
             data_point, val_point),
