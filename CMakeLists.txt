@@ -9,6 +9,8 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# The Python module (viewer/python) links the static modules into a shared object.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 option(UNSCENE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 if(UNSCENE_SANITIZE)
@@ -71,6 +73,17 @@ endif()
 # LibTorch (Debian's libtorch-dev, CPU): kept inside agent/.
 find_package(Torch REQUIRED)
 set_target_properties(torch PROPERTIES SYSTEM TRUE)
+
+# The Python module (viewer/python): pybind11 against Debian's interpreter, the one that has
+# python3-numpy and python3-torch; another python3 may come first on PATH.
+option(UNSCENE_PYTHON "Build the Python module unscene (needs pybind11-dev, python3-dev)" ON)
+if(UNSCENE_PYTHON)
+  set(UNSCENE_PYTHON_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The interpreter of the module")
+  set(Python_EXECUTABLE ${UNSCENE_PYTHON_EXECUTABLE})
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)
+  find_package(pybind11 CONFIG REQUIRED)
+endif()
 
 include(cmake/modules.cmake)
 

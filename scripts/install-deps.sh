@@ -33,8 +33,7 @@ packages=(
   ffmpeg
   chromium
   libopenmpi-dev openmpi-bin
-  python3
-
+  python3 python3-dev python3-numpy python3-torch pybind11-dev
 )
 if [ "$fuzz" -eq 1 ]; then
   packages+=(clang libfuzzer-14-dev)

@@ -21,7 +21,7 @@ unscene_module(viewer
     eval_command.h eval_command.cpp tables.h tables.cpp
     figure_command.h figure_command.cpp figures.h figures.cpp figure_canvas.h figure_canvas.cpp
     room_priors.h room_priors.cpp pose_option.h pose_option.cpp
-    record.h record.cpp frame.h rasterizer.h rasterizer.cpp composer.h composer.cpp
+    record.h record.cpp recorder.h recorder.cpp frame.h rasterizer.h rasterizer.cpp composer.h composer.cpp
     video_writer.h video_writer.cpp render_episode.h render_episode.cpp
     web_assets.h http_request.h http_request.cpp web_server.h web_server.cpp
     view_command.h view_command.cpp mpi_world.h mpi_world.cpp
@@ -50,3 +50,7 @@ target_include_directories(viewer PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 add_executable(unscene main.cpp)
 target_compile_options(unscene PRIVATE -Wall -Wextra)
 target_link_libraries(unscene PRIVATE viewer)
+
+if(UNSCENE_PYTHON)
+  add_subdirectory(python)
+endif()

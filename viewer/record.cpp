@@ -179,6 +179,19 @@ StepRecord read_step(const json& s, int index, const std::string& where) {
   step.predicted_point = f.optional_position("predicted_point");
   step.waypoint = f.optional_position("waypoint");
   if (s.contains("map_iou")) step.map_iou = f.optional_number("map_iou", 0, 100);
+  if (s.contains("scalars")) {
+    const json& scalars = s.at("scalars");
+    if (!scalars.is_object() || scalars.size() > kMaxScalars)
+      f.fail("field 'scalars' must be an object of at most " + std::to_string(kMaxScalars) +
+             " numbers");
+    for (const auto& [name, value] : scalars.items()) {
+      if (name.empty() || name.size() > 64)
+        f.fail("field 'scalars': a name must have 1 to 64 characters");
+      if (!value.is_number() || !std::isfinite(value.get<double>()))
+        f.fail("field 'scalars': '" + name + "' is not a finite number");
+      step.scalars.emplace_back(name, value.get<double>());
+    }
+  }
   return step;
 }
 
@@ -246,6 +259,11 @@ std::string steps_to_jsonl(const std::vector<StepRecord>& steps) {
         {"predicted_point", optional_vec3(s.predicted_point)},
         {"waypoint", optional_vec3(s.waypoint)},
         {"map_iou", s.map_iou ? json(round_to(*s.map_iou, 2)) : json(nullptr)}};
+    if (!s.scalars.empty()) {
+      json scalars = json::object();
+      for (const auto& [name, value] : s.scalars) scalars[name] = value;
+      line["scalars"] = scalars;
+    }
     out += line.dump() + "\n";
   }
   return out;

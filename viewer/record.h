@@ -10,6 +10,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "agent/agent.h"
@@ -28,7 +29,11 @@ struct StepRecord {
   std::optional<Vec3> predicted_point;
   std::optional<Vec3> waypoint;
   std::optional<double> map_iou;  // the belief maps' mIoU against the true crops, percent
+  // An external agent's own per-step values (the Recorder's debug scalars), plotted by the
+  // viewer; at most kMaxScalars, names of 1 to 64 characters, finite values.
+  std::vector<std::pair<std::string, double>> scalars;
 };
+inline constexpr int kMaxScalars = 32;
 
 struct EpisodeRecord {
   Episode episode;

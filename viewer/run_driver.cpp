@@ -36,6 +36,7 @@ extern "C" {
 #include "viewer/mpi_world.h"
 #include "viewer/progress.h"
 #include "viewer/record.h"
+#include "viewer/recorder.h"
 #include "viewer/render_episode.h"
 #include "viewer/run_files.h"
 #include "viewer/video_writer.h"
@@ -49,11 +50,6 @@ using json = nlohmann::ordered_json;
 // More threads than this is a typing mistake, not a machine: thread creation would fail
 // part way (std::terminate, before this check).
 constexpr int kMaxThreads = 256;
-// The record layout written here (episode.json's `version`, docs/formats.md); a run of
-// another record version is another configuration.
-constexpr const char* kRunFormat = "unscene.run";
-constexpr int kRunVersion = 1;
-
 // Presets that never consult a point navigator: --nav changes nothing for them.
 bool uses_navigator(const std::string& preset) {
   return preset != "random" && preset != "shortest-path" && !is_exec_preset(preset);
@@ -179,13 +175,15 @@ fs::path run_location(const fs::path& dir) {
   return d;
 }
 
-// A sibling of `dir` for a replacement being written or an old run being removed: hidden,
-// and named by process, so that two runs never share one.
-fs::path sibling(const fs::path& dir, const char* what) {
+}  // namespace
+
+fs::path run_sibling(const fs::path& dir, const char* what) {
   const fs::path d = run_location(dir);
   return d.parent_path() /
          ("." + d.filename().string() + "." + what + "-" + std::to_string(::getpid()));
 }
+
+namespace {
 
 void remove_tree(const fs::path& dir) {
   std::error_code ec;
@@ -193,9 +191,10 @@ void remove_tree(const fs::path& dir) {
   if (ec) throw Error(dir.string() + ": cannot remove: " + ec.message());
 }
 
-// Moves the finished run `work` to `out`, and only then removes the old run.
-void replace_directory(const fs::path& work, const fs::path& out) {
-  const fs::path old = sibling(out, "old");
+}  // namespace
+
+void replace_run_directory(const fs::path& work, const fs::path& out) {
+  const fs::path old = run_sibling(out, "old");
   remove_tree(old);
   std::error_code ec;
   fs::rename(out, old, ec);
@@ -208,6 +207,8 @@ void replace_directory(const fs::path& work, const fs::path& out) {
   }
   remove_tree(old);
 }
+
+namespace {
 
 // A process id written in decimal, as the temporaries' names carry it; nullopt otherwise.
 std::optional<pid_t> parse_pid(const std::string& digits) {
@@ -347,7 +348,7 @@ std::string summary_markdown(const RunSummary& s, const RunConfig& c) {
   std::ostringstream md;
   char buf[256];
   md << "# Run summary: `" << c.agent.preset << "`";
-  if (c.agent.preset != "random" && c.agent.preset != "shortest-path")
+  if (c.agent.preset != "random" && c.agent.preset != "shortest-path" && !c.agent.nav.empty())
     md << " (`--nav " << c.agent.nav << "`)";
   md << "\n\n";
   std::snprintf(buf, sizeof buf, "%d episodes from `%s`, houses `%s`.\n\n", s.episodes,
@@ -385,22 +386,6 @@ std::optional<std::string> finished_line(const fs::path& dir) {
   } catch (const std::exception&) {
     return std::nullopt;
   }
-}
-
-// Belief-map cells by [true class][most probable class], over the five types.
-std::array<int64_t, 9> belief_confusion(
-    const BeliefMaps& beliefs, const std::array<std::vector<uint8_t>, kNumTargetTypes>& truth) {
-  std::array<int64_t, 9> c{};
-  const int n = beliefs.size;
-  for (int t = 0; t < kNumTargetTypes; ++t)
-    for (int row = 0; row < n; ++row)
-      for (int col = 0; col < n; ++col) {
-        int best = 0;
-        for (int k = 1; k < 3; ++k)
-          if (beliefs.at(t, k, row, col) > beliefs.at(t, best, row, col)) best = k;
-        ++c[truth[t][static_cast<size_t>(row) * n + col] * 3 + best];
-      }
-  return c;
 }
 
 }  // namespace
@@ -448,50 +433,7 @@ EpisodeRecord run_episode(const House& house, const Episode& e, const AgentOptio
   Env env(house, sensors);
   Observation obs = env.reset(e);
   auto agent = make_agent(options, env.ground_truth(), seed);
-  EpisodeRecord record;
-  record.episode = e;
-  bool has_beliefs = false;
-  double point_error_sum = 0;
-  int point_errors = 0;
-  std::array<int64_t, 9> confusion{};
-  const EpisodeFrame frame(e.start_pose());
-  auto to_world = [&](const std::optional<Eigen::Vector2d>& p) -> std::optional<Vec3> {
-    if (!p) return std::nullopt;
-    return frame.to_world(*p);
-  };
-  auto note = [&](const AgentDebug& debug) {
-    const TrajectoryStep& last = env.trajectory().back();
-    StepRecord step{last.t,
-                    last.pose,
-                    last.action,
-                    last.collided,
-                    env.ground_truth().distance_to_target(last.pose.position),
-                    std::nullopt,
-                    to_world(debug.predicted_point),
-                    to_world(debug.waypoint),
-                    std::nullopt};
-    if (const auto room = house.scene.room_at(last.pose.position))
-      step.room_type = house.plan().rooms[*room].type;
-    if (step.predicted_point) {
-      const Vec3 d = *step.predicted_point - e.goal_position();
-      point_error_sum += std::hypot(d.x(), d.z());
-      ++point_errors;
-    }
-    if (debug.beliefs) {
-      // The maps describe the pose the agent stood at when it made them: the one before
-      // this step's action (the start for t = 0).
-      const auto& trajectory = env.trajectory();
-      const Pose& seen =
-          trajectory.size() >= 2 ? trajectory[trajectory.size() - 2].pose : last.pose;
-      const auto step_confusion =
-          belief_confusion(*debug.beliefs, env.ground_truth().ego_crops(seen));
-      step.map_iou = confusion_miou(step_confusion);
-      for (int k = 0; k < 9; ++k) confusion[k] += step_confusion[k];
-    }
-    record.steps.push_back(step);
-    record.beliefs.push_back(debug.beliefs);
-    has_beliefs |= debug.beliefs.has_value();
-  };
+  EpisodeRecorder recorder(house, env);
   // An external agent that breaks the protocol ends its episode, not the run.
   std::optional<std::string> agent_error;
   try {
@@ -499,23 +441,13 @@ EpisodeRecord run_episode(const House& house, const Episode& e, const AgentOptio
     while (!env.done()) {
       const Action action = agent->act(obs);
       const AgentDebug debug = agent->debug();  // what the agent believed when it acted
-      if (record.steps.empty()) note(debug);
       obs = env.step(action);
-      note(debug);
+      recorder.record(debug);
     }
   } catch (const AgentError& e) {
     agent_error = "at step " + std::to_string(env.trajectory().size() - 1) + ": " + e.what();
-    if (record.steps.empty()) note({});
   }
-  if (!has_beliefs) record.beliefs.clear();
-  record.metrics = env.metrics();
-  if (agent_error) {
-    record.metrics.outcome = Outcome::agent_error;
-    record.metrics.agent_error = agent_error;
-  }
-  if (point_errors) record.metrics.point_error = point_error_sum / point_errors;
-  if (has_beliefs) record.metrics.map_confusion = confusion;
-  return record;
+  return recorder.finish(agent_error);
 }
 
 std::string resolve_renderer(const std::string& renderer, const AgentOptions& agent) {
@@ -600,7 +532,7 @@ RunSummary run_episodes(const RunConfig& config) {
       target = choose_target(c, binding);
       remove_dead_siblings(c.out);
       // A replacement is written beside the old run and moved into place when complete.
-      work = target == Target::replace ? sibling(c.out, "new") : c.out;
+      work = target == Target::replace ? run_sibling(c.out, "new") : c.out;
       if (target == Target::replace) remove_tree(work);  // left by a killed run of this pid
       make_directories(work / "episodes");
       // Before any rank writes: those of dead processes only, never a live one's.
@@ -679,10 +611,11 @@ std::string completion_line(const fs::path& dir, const Episode& e) {
   return std::move(*line);
 }
 
-// metrics.jsonl, summary.json and summary.md of a run's episodes, in file order.
-RunSummary write_summaries(const RunConfig& c, const fs::path& dir,
-                           const std::vector<Episode>& episodes,
-                           const std::vector<std::string>& lines) {
+}  // namespace
+
+RunSummary write_run_summaries(const RunConfig& c, const fs::path& dir,
+                               const std::vector<Episode>& episodes,
+                               const std::vector<std::string>& lines) {
   std::string jsonl;
   std::vector<EpisodeMetrics> metrics;
   for (const std::string& line : lines) {
@@ -695,6 +628,8 @@ RunSummary write_summaries(const RunConfig& c, const fs::path& dir,
   write_file_atomic(dir / "summary.md", summary_markdown(summary, c));
   return summary;
 }
+
+namespace {
 
 RunSummary run_into(const RunConfig& c, const fs::path& work, Target target,
                     const std::vector<Episode>& episodes, const HouseSet& houses, json& run,
@@ -785,7 +720,7 @@ RunSummary run_into(const RunConfig& c, const fs::path& work, Target target,
       progress.finish();
       for (size_t i = 0; i < episodes.size(); ++i)
         if (!done[i]) lines[i] = completion_line(work, episodes[i]);
-      summary = write_summaries(c, work, episodes, lines);
+      summary = write_run_summaries(c, work, episodes, lines);
       const double wall =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
       run["status"] = "complete";
@@ -794,7 +729,7 @@ RunSummary run_into(const RunConfig& c, const fs::path& work, Target target,
                        {"episodes_resumed", resumed},
                        {"episodes_per_second", (episodes.size() - resumed) / std::max(wall, 1e-9)}};
       write_file_atomic(work / "run.json", run.dump(2) + "\n");
-      if (work != c.out) replace_directory(work, c.out);
+      if (work != c.out) replace_run_directory(work, c.out);
     } catch (...) {
       unwritten = std::current_exception();
     }
@@ -911,7 +846,7 @@ RunSummary merge_runs(const std::vector<fs::path>& shard_dirs, const fs::path& o
   for (const Shard& s : shards)
     if (within(out, s.dir) || within(s.dir, out))
       throw Error("--out " + out.string() + " and the shard " + s.dir.string() + " overlap");
-  const fs::path work = sibling(out, "new");
+  const fs::path work = run_sibling(out, "new");
   remove_tree(work);
   try {
     make_directories(work / "episodes");
@@ -925,7 +860,7 @@ RunSummary merge_runs(const std::vector<fs::path>& shard_dirs, const fs::path& o
     c.agent.nav = config.value("nav", "");
     c.episodes = episodes_file;
     c.houses = config.value("houses_given", config.value("houses", ""));
-    const RunSummary summary = write_summaries(c, work, episodes, lines);
+    const RunSummary summary = write_run_summaries(c, work, episodes, lines);
 
     json run = first.run;
     json binding = json::object();

@@ -23,6 +23,11 @@
 
 namespace unscene {
 
+// The run directory's layout (run.json's `format` and `version`, docs/formats.md); a run of
+// another version is another configuration.
+inline constexpr const char* kRunFormat = "unscene.run";
+inline constexpr int kRunVersion = 1;
+
 struct RunConfig {
   std::filesystem::path houses;
   std::filesystem::path episodes;
@@ -85,6 +90,17 @@ std::vector<size_t> share_of(const std::vector<Episode>& episodes, int parts, in
 // must be absent or empty and is written under a temporary name.
 RunSummary merge_runs(const std::vector<std::filesystem::path>& shards,
                       const std::filesystem::path& out);
+
+// metrics.jsonl, summary.json and summary.md of a run's episodes (their metrics lines, in
+// file order) in `dir`; the configuration names the agent, navigator, episodes and houses.
+RunSummary write_run_summaries(const RunConfig& config, const std::filesystem::path& dir,
+                               const std::vector<Episode>& episodes,
+                               const std::vector<std::string>& lines);
+// A sibling of `dir` for a replacement being written or an old run being removed: hidden,
+// and named by process, so that two runs never share one.
+std::filesystem::path run_sibling(const std::filesystem::path& dir, const char* what);
+// Moves the finished run `work` to `out`, and only then removes the old run.
+void replace_run_directory(const std::filesystem::path& work, const std::filesystem::path& out);
 
 // The SHA-256 of bytes, in lowercase hex.
 std::string sha256_hex(const std::string& bytes);

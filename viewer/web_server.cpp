@@ -360,7 +360,8 @@ struct WebServer::Impl {
 
   // A record whose every file is read through the run's checked reader.
   static EpisodeRecord load_record(const Run& r, const fs::path& dir) {
-    return unscene::load_record(dir, [&r](const fs::path& path) { return r.read_if_present(path); });
+    return unscene::load_record(dir,
+                                [&r](const fs::path& path) { return r.read_if_present(path); });
   }
 
   json episode_detail(Run& r, const std::string& id) {
@@ -373,6 +374,8 @@ struct WebServer::Impl {
         const Vec3 d = *s.predicted_point - record.episode.goal_position();
         point_error = std::hypot(d.x(), d.z());
       }
+      json scalars = json::object();
+      for (const auto& [name, value] : s.scalars) scalars[name] = value;
       steps.push_back(
           {{"t", s.t},
            {"position", {s.pose.position.x(), s.pose.position.y(), s.pose.position.z()}},
@@ -383,7 +386,8 @@ struct WebServer::Impl {
             std::isfinite(s.geodesic_distance) ? json(s.geodesic_distance) : json(nullptr)},
            {"point_error", point_error},
            {"room_type", s.room_type ? json(std::string(name_of(*s.room_type))) : json(nullptr)},
-           {"map_iou", s.map_iou ? json(*s.map_iou) : json(nullptr)}});
+           {"map_iou", s.map_iou ? json(*s.map_iou) : json(nullptr)},
+           {"scalars", scalars}});
     }
     const json metrics = metrics_object(record.episode.episode_id, record.episode.scene_id,
                                         record.episode.target, record.metrics);

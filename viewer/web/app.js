@@ -123,23 +123,27 @@ function plot(canvas, values, cursor, label, colour) {
   g.scale(ratio, ratio);
   const w = canvas.clientWidth, h = canvas.clientHeight;
   g.clearRect(0, 0, w, h);
-  const finite = values.filter((v) => v !== null && Number.isFinite(v));
+  const finite = values.filter((v) => v !== null && v !== undefined && Number.isFinite(v));
   g.fillStyle = "#6b6b70";
   g.font = "11px sans-serif";
   if (!finite.length) { g.fillText(`${label}: none`, 6, 14); return; }
-  const top = Math.max(...finite, 1e-6);
+  // From 0 for the non-negative series (distances, IoU); an agent's own scalars may go below.
+  const top = Math.max(...finite, 1e-6), bottom = Math.min(0, ...finite);
+  const span = Math.max(top - bottom, 1e-6);
   g.strokeStyle = colour;
   g.beginPath();
+  let drawing = false;
   values.forEach((v, i) => {
-    if (v === null) return;
-    const x = (i / Math.max(values.length - 1, 1)) * (w - 8) + 4, y = h - 4 - (v / top) * (h - 18);
-    i === 0 ? g.moveTo(x, y) : g.lineTo(x, y);
+    if (v === null || v === undefined) { drawing = false; return; }
+    const x = (i / Math.max(values.length - 1, 1)) * (w - 8) + 4, y = h - 4 - ((v - bottom) / span) * (h - 18);
+    drawing ? g.lineTo(x, y) : g.moveTo(x, y);
+    drawing = true;
   });
   g.stroke();
   const cx = (cursor / Math.max(values.length - 1, 1)) * (w - 8) + 4;
   g.strokeStyle = "#d46a00";
   g.beginPath(); g.moveTo(cx, 0); g.lineTo(cx, h); g.stroke();
-  g.fillText(`${label} (max ${top.toFixed(2)})`, 6, 12);
+  g.fillText(`${label} (${bottom < 0 ? `min ${bottom.toFixed(2)}, ` : ""}max ${top.toFixed(2)})`, 6, 12);
 }
 
 function stepper(frames, onChange) {
@@ -176,7 +180,9 @@ async function showEpisode(runIndex, id) {
   const counter = el("span", { id: "step" }, "0");
   const scrubber = el("input", { type: "range", min: 0, max: e.frames - 1, value: 0, id: "scrubber" });
   const data = el("dl");
-  const plots = [el("canvas", { class: "plot" }), el("canvas", { class: "plot" }), el("canvas", { class: "plot" })];
+  // The agent's own per-step values (a Recorder's debug scalars), one plot each after ours.
+  const scalarNames = [...new Set(e.steps.flatMap((x) => Object.keys(x.scalars || {})))].slice(0, 8);
+  const plots = [0, 1, 2, ...scalarNames].map(() => el("canvas", { class: "plot" }));
   const exportLink = el("a", { class: "button", id: "export", download: `episode-${id}-frame-0-2x.png`, href: frameUrl(0, 2) }, "export frame (2x PNG)");
   const collisions = e.steps.map((s, i) => (s.collided ? i : -1)).filter((i) => i >= 0);
   const others = runs.filter((r) => r.index !== runIndex);
@@ -192,10 +198,13 @@ async function showEpisode(runIndex, id) {
           ["position", s.position.map((v) => v.toFixed(2)).join(", ")], ["yaw", `${s.yaw_deg.toFixed(1)}°`],
           ["collision", s.collided ? "yes" : "no"], ["to target", s.geodesic_distance === null ? "–" : `${fmt(s.geodesic_distance, 2)} m`],
           ["point error", s.point_error === null ? "–" : `${fmt(s.point_error, 2)} m`], ["map IoU", s.map_iou === null ? "– (no mapper)" : fmt(s.map_iou)],
-          ["room", s.room_type || "–"]].flatMap(([k, v]) => [el("dt", {}, k), el("dd", {}, v)]));
+          ["room", s.room_type || "–"],
+          ...scalarNames.map((n) => [n, s.scalars && n in s.scalars ? fmt(s.scalars[n], 3) : "–"])]
+        .flatMap(([k, v]) => [el("dt", {}, k), el("dd", {}, v)]));
     plot(plots[0], e.steps.map((x) => x.geodesic_distance), t, "geodesic distance (m)", "#1f6fd1");
     plot(plots[1], e.steps.map((x) => x.point_error), t, "point error (m)", "#1a8f3c");
     plot(plots[2], e.steps.map((x) => x.map_iou), t, "map IoU", "#8e44ad");
+    scalarNames.forEach((n, k) => plot(plots[3 + k], e.steps.map((x) => (x.scalars ? x.scalars[n] : null)), t, n, "#b03a2e"));
   });
   state.onCollision = () => {
     const next = collisions.find((i) => i > state.t);
