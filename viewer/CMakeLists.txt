@@ -1,30 +1,34 @@
-# The web app is compiled in: viewer/web/ becomes web_assets.cpp.
-file(GLOB WEB_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/web/*)
+# The viewer's code, by part: cli/ (one file per command), run/ (the run driver, records, the
+# recorder), video/ (frame descriptions, composer, rasteriser, writer), figures/ (figures,
+# tables, priors), web/ (the server; the app it serves in web/app/), python/ (the module).
+# The web app is compiled in: viewer/web/app/ becomes web_assets.cpp.
+file(GLOB WEB_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/web/app/*)
 list(JOIN WEB_FILES "|" WEB_FILE_LIST)  # a list would split into several arguments
 add_custom_command(
   OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp
   COMMAND ${CMAKE_COMMAND} -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp "-DFILES=${WEB_FILE_LIST}"
-          -DBASE=${CMAKE_CURRENT_SOURCE_DIR}/web -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+          -DBASE=${CMAKE_CURRENT_SOURCE_DIR}/web/app -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
   DEPENDS ${WEB_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
   COMMENT "Embedding the web viewer"
   VERBATIM)
 
 unscene_module(viewer
   SOURCES
-    cli.h cli.cpp cli_options.h progress.h progress.cpp
-    houses_command.h houses_command.cpp demo_command.h demo_command.cpp
-    bench_command.h bench_command.cpp
-    run_driver.h run_driver.cpp run_files.h run_files.cpp task_commands.h task_commands.cpp
-    snapshot_command.h snapshot_command.cpp train_command.h train_command.cpp
-    train_support.h train_anticipation_command.h train_anticipation_command.cpp
-    train_all_command.h train_all_command.cpp
-    eval_command.h eval_command.cpp tables.h tables.cpp
-    figure_command.h figure_command.cpp figures.h figures.cpp figure_canvas.h figure_canvas.cpp
-    room_priors.h room_priors.cpp pose_option.h pose_option.cpp
-    record.h record.cpp recorder.h recorder.cpp frame.h rasterizer.h rasterizer.cpp composer.h composer.cpp
-    video_writer.h video_writer.cpp render_episode.h render_episode.cpp
-    web_assets.h http_request.h http_request.cpp web_server.h web_server.cpp
-    view_command.h view_command.cpp mpi_world.h mpi_world.cpp
+    cli/cli.h cli/cli.cpp cli/cli_options.h cli/progress.h cli/progress.cpp
+    cli/pose_option.h cli/pose_option.cpp
+    cli/houses_command.h cli/houses_command.cpp cli/demo_command.h cli/demo_command.cpp
+    cli/bench_command.h cli/bench_command.cpp cli/task_commands.h cli/task_commands.cpp
+    cli/snapshot_command.h cli/snapshot_command.cpp cli/train_command.h cli/train_command.cpp
+    cli/train_support.h cli/train_anticipation_command.h cli/train_anticipation_command.cpp
+    cli/train_all_command.h cli/train_all_command.cpp cli/eval_command.h cli/eval_command.cpp
+    cli/figure_command.h cli/figure_command.cpp cli/view_command.h cli/view_command.cpp
+    run/run_driver.h run/run_driver.cpp run/run_files.h run/run_files.cpp
+    run/record.h run/record.cpp run/recorder.h run/recorder.cpp run/mpi_world.h run/mpi_world.cpp
+    video/frame.h video/rasterizer.h video/rasterizer.cpp video/composer.h video/composer.cpp
+    video/video_writer.h video/video_writer.cpp video/render_episode.h video/render_episode.cpp
+    figures/tables.h figures/tables.cpp figures/figures.h figures/figures.cpp
+    figures/figure_canvas.h figures/figure_canvas.cpp figures/room_priors.h figures/room_priors.cpp
+    web/web_assets.h web/http_request.h web/http_request.cpp web/web_server.h web/web_server.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp
   MODULES sim render agent
   PUBLIC_LIBS CLI11::CLI11
@@ -47,7 +51,7 @@ add_custom_target(code_hash
 add_dependencies(viewer code_hash)
 target_include_directories(viewer PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
-add_executable(unscene main.cpp)
+add_executable(unscene cli/main.cpp)
 target_compile_options(unscene PRIVATE -Wall -Wextra)
 target_link_libraries(unscene PRIVATE viewer)
 

@@ -9,7 +9,12 @@ rm -rf "$work" && mkdir -p "$work"
 "$unscene" houses --split val --count 2 --seed 5 --out "$work/houses" > /dev/null 2>&1
 "$unscene" episodes --houses "$work/houses" --split val --count 6 --seed 2 --out "$work/val.json.gz" > /dev/null
 "$unscene" run --houses "$work/houses" --episodes "$work/val.json.gz" --agent random --out "$work/run" --threads 2 > /dev/null 2>&1
-"$unscene" view "$work/run" --port 0 > "$work/view.log" 2>&1 &
+# A second run of the same episodes (the compare page overlays it), and a run of other
+# episodes under the same ids (the compare page refuses it).
+"$unscene" run --houses "$work/houses" --episodes "$work/val.json.gz" --agent shortest-path --out "$work/oracle/run" --threads 2 > /dev/null 2>&1
+"$unscene" episodes --houses "$work/houses" --split val --count 6 --seed 9 --out "$work/other.json.gz" > /dev/null
+"$unscene" run --houses "$work/houses" --episodes "$work/other.json.gz" --agent random --out "$work/other/run" --threads 2 > /dev/null 2>&1
+"$unscene" view "$work/run" "$work/oracle/run" "$work/other/run" --port 0 > "$work/view.log" 2>&1 &
 server=$!
 trap 'kill $server 2> /dev/null || true' EXIT
 for _ in $(seq 50); do
@@ -20,4 +25,4 @@ done
 [ -n "$url" ] || { echo "viewer e2e: the server did not start"; cat "$work/view.log"; exit 1; }
 cd "$here"
 [ -d node_modules/playwright-core ] || npm ci --no-audit --no-fund > /dev/null
-node viewer.test.mjs "$url" "$work/viewer.png"
+node viewer.test.mjs "$url" "$work"

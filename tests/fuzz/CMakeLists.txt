@@ -10,10 +10,10 @@ if(UNSCENE_FUZZ)
   # The parsers beyond sim that the targets reach, none of which needs LibTorch, OpenCV,
   # Embree or libav. A target whose parser lives elsewhere adds its source here.
   set(UNSCENE_FUZZ_SOURCES
-      ${PROJECT_SOURCE_DIR}/viewer/record.cpp
-      ${PROJECT_SOURCE_DIR}/viewer/run_files.cpp
+      ${PROJECT_SOURCE_DIR}/viewer/run/record.cpp
+      ${PROJECT_SOURCE_DIR}/viewer/run/run_files.cpp
       ${PROJECT_SOURCE_DIR}/agent/model_header.cpp
-      ${PROJECT_SOURCE_DIR}/viewer/http_request.cpp
+      ${PROJECT_SOURCE_DIR}/viewer/web/http_request.cpp
       ${CMAKE_CURRENT_SOURCE_DIR}/targets.cpp)
   add_library(fuzz_parsers STATIC ${UNSCENE_FUZZ_SOURCES})
   target_link_libraries(fuzz_parsers PUBLIC sim nlohmann_json::nlohmann_json)

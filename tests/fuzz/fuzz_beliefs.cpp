@@ -1,4 +1,4 @@
-// libFuzzer target: a record's beliefs.bin (viewer/record.h).
+// libFuzzer target: a record's beliefs.bin (viewer/run/record.h).
 // Any outcome but a parse or an unscene::Error is a finding.
 #include <cstddef>
 #include <cstdint>

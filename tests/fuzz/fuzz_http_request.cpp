@@ -1,4 +1,4 @@
-// libFuzzer target: the web viewer's request handling without sockets (viewer/http_request.h).
+// libFuzzer target: the web viewer's request handling without sockets (viewer/web/http_request.h).
 // Bytes as a client would send them: the request line, headers, path and query parsed, the
 // Host header checked, the route resolved. Anything but a clean result or an HttpError is a
 // finding; so is a parse that breaks the invariants the server relies on.
@@ -8,7 +8,7 @@
 #include <string>
 #include <string_view>
 
-#include "viewer/http_request.h"
+#include "viewer/web/http_request.h"
 
 namespace {
 

@@ -1,4 +1,4 @@
-// libFuzzer target: a run's run.json (viewer/run_files.h).
+// libFuzzer target: a run's run.json (viewer/run/run_files.h).
 // Any outcome but a parse or an unscene::Error is a finding.
 #include <cstddef>
 #include <cstdint>

@@ -1,4 +1,4 @@
-// libFuzzer target: a record's steps.jsonl (viewer/record.h).
+// libFuzzer target: a record's steps.jsonl (viewer/run/record.h).
 // Any outcome but a parse or an unscene::Error is a finding.
 #include <cstddef>
 #include <cstdint>

@@ -9,9 +9,9 @@
 #include "sim/error.h"
 #include "sim/gzip.h"
 #include "sim/house_plan.h"
-#include "viewer/http_request.h"
-#include "viewer/record.h"
-#include "viewer/run_files.h"
+#include "viewer/web/http_request.h"
+#include "viewer/run/record.h"
+#include "viewer/run/run_files.h"
 
 namespace unscene::fuzz {
 namespace {

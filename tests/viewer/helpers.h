@@ -8,7 +8,7 @@
 #include <thread>
 #include <vector>
 
-#include "viewer/web_server.h"
+#include "viewer/web/web_server.h"
 
 namespace unscene::testing {
 

@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "sim/house_generator.h"
-#include "viewer/room_priors.h"
+#include "viewer/figures/room_priors.h"
 
 namespace unscene {
 namespace {

@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "sim/io.h"
-#include "viewer/video_writer.h"
+#include "viewer/video/video_writer.h"
 
 namespace unscene {
 namespace {

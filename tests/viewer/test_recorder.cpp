@@ -8,9 +8,9 @@
 #include "sim/io.h"
 #include "tests/sim/fixtures.h"
 #include "tests/viewer/helpers.h"
-#include "viewer/record.h"
-#include "viewer/recorder.h"
-#include "viewer/run_driver.h"
+#include "viewer/run/record.h"
+#include "viewer/run/recorder.h"
+#include "viewer/run/run_driver.h"
 
 namespace unscene {
 namespace {

@@ -7,7 +7,7 @@
 #include "sim/house_generator.h"
 #include "sim/io.h"
 #include "tests/sim/fixtures.h"
-#include "viewer/run_driver.h"
+#include "viewer/run/run_driver.h"
 
 namespace unscene {
 namespace {

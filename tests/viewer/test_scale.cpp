@@ -23,7 +23,7 @@
 #include "sim/io.h"
 #include "tests/sim/fixtures.h"
 #include "tests/viewer/helpers.h"
-#include "viewer/run_driver.h"
+#include "viewer/run/run_driver.h"
 
 namespace unscene {
 namespace {

@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "sim/random.h"
-#include "viewer/tables.h"
+#include "viewer/figures/tables.h"
 
 namespace unscene {
 namespace {

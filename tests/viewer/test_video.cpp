@@ -11,12 +11,12 @@
 #include "sim/random.h"
 #include "tests/sim/fixtures.h"
 #include "tests/viewer/helpers.h"
-#include "viewer/composer.h"
-#include "viewer/rasterizer.h"
-#include "viewer/record.h"
-#include "viewer/render_episode.h"
-#include "viewer/run_driver.h"
-#include "viewer/video_writer.h"
+#include "viewer/video/composer.h"
+#include "viewer/video/rasterizer.h"
+#include "viewer/run/record.h"
+#include "viewer/video/render_episode.h"
+#include "viewer/run/run_driver.h"
+#include "viewer/video/video_writer.h"
 
 namespace unscene {
 namespace {

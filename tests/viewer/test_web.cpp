@@ -8,8 +8,8 @@
 #include "sim/io.h"
 #include "tests/sim/fixtures.h"
 #include "tests/viewer/helpers.h"
-#include "viewer/run_driver.h"
-#include "viewer/web_server.h"
+#include "viewer/run/run_driver.h"
+#include "viewer/web/web_server.h"
 
 // Last: httplib pulls in <resolv.h>, whose `_res` macro breaks Eigen headers included after it.
 #include <httplib.h>
@@ -38,7 +38,8 @@ class WebTest : public ::testing::Test {
     }
     // Something outside the runs that a symlink inside one points to.
     write_file_atomic(*root_ / "secret.txt", "secret");
-    fs::create_directory_symlink(*root_ / "shortest-path" / "episodes" / "0", *root_ / "random" / "episodes" / "linked");
+    fs::create_directory_symlink(*root_ / "shortest-path" / "episodes" / "0",
+                                 *root_ / "random" / "episodes" / "linked");
     server_ = new testing::ServingThread({*root_ / "shortest-path", *root_ / "random"});
     port_ = server_->port();
   }
@@ -72,6 +73,26 @@ TEST_F(WebTest, ServesTheAppAndTheRunSummaries) {
   EXPECT_EQ(j[0]["agent"], "shortest-path");
   EXPECT_EQ(j[0]["summary"]["episodes"], 4);
   EXPECT_EQ(j[1]["agent"], "random");
+  // Named by their paths below the directory that holds both; counted as they finish.
+  EXPECT_EQ(j[0]["name"], "shortest-path");
+  EXPECT_EQ(j[1]["name"], "random");
+  EXPECT_EQ(j[0]["episodes_done"], 4);
+  EXPECT_EQ(j[0]["episodes_total"], 4);
+}
+
+TEST_F(WebTest, TwoRunsOfOneNameInDifferentDirectoriesAreToldApart) {
+  for (const char* experiment : {"a", "b"}) {
+    const fs::path run = *root_ / "experiments" / experiment / "random";
+    fs::create_directories(run.parent_path());
+    fs::copy(*root_ / "random", run, fs::copy_options::recursive | fs::copy_options::skip_symlinks);
+  }
+  const testing::ServingThread server(
+      {*root_ / "experiments" / "a" / "random", *root_ / "experiments" / "b" / "random"});
+  httplib::Client client("127.0.0.1", server.port());
+  const json j = json::parse(client.Get("/api/runs")->body);
+  ASSERT_EQ(j.size(), 2u);
+  EXPECT_EQ(j[0]["name"], "a/random");
+  EXPECT_EQ(j[1]["name"], "b/random");
 }
 
 TEST_F(WebTest, EpisodeListsAndFilters) {
@@ -81,7 +102,8 @@ TEST_F(WebTest, EpisodeListsAndFilters) {
   EXPECT_EQ(json::parse(get("/api/runs/0/episodes?success=1")->body).size(), 4u);
   EXPECT_EQ(json::parse(get("/api/runs/1/episodes?success=1")->body).size(), 0u);
   const std::string target = all[0]["target_room_type"];
-  for (const json& e : json::parse(get("/api/runs/0/episodes?target=" + target)->body)) EXPECT_EQ(e["target_room_type"], target);
+  for (const json& e : json::parse(get("/api/runs/0/episodes?target=" + target)->body))
+    EXPECT_EQ(e["target_room_type"], target);
   const json detail = json::parse(get("/api/runs/0/episodes/0")->body);
   EXPECT_EQ(detail["frames"], detail["steps"].size() + 1);
   EXPECT_TRUE(detail["has_video"]);
@@ -98,11 +120,12 @@ TEST_F(WebTest, AFrameIsTheRecordedFrame) {
 }
 
 TEST_F(WebTest, RefusesEverythingOutsideTheRuns) {
-  for (const char* path : {"/../../etc/passwd", "/%2e%2e/%2e%2e/etc/passwd", "/..%2f..%2fetc%2fpasswd", "//etc/passwd",
-                           "/api/runs/0/episodes/..", "/api/runs/0/episodes/%2e%2e/frames/1.png",
-                           "/api/runs/0/episodes/..%2f..%2fsecret.txt/video.mp4", "/api/runs/9/episodes",
-                           "/api/runs/0/episodes/404", "/api/runs/0/episodes/0/frames/99999.png", "/secret.txt",
-                           "/api/runs/1/episodes/linked/video.mp4", "/api/runs/1/episodes/linked"}) {
+  for (const char* path :
+       {"/../../etc/passwd", "/%2e%2e/%2e%2e/etc/passwd", "/..%2f..%2fetc%2fpasswd", "//etc/passwd",
+        "/api/runs/0/episodes/..", "/api/runs/0/episodes/%2e%2e/frames/1.png",
+        "/api/runs/0/episodes/..%2f..%2fsecret.txt/video.mp4", "/api/runs/9/episodes",
+        "/api/runs/0/episodes/404", "/api/runs/0/episodes/0/frames/99999.png", "/secret.txt",
+        "/api/runs/1/episodes/linked/video.mp4", "/api/runs/1/episodes/linked"}) {
     const auto r = get(path);
     ASSERT_TRUE(r) << path;
     EXPECT_GE(r->status, 400) << path;
@@ -116,7 +139,9 @@ TEST_F(WebTest, RefusesEverythingOutsideTheRuns) {
 TEST_F(WebTest, ALiveRunIsReadFromItsCompletionMarks) {
   const fs::path live = *root_ / "random";
   const std::string run_json = read_file(live / "run.json");
-  write_file_atomic(live / "run.json", json{{"status", "running"}, {"config", json::parse(run_json)["config"]}}.dump());
+  write_file_atomic(
+      live / "run.json",
+      json{{"status", "running"}, {"config", json::parse(run_json)["config"]}}.dump());
   fs::remove(live / "metrics.jsonl");
   fs::remove(live / "episodes" / "2" / "metrics.json");  // not finished yet
   const json list = json::parse(get("/api/runs/1/episodes")->body);
@@ -128,7 +153,8 @@ TEST_F(WebTest, ALiveRunIsReadFromItsCompletionMarks) {
 TEST_F(WebTest, ACorruptRunFileIsAnErrorNamingTheFileAndLine) {
   const fs::path run = *root_ / "shortest-path";
   const std::string metrics = read_file(run / "metrics.jsonl");
-  write_file_atomic(run / "metrics.jsonl", metrics.substr(0, metrics.find('\n') + 1) + "{\"episode_id\": \n");
+  write_file_atomic(run / "metrics.jsonl",
+                    metrics.substr(0, metrics.find('\n') + 1) + "{\"episode_id\": \n");
   const auto list = get("/api/runs/0/episodes");
   ASSERT_TRUE(list);
   EXPECT_GE(list->status, 400);

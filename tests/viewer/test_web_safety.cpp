@@ -21,9 +21,9 @@
 #include "sim/io.h"
 #include "tests/sim/fixtures.h"
 #include "tests/viewer/helpers.h"
-#include "viewer/http_request.h"
-#include "viewer/run_driver.h"
-#include "viewer/web_server.h"
+#include "viewer/web/http_request.h"
+#include "viewer/run/run_driver.h"
+#include "viewer/web/web_server.h"
 
 namespace unscene {
 namespace {

@@ -26,10 +26,10 @@
 #include "sim/house_generator.h"
 #include "sim/house_plan.h"
 #include "sim/io.h"
-#include "viewer/recorder.h"
-#include "viewer/render_episode.h"
-#include "viewer/run_driver.h"
-#include "viewer/web_server.h"
+#include "viewer/run/recorder.h"
+#include "viewer/video/render_episode.h"
+#include "viewer/run/run_driver.h"
+#include "viewer/web/web_server.h"
 
 namespace py = pybind11;
 

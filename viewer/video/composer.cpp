@@ -1,0 +1,438 @@
+#include "viewer/video/composer.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include "render/room_palette.h"
+
+namespace unscene {
+namespace {
+
+constexpr Color kStart{0, 0, 200};      // Habitat's start blue
+constexpr Color kGoal{200, 0, 0};       // Habitat's goal red
+constexpr Color kPredicted{0, 200, 0};  // predicted point green
+constexpr Color kAgent{255, 140, 0};
+constexpr Color kText{20, 20, 20};
+constexpr Color kMuted{110, 110, 110};
+constexpr Color kTargetMark{230, 120, 0};
+constexpr double kEgoMetres = 10;  // the egocentric map's side
+
+Color from(Rgb8 c) { return {c.r, c.g, c.b}; }
+
+// A room's colour on the allocentric map where it is navigable: its type's, lightened.
+Color floor_tint(const Rgb8& c) {
+  return {static_cast<uint8_t>((c.r + 2 * 255) / 3), static_cast<uint8_t>((c.g + 2 * 255) / 3),
+          static_cast<uint8_t>((c.b + 2 * 255) / 3)};
+}
+
+std::string fmt(const char* format, double v) {
+  char text[64];
+  std::snprintf(text, sizeof text, format, v);
+  return text;
+}
+
+}  // namespace
+
+Color jet(double t) {
+  t = std::clamp(t, 0.0, 1.0);
+  auto channel = [](double x) {
+    return static_cast<uint8_t>(255 * std::clamp(1.5 - std::abs(4 * x), 0.0, 1.0));
+  };
+  return {channel(t - 0.75), channel(t - 0.5), channel(t - 0.25)};
+}
+
+struct Composer::Layout {
+  int s, margin, gap;
+  Box rgb, map, ego, status;
+  std::array<Box, kNumTargetTypes> truth, belief;
+  int header_y, legend_y;
+  double map_scale;  // panel pixels per map cell
+  Eigen::Vector2d map_offset;
+};
+
+Composer::Composer(const House& house, const EpisodeRecord& record,
+                   const ComposerSettings& settings)
+    : house_(house),
+      record_(record),
+      settings_(settings),
+      layout_(new Layout),
+      maps_(house.topdown),
+      embree_(house.scene),
+      fog_(embree_, maps_.grid),
+      seen_(maps_.grid.size(), 0) {
+  Layout& L = *layout_;
+  const int s = std::max(1, settings.scale);
+  L.s = s, L.margin = 8 * s, L.gap = 8 * s;
+  width_ = 1280 * s;
+  L.rgb = {L.margin, L.margin, 300 * s, 300 * s};
+  L.map = {L.rgb.x + L.rgb.width + L.gap, L.margin, 400 * s, 300 * s};
+  L.ego = {L.map.x + L.map.width + L.gap, L.margin, 300 * s, 300 * s};
+  L.status = {L.ego.x + L.ego.width + L.gap, L.margin,
+              width_ - L.margin - (L.ego.x + L.ego.width + L.gap), 300 * s};
+  L.header_y = L.margin + 300 * s + L.gap;
+  const int crop = (width_ - 2 * L.margin - 4 * L.gap) / kNumTargetTypes;
+  const int row2 = L.header_y + 20 * s, row3 = row2 + crop + L.gap;
+  for (int t = 0; t < kNumTargetTypes; ++t) {
+    const int x = L.margin + t * (crop + L.gap);
+    L.truth[t] = {x, row2, crop, crop};
+    L.belief[t] = {x, row3, crop, crop};
+  }
+  L.legend_y = row3 + crop + L.gap;
+  height_ = L.legend_y + 2 * 22 * s + L.margin;  // the markers' legend, then the rooms'
+  for (const auto& step : record.steps)
+    oracle_point_ &=
+        step.predicted_point && (*step.predicted_point - record.episode.aim_position).norm() < 1e-3;
+  height_ += height_ % 2;
+
+  // The base map: rooms tinted by type where navigable, darker where not, white outside.
+  const MapGrid& g = maps_.grid;
+  base_map_.width = g.cols, base_map_.height = g.rows;
+  base_map_.rgb.assign(static_cast<size_t>(g.size()) * 3, 255);
+  for (int i = 0; i < g.size(); ++i) {
+    if (maps_.room[i] < 0) continue;
+    const Rgb8 c = room_color(maps_.room_types[maps_.room[i]]);
+    uint8_t* p = &base_map_.rgb[3 * static_cast<size_t>(i)];
+    if (maps_.navigable[i]) {
+      const Color tint = floor_tint(c);
+      p[0] = tint.r, p[1] = tint.g, p[2] = tint.b;
+    } else {
+      p[0] = static_cast<uint8_t>(c.r / 3 + 30), p[1] = static_cast<uint8_t>(c.g / 3 + 30),
+      p[2] = static_cast<uint8_t>(c.b / 3 + 30);
+    }
+  }
+  L.map_scale = std::min(static_cast<double>(L.map.width) / g.cols,
+                         static_cast<double>(L.map.height) / g.rows);
+  L.map_offset = Eigen::Vector2d(L.map.x + (L.map.width - g.cols * L.map_scale) / 2,
+                                 L.map.y + (L.map.height - g.rows * L.map_scale) / 2);
+
+  CameraSettings camera;
+  // The sensor's own resolution (Habitat's 256), scaled smoothly into the panel.
+  camera.width = camera.height = 256 * s;
+  camera.threads = settings.render_threads;
+  renderer_ = make_renderer(record.renderer, house.scene, camera);
+}
+
+Composer::~Composer() = default;
+
+void Composer::scale_bar(FrameDescription& f, const Box& panel, double pixels_per_metre) const {
+  // The round length (1, 2 or 5 times a power of ten metres) nearest below a fifth of the
+  // panel's width, in its bottom-left corner on a pale ground that keeps it readable over
+  // walls and rooms alike.
+  const int s = layout_->s;
+  const double most = panel.width / 5.0 / pixels_per_metre;
+  const double base = std::pow(10.0, std::floor(std::log10(most)));
+  double metres = base;
+  for (double k : {2.0, 5.0})
+    if (base * k <= most) metres = base * k;
+  const double length = metres * pixels_per_metre;
+  const double x0 = panel.x + 8.0 * s, y0 = panel.y + panel.height - 8.0 * s;
+  const std::string words = fmt("%g m", metres);
+  f.rectangles.push_back(
+      {Box{panel.x + 3 * s, panel.y + panel.height - 21 * s,
+           static_cast<int>(std::lround(length + (14 + 7.5 * words.size()) * s)), 18 * s},
+       Color{255, 255, 255}, 0, 0.75f});
+  Polyline bar;
+  bar.points = {{x0, y0 - 5.0 * s}, {x0, y0}, {x0 + length, y0}, {x0 + length, y0 - 5.0 * s}};
+  bar.colors = {kText};
+  bar.width = 2.0 * s;
+  bar.clip = panel;
+  f.lines.push_back(bar);
+  f.labels.push_back(
+      {Eigen::Vector2d(x0 + length + 4.0 * s, y0 - 12.0 * s), words, 12.0 * s, kText, false});
+}
+
+Eigen::Vector2d Composer::map_to_panel(const Vec3& w) const {
+  const MapGrid& g = maps_.grid;
+  return layout_->map_offset +
+         layout_->map_scale * Eigen::Vector2d((w.x() - g.origin_x) / g.metres_per_cell,
+                                              (w.z() - g.origin_z) / g.metres_per_cell);
+}
+
+void Composer::advance_fog(int step) {
+  // The first-seen lists are disjoint, so any step's fog is reached from any other by setting
+  // or clearing the cells of the steps between: a user scrubbing back costs no ray casting.
+  while (static_cast<int>(first_seen_.size()) <= step) {
+    const Pose& pose = record_.steps[first_seen_.size()].pose;
+    fog_.update(pose, &first_seen_.emplace_back());
+  }
+  for (; seen_step_ < step; ++seen_step_)
+    for (uint32_t cell : first_seen_[seen_step_ + 1]) seen_[cell] = 1;
+  for (; seen_step_ > step; --seen_step_)
+    for (uint32_t cell : first_seen_[seen_step_]) seen_[cell] = 0;
+}
+
+FrameDescription Composer::describe(int frame_index) {
+  const Layout& L = *layout_;
+  const bool final_frame = frame_index >= static_cast<int>(record_.steps.size());
+  const int k = std::min(frame_index, static_cast<int>(record_.steps.size()) - 1);
+  const StepRecord& step = record_.steps[k];
+  const Episode& e = record_.episode;
+  const int s = L.s;
+  FrameDescription f;
+  f.width = width_, f.height = height_;
+  advance_fog(k);
+
+  // Row 1: the RGB view, re-rendered from the recorded pose.
+  renderer_->render(step.pose, frame_);
+  f.images.push_back({"rgb", rgb_image(frame_), L.rgb, true});
+
+  // The allocentric map with fog of war: unseen cells at half brightness.
+  Image fogged = base_map_;
+  for (size_t i = 0; i < seen_.size(); ++i)
+    if (!seen_[i] && maps_.room[i] >= 0)  // outside the house stays white
+      for (int c = 0; c < 3; ++c)
+        fogged.rgb[3 * i + c] = static_cast<uint8_t>(fogged.rgb[3 * i + c] / 2);
+  const MapGrid& g = maps_.grid;
+  f.images.push_back({"map", fogged,
+                      Box{static_cast<int>(std::lround(L.map_offset.x())),
+                          static_cast<int>(std::lround(L.map_offset.y())),
+                          static_cast<int>(std::lround(g.cols * L.map_scale)),
+                          static_cast<int>(std::lround(g.rows * L.map_scale))},
+                      false});
+
+  // The egocentric map: the fogged map around the agent, heading up.
+  const Vec3 forward = step.pose.forward();
+  const Vec3 right(std::cos(step.pose.yaw), 0, -std::sin(step.pose.yaw));
+  const double ego_ppm = L.ego.width / kEgoMetres;  // panel pixels per metre
+  // Sampled once per map cell (10 m / 5 cm = 200 samples a side); the rasteriser scales it.
+  const int samples = static_cast<int>(std::lround(kEgoMetres / g.metres_per_cell));
+  const double spm = samples / kEgoMetres;  // samples per metre
+  Image ego;
+  ego.width = ego.height = samples;
+  ego.rgb.assign(static_cast<size_t>(samples) * samples * 3, 255);
+  for (int v = 0; v < samples; ++v)
+    for (int u = 0; u < samples; ++u) {
+      const double ahead = (samples / 2.0 - v - 0.5) / spm, aside = (u + 0.5 - samples / 2.0) / spm;
+      const Cell c =
+          g.world_to_cell(step.pose.position.x() + ahead * forward.x() + aside * right.x(),
+                          step.pose.position.z() + ahead * forward.z() + aside * right.z());
+      if (!g.in_bounds(c)) continue;
+      const uint8_t* p = &fogged.rgb[3 * static_cast<size_t>(g.index(c))];
+      uint8_t* q = &ego.rgb[3 * (static_cast<size_t>(v) * samples + u)];
+      q[0] = p[0], q[1] = p[1], q[2] = p[2];
+    }
+  f.images.push_back({"ego", std::move(ego), L.ego, false});
+  auto to_ego = [&](const Vec3& w) {
+    const Vec3 d = w - step.pose.position;
+    return Eigen::Vector2d(L.ego.x + L.ego.width / 2.0 + d.dot(right) * ego_ppm,
+                           L.ego.y + L.ego.height / 2.0 - d.dot(forward) * ego_ppm);
+  };
+
+  // Trajectories in a time ramp over the whole episode, on both maps.
+  Polyline map_path, ego_path;
+  map_path.width = ego_path.width = 2.0 * s;
+  map_path.clip = L.map, ego_path.clip = L.ego;
+  const double last = std::max<size_t>(1, record_.steps.size() - 1);
+  for (int i = 0; i <= k; ++i) {
+    map_path.points.push_back(map_to_panel(record_.steps[i].pose.position));
+    ego_path.points.push_back(to_ego(record_.steps[i].pose.position));
+    if (i > 0) map_path.colors.push_back(jet(i / last)), ego_path.colors.push_back(jet(i / last));
+  }
+  if (step.predicted_point) {
+    // The point error: from the predicted point to P_GT.
+    Polyline error_line;
+    error_line.points = {map_to_panel(*step.predicted_point), map_to_panel(e.goal_position())};
+    error_line.colors = {kPredicted};
+    error_line.width = 1.5 * s;
+    error_line.clip = L.map;
+    f.lines.push_back(error_line);
+  }
+  f.lines.push_back(map_path);
+  f.lines.push_back(ego_path);
+
+  const double marker = 5.0 * s;
+  auto add_marker = [&](const std::string& name, Eigen::Vector2d at, MarkerShape shape, Color color,
+                        double size, Box clip, double heading = 0) {
+    f.markers.push_back({name, at, shape, color, size, heading, clip});
+  };
+  const Vec3& start = record_.steps.front().pose.position;
+  add_marker("start", map_to_panel(start), MarkerShape::square, kStart, marker, L.map);
+  add_marker("goal", map_to_panel(e.goal_position()), MarkerShape::circle, kGoal, marker, L.map);
+  add_marker("ego_start", to_ego(start), MarkerShape::square, kStart, marker, L.ego);
+  add_marker("ego_goal", to_ego(e.goal_position()), MarkerShape::circle, kGoal, marker, L.ego);
+  if (step.predicted_point) {
+    add_marker("predicted", map_to_panel(*step.predicted_point), MarkerShape::circle, kPredicted,
+               marker, L.map);
+    add_marker("ego_predicted", to_ego(*step.predicted_point), MarkerShape::circle, kPredicted,
+               marker, L.ego);
+  }
+  add_marker("agent", map_to_panel(step.pose.position), MarkerShape::arrow, kAgent, 8.0 * s, L.map,
+             std::atan2(forward.z(), forward.x()));
+  add_marker("ego_agent",
+             Eigen::Vector2d(L.ego.x + L.ego.width / 2.0, L.ego.y + L.ego.height / 2.0),
+             MarkerShape::arrow, kAgent, 7.0 * s, L.ego, -M_PI / 2);
+
+  for (const Box& b : {L.rgb, L.map, L.ego, L.status})
+    f.rectangles.push_back({b, Color{90, 90, 90}, std::max(1, s)});
+
+  // The status panel.
+  const double line = 20.0 * s, text = 14.0 * s;
+  double y = L.status.y + 8 * s;
+  auto say = [&](const std::string& words, Color color = kText, bool bold = false,
+                 double size = 0) {
+    f.labels.push_back(
+        {Eigen::Vector2d(L.status.x + 8 * s, y), words, size > 0 ? size : text, color, bold});
+    y += size > 0 ? size * 1.45 : line;
+  };
+  say("episode " + e.episode_id, kText, true);
+  say(e.scene_id, kMuted);
+  say("target: " + std::string(name_of(e.target)), kTargetMark, true);
+  say("step " + std::to_string(step.t) + " / " + std::to_string(record_.steps.size() - 1));
+  say("action: " + (step.action ? std::string(name_of(*step.action)) : std::string("start")));
+  say(step.collided ? "collision: yes" : "collision: no", step.collided ? Color{200, 0, 0} : kText);
+  say("to target: " + (std::isfinite(step.geodesic_distance) ? fmt("%.2f m", step.geodesic_distance)
+                                                             : std::string("unreachable")));
+  if (step.predicted_point) {
+    const Vec3 d = *step.predicted_point - e.goal_position();
+    say("point error: " + fmt("%.2f m", std::hypot(d.x(), d.z())));
+  } else {
+    say("point error: none (no point)", kMuted);
+  }
+  say("in: " + (step.room_type ? std::string(name_of(*step.room_type)) : std::string("no room")));
+  say("l = " + fmt("%.2f m", e.geodesic_distance), kMuted);
+  if (final_frame) {
+    const EpisodeMetrics& m = record_.metrics;
+    y += 4 * s;
+    say(m.success ? "SUCCESS" : "FAILED: " + std::string(name_of(m.outcome)),
+        m.success ? Color{0, 150, 0} : Color{200, 0, 0}, true, 16.0 * s);
+    say("SPL " + fmt("%.3f", m.spl) + "   path " + fmt("%.2f m", m.path_length));
+    say("steps " + std::to_string(m.steps) + "   collisions " + std::to_string(m.collisions));
+    if (m.agent_error) {
+      // What the external agent did, wrapped to the panel: the two lines it has room for.
+      std::string line, rest = *m.agent_error;
+      int lines = 0;
+      while (!rest.empty() && lines < 2) {
+        const size_t fit = rest.size() <= 32 ? rest.size() : rest.rfind(' ', 32);
+        const size_t cut =
+            fit == std::string::npos || fit == 0 ? std::min<size_t>(32, rest.size()) : fit;
+        line = rest.substr(0, cut);
+        rest = rest.substr(std::min(rest.size(), cut + (cut < rest.size() && rest[cut] == ' ')));
+        if (++lines == 2 && !rest.empty()) line += "...";
+        say(line, Color{200, 0, 0});
+      }
+    }
+  }
+
+  // Rows 2 and 3: ground-truth crops and predicted belief maps, per type.
+  const auto crops = ego_crops(maps_, step.pose);
+  const int cells = EgoCropSettings{}.cells;
+  // The belief maps made at this pose, from its observation: the record keeps them with the
+  // step they led to (step k + 1), since an agent's maps describe the pose it acted from. At
+  // the last pose the agent acted no more: its maps of the step before still hold if that
+  // step was a STOP (the pose did not change), else there are none to show.
+  const BeliefMaps* beliefs = nullptr;
+  bool ended = false;
+  if (!record_.beliefs.empty()) {
+    const size_t next = static_cast<size_t>(k) + 1;
+    if (next < record_.beliefs.size())
+      beliefs = record_.beliefs[next] ? &*record_.beliefs[next] : nullptr;
+    else if (step.action == Action::stop && record_.beliefs[k])
+      beliefs = &*record_.beliefs[k];
+    else
+      ended = true;
+  }
+  for (int t = 0; t < kNumTargetTypes; ++t) {
+    const Color type = from(room_color(static_cast<RoomType>(t)));
+    const Color classes[3] = {{250, 250, 250}, {150, 150, 150}, type};
+    f.images.push_back({"truth_" + std::string(name_of(static_cast<RoomType>(t))),
+                        crop_image(crops[t], cells, static_cast<RoomType>(t)), L.truth[t], false});
+    if (beliefs) {
+      Image belief;
+      belief.width = belief.height = beliefs->size;
+      belief.rgb.resize(static_cast<size_t>(beliefs->size) * beliefs->size * 3);
+      for (int row = 0; row < beliefs->size; ++row)
+        for (int col = 0; col < beliefs->size; ++col) {
+          double r = 0, gg = 0, b = 0;
+          for (int klass = 0; klass < 3; ++klass) {
+            const double p = beliefs->at(t, klass, row, col);
+            r += p * classes[klass].r, gg += p * classes[klass].g, b += p * classes[klass].b;
+          }
+          uint8_t* q = &belief.rgb[3 * (static_cast<size_t>(row) * beliefs->size + col)];
+          q[0] = static_cast<uint8_t>(std::clamp(r, 0.0, 255.0)),
+          q[1] = static_cast<uint8_t>(std::clamp(gg, 0.0, 255.0)),
+          q[2] = static_cast<uint8_t>(std::clamp(b, 0.0, 255.0));
+        }
+      f.images.push_back(
+          {"belief_" + std::string(name_of(static_cast<RoomType>(t))), belief, L.belief[t], false});
+    } else {
+      f.rectangles.push_back({L.belief[t], Color{238, 238, 238}, 0});
+      if (t == 0)
+        f.labels.push_back({Eigen::Vector2d(L.belief[t].x + 8 * s, L.belief[t].y + 8 * s),
+                            "no belief maps:", 13.0 * s, kMuted, false});
+      if (t == 0)
+        f.labels.push_back({Eigen::Vector2d(L.belief[t].x + 8 * s, L.belief[t].y + 26 * s),
+                            ended ? "the episode ended here" : "this agent has no mapper", 13.0 * s,
+                            kMuted, false});
+    }
+    for (const Box& b : {L.truth[t], L.belief[t]})
+      f.rectangles.push_back({b, Color{90, 90, 90}, std::max(1, s)});
+    const bool target = static_cast<int>(e.target) == t;
+    f.labels.push_back({Eigen::Vector2d(L.truth[t].x, L.header_y),
+                        (target ? "target: " : "") + std::string(name_of(static_cast<RoomType>(t))),
+                        14.0 * s, target ? kTargetMark : kText, target});
+    if (target) {
+      const Box column{L.truth[t].x - 3 * s, L.truth[t].y - 3 * s, L.truth[t].width + 6 * s,
+                       L.belief[t].y + L.belief[t].height - L.truth[t].y + 6 * s};
+      f.rectangles.push_back({column, kTargetMark, 3 * s});
+    }
+    // The agent at the centre of each crop, heading up.
+    for (const Box& b : {L.truth[t], L.belief[t]})
+      add_marker("crop_agent", Eigen::Vector2d(b.x + b.width / 2.0, b.y + b.height / 2.0),
+                 MarkerShape::arrow, kAgent, 5.0 * s, b, -M_PI / 2);
+  }
+
+  // Scale bars: on both maps and on the first crop (the crops share one scale).
+  const double crop_ppm = L.truth[0].width / EgoCropSettings{}.size_m;
+  scale_bar(f, L.map, L.map_scale / g.metres_per_cell);
+  scale_bar(f, L.ego, ego_ppm);
+  scale_bar(f, L.truth[0], crop_ppm);
+
+  // The legend.
+  double x = L.margin;
+  const double ly = L.legend_y + 10.0 * s;
+  auto legend = [&](MarkerShape shape, Color color, const std::string& words) {
+    add_marker("legend", Eigen::Vector2d(x + 6 * s, ly), shape, color, 5.0 * s,
+               Box{0, 0, width_, height_}, shape == MarkerShape::arrow ? -M_PI / 2 : 0);
+    f.labels.push_back({Eigen::Vector2d(x + 16 * s, ly - 8 * s), words, 13.0 * s, kText, false});
+    x += (16 + 8.0 * words.size() + 14) * s;
+  };
+  legend(MarkerShape::square, kStart, "start");
+  legend(MarkerShape::circle, kGoal, "P_GT");
+  // An oracle's point is the episode's aim point, not a prediction.
+  legend(MarkerShape::circle, kPredicted, oracle_point_ ? "aim point (oracle)" : "predicted point");
+  legend(MarkerShape::arrow, kAgent, "agent");
+  Polyline ramp;
+  ramp.width = 3.0 * s;
+  ramp.clip = Box{0, 0, width_, height_};
+  for (int i = 0; i <= 10; ++i) {
+    ramp.points.push_back(Eigen::Vector2d(x + 4.0 * s * i, ly));
+    if (i > 0) ramp.colors.push_back(jet(i / 10.0));
+  }
+  f.lines.push_back(ramp);
+  f.labels.push_back(
+      {Eigen::Vector2d(x + 46 * s, ly - 8 * s),
+       "trajectory (time)   darker: unseen   row 2: ground truth   row 3: predicted belief maps",
+       13.0 * s, kText, false});
+
+  // The rooms' colours on the maps, for the types this house has.
+  const double ry = ly + 22.0 * s;
+  f.labels.push_back({Eigen::Vector2d(L.margin, ry - 8 * s), "rooms:", 13.0 * s, kText, false});
+  x = L.margin + 56.0 * s;
+  for (int t = 0; t < kNumRoomTypes; ++t) {
+    const RoomType type = static_cast<RoomType>(t);
+    if (std::find(maps_.room_types.begin(), maps_.room_types.end(), type) == maps_.room_types.end())
+      continue;
+    const Box swatch{static_cast<int>(x), static_cast<int>(ry - 6 * s), 12 * s, 12 * s};
+    f.rectangles.push_back({swatch, floor_tint(room_color(type)), 0, 1.0f});
+    f.rectangles.push_back({swatch, Color{90, 90, 90}, 1, 1.0f});
+    const std::string name(name_of(type));
+    f.labels.push_back({Eigen::Vector2d(x + 16 * s, ry - 8 * s), name, 13.0 * s, kText, false});
+    x += (16 + 7.5 * name.size() + 14) * s;
+  }
+
+  if (step.collided)
+    f.rectangles.push_back({Box{0, 0, width_, height_}, Color{220, 0, 0}, 8 * s, 0.6f});
+  return f;
+}
+
+}  // namespace unscene

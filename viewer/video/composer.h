@@ -1,0 +1,68 @@
+// The frame composer: from an episode record and its house, the description of the frame of
+// any step, in the paper's trajectory-video layout (docs/video.md):
+//   row 1: RGB view | allocentric map | egocentric map | status
+//   row 2: the five ground-truth ego crops        row 3: the five predicted belief maps
+//   a legend; the target's column is marked; a collision draws a translucent red border;
+//   the final frame (index steps.size()) repeats the last step with the episode's metrics.
+// Everything is drawn from the record: the RGB view is re-rendered from the recorded pose,
+// the fog of war re-accumulated from the recorded poses.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "render/embree_scene.h"
+#include "render/fog_of_war.h"
+#include "render/renderer.h"
+#include "sim/house.h"
+#include "sim/topdown.h"
+#include "viewer/video/frame.h"
+#include "viewer/run/record.h"
+
+namespace unscene {
+
+struct ComposerSettings {
+  int scale = 1;  // every panel at this multiple of its size (paper figures)
+  int render_threads = 1;
+};
+
+class Composer {
+ public:
+  Composer(const House& house, const EpisodeRecord& record, const ComposerSettings& settings = {});
+  ~Composer();
+
+  int width() const { return width_; }
+  int height() const { return height_; }
+  // Frames 0 .. steps.size() - 1 show the steps; frame steps.size() is the final frame.
+  int frame_count() const { return static_cast<int>(record_.steps.size()) + 1; }
+  FrameDescription describe(int frame);
+
+ private:
+  struct Layout;
+  Eigen::Vector2d map_to_panel(const Vec3& world) const;
+  // A scale bar of a round length in the panel's bottom-left corner.
+  void scale_bar(FrameDescription& f, const Box& panel, double pixels_per_metre) const;
+  void advance_fog(int step);
+
+  const House& house_;
+  const EpisodeRecord& record_;
+  ComposerSettings settings_;
+  int width_ = 0, height_ = 0;
+  std::unique_ptr<Layout> layout_;
+  const TopDownMaps& maps_;
+  Image base_map_;  // rooms tinted, obstacles dark; one pixel per map cell
+  EmbreeScene embree_;
+  FogOfWar fog_;  // run forward over the record once, step by step, as frames ask
+  std::vector<std::vector<uint32_t>> first_seen_;  // per step: the cells it sees first
+  std::vector<uint8_t> seen_;                      // the fog of war at seen_step_
+  int seen_step_ = -1;
+  std::unique_ptr<Renderer> renderer_;
+  Frame frame_;
+  bool oracle_point_ = true;  // every step's point is the aim point (an oracle's, not predicted)
+};
+
+// The trajectory colour ramp (JET, as Habitat's) at t in [0, 1].
+Color jet(double t);
+
+}  // namespace unscene

@@ -1,0 +1,85 @@
+// The web viewer's requests without sockets: one HTTP/1.x request head parsed from bytes,
+// its Host header checked, its path and query mapped onto the viewer's routes. Pure functions
+// of their arguments, so they are fuzzed directly (tests/fuzz/fuzz_http_request.cpp) and the
+// server (viewer/web/web_server.cpp) only moves bytes and reads the runs. Anything outside the
+// limits below, or not a GET or HEAD without a body, is refused with a status and one line.
+#pragma once
+
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+namespace unscene {
+
+// The largest request head (request line, headers, blank line) that is read, the largest
+// request target, the most headers and query parameters.
+constexpr size_t kMaxRequestHead = 16 * 1024;
+constexpr size_t kMaxRequestTarget = 4096;
+constexpr size_t kMaxHeaders = 64;
+constexpr size_t kMaxQueryParameters = 32;
+
+struct HttpRequest {
+  std::string method;                                        // GET or HEAD
+  std::string target;                                        // as sent: path and query
+  std::string path;                                          // percent-decoded
+  std::vector<std::pair<std::string, std::string>> query;    // decoded, in order
+  std::vector<std::pair<std::string, std::string>> headers;  // names in lower case
+  int minor_version = 1;                                     // HTTP/1.0 or HTTP/1.1
+  bool keep_alive = true;
+
+  // The first header of that (lower-case) name, or the first parameter of that name; null if none.
+  const std::string* header(std::string_view name) const;
+  const std::string* param(std::string_view name) const;
+};
+
+// An answer other than 200: its status and a one-line message, sent as {"error": message}.
+struct HttpError {
+  int status;
+  std::string message;
+};
+
+enum class HeadState { incomplete, complete, bad };
+
+struct HeadResult {
+  HeadState state = HeadState::incomplete;
+  size_t length = 0;         // complete: the bytes of the head, its blank line included
+  HttpError error{400, ""};  // bad: 400, 405, 414, 431 or 505 and what is wrong
+};
+
+// Parses the request head at the start of `bytes` into `request`. Incomplete until its blank
+// line has arrived (lines end in CRLF or LF); bad as soon as the bytes cannot become a GET or
+// HEAD request within the limits: an origin-form target of visible ASCII, valid percent
+// escapes, no control characters or dot segments in the decoded path, header names that are
+// tokens, exactly one Host header, no body (Content-Length other than 0, Transfer-Encoding).
+HeadResult parse_request_head(std::string_view bytes, HttpRequest& request);
+
+// Whether a Host header value names this server, whatever its port: a loopback name or address
+// (localhost, 127.0.0.0/8, [::1]), or one of `names` (the address the server was bound to, as
+// --host gave it). A wildcard name (0.0.0.0 or ::) admits every IP address literal too: a DNS
+// rebinding page always sends its own host name, never a literal.
+bool host_allowed(std::string_view host, const std::vector<std::string>& names);
+
+struct Route {
+  enum class Kind { asset, runs, episodes, episode, frame, video };
+  Kind kind = Kind::asset;
+  std::string asset;       // asset: a file name of the compiled-in app (index.html for /)
+  size_t run = 0;          // the run's index, not yet checked against the runs served
+  std::string episode_id;  // [A-Za-z0-9_-]{1,64}
+  int frame = 0;
+  int scale = 1;  // frame: 1 to 4
+  // episodes: the optional filters ?success=0|1&target=T&outcome=O&scene=S
+  std::optional<bool> success;
+  std::optional<std::string> target, outcome, scene;
+};
+
+// Maps a parsed request onto a route. Throws HttpError: 404 for a path that is no route, 400
+// for a bad episode id or parameter.
+Route route_request(const HttpRequest& request);
+
+// Whether `id` is a valid episode id, [A-Za-z0-9_-]{1,64}.
+bool is_episode_id(std::string_view id);
+
+}  // namespace unscene
