@@ -2,6 +2,8 @@
 
 #include <zlib.h>
 
+#include <algorithm>
+
 #include "sim/error.h"
 
 namespace unscene {
@@ -30,19 +32,32 @@ class ZStream {
 
 }  // namespace
 
-std::string gzip_compress(const std::string& bytes) {
+std::string gzip_compress(const std::string& bytes, size_t chunk) {
   ZStream z(true);
   // 15 window bits + 16: a gzip header; level 6; fixed settings keep output deterministic.
   if (deflateInit2(z.get(), 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK)
     throw Error("gzip: cannot initialise zlib");
   z.initialised();
-  std::string out(deflateBound(z.get(), bytes.size()) + 32, '\0');
-  z.get()->next_in = reinterpret_cast<Bytef*>(const_cast<char*>(bytes.data()));
-  z.get()->avail_in = static_cast<uInt>(bytes.size());
-  z.get()->next_out = reinterpret_cast<Bytef*>(out.data());
-  z.get()->avail_out = static_cast<uInt>(out.size());
-  if (deflate(z.get(), Z_FINISH) != Z_STREAM_END) throw Error("gzip: compression failed");
-  out.resize(z.get()->total_out);
+  // zlib counts in 32 bits: the input goes in pieces of at most `chunk` bytes, so that data
+  // of 4 GiB and more is compressed whole rather than cut at its size modulo 2^32.
+  chunk = std::clamp<size_t>(chunk, 1, kZlibChunk);
+  std::string out;
+  char buffer[1 << 16];
+  size_t offset = 0;
+  int flush = Z_NO_FLUSH;
+  while (flush != Z_FINISH) {
+    const size_t n = std::min(chunk, bytes.size() - offset);
+    z.get()->next_in = reinterpret_cast<Bytef*>(const_cast<char*>(bytes.data() + offset));
+    z.get()->avail_in = static_cast<uInt>(n);
+    offset += n;
+    flush = offset == bytes.size() ? Z_FINISH : Z_NO_FLUSH;
+    do {
+      z.get()->next_out = reinterpret_cast<Bytef*>(buffer);
+      z.get()->avail_out = sizeof buffer;
+      if (deflate(z.get(), flush) == Z_STREAM_ERROR) throw Error("gzip: compression failed");
+      out.append(buffer, sizeof buffer - z.get()->avail_out);
+    } while (z.get()->avail_out == 0);
+  }
   return out;
 }
 
@@ -51,11 +66,18 @@ std::string gzip_decompress(const std::string& bytes, const std::string& source,
   if (inflateInit2(z.get(), 15 + 16) != Z_OK) throw Error(source + ": cannot initialise zlib");
   z.initialised();
   z.get()->next_in = reinterpret_cast<Bytef*>(const_cast<char*>(bytes.data()));
-  z.get()->avail_in = static_cast<uInt>(bytes.size());
+  size_t unread = bytes.size();  // beyond avail_in, which counts in 32 bits
+  auto feed = [&] {
+    const size_t n = std::min(unread, kZlibChunk - z.get()->avail_in);
+    z.get()->avail_in += static_cast<uInt>(n);
+    unread -= n;
+  };
+  feed();
   std::string out;
   char buffer[1 << 16];
   int status = Z_OK;
   while (status == Z_OK) {
+    if (z.get()->avail_in < kZlibChunk / 2) feed();
     z.get()->next_out = reinterpret_cast<Bytef*>(buffer);
     z.get()->avail_out = sizeof buffer;
     status = inflate(z.get(), Z_NO_FLUSH);

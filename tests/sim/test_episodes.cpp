@@ -232,6 +232,23 @@ TEST(Gzip, DataInflatingBeyondItsBoundIsAnErrorNamingTheFile) {
   EXPECT_EQ(gzip_decompress(bomb, "bomb.json.gz").size(), size_t{64} << 20);  // under 1 GiB
 }
 
+// zlib counts in 32 bits, so data is handed to it in pieces (of 1 GiB; here of 1000 bytes to
+// exercise the path): a 5 GB training file was once cut to its size modulo 2^32.
+TEST(Gzip, DataGivenToZlibInPiecesComesBackWholeAndTheSame) {
+  std::string data;
+  uint64_t state = 7;
+  for (int i = 0; i < 3 << 20; ++i) {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    data.push_back(static_cast<char>((state >> 59) + (i % 7 == 0 ? 'a' : 'A')));
+  }
+  const std::string whole = gzip_compress(data);
+  const std::string pieces = gzip_compress(data, 1000);
+  EXPECT_EQ(pieces, whole);
+  EXPECT_EQ(gzip_decompress(pieces, "pieces.gz"), data);
+  EXPECT_EQ(gzip_compress(std::string(), 1000), gzip_compress(std::string()));
+  EXPECT_EQ(gzip_decompress(gzip_compress(std::string()), "empty.gz"), "");
+}
+
 TEST(EpisodesFile, ANumberBeyondADoubleIsAnErrorNamingTheFile) {
   // The fuzzer's input, tests/fuzz/regressions/episodes_json/number-overflow.json.
   const std::string text = read_file(std::string(UNSCENE_TEST_DATA) +
