@@ -2,7 +2,8 @@ unscene_module(sim
   SOURCES
     error.h io.h io.cpp log.h log.cpp random.h rounding.h
     geometry.h geometry.cpp map_grid.h room_types.h room_types.cpp
-    house_plan.h house_plan.cpp house_generator.h house_generator.cpp
+    house_plan.h house_plan.cpp house_generator.h house_generator.cpp label_grid.h label_grid.cpp
+    plan_import.h plan_import.cpp
     furnishing.h furnishing.cpp house_stats.h house_stats.cpp
     scene.h scene.cpp scene_glb.h scene_glb.cpp navmesh.h navmesh.cpp motion.h motion.cpp
     distance_field.h distance_field.cpp house.h house.cpp gzip.h gzip.cpp episode.h episode.cpp

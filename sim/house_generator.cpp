@@ -9,13 +9,13 @@
 #include <set>
 
 #include "sim/furnishing.h"
+#include "sim/label_grid.h"
 #include "sim/random.h"
 
 namespace unscene {
 namespace {
 
 constexpr double kCell = 0.5;  // layout grid, metres
-constexpr int kOutsideCell = -1;
 constexpr int kFreeCell = -2;
 constexpr int kPublicZone = 1000;
 constexpr int kPrivateZone = 1001;
@@ -101,15 +101,6 @@ Program sample_program(Rng& rng) {
 // ---------------------------------------------------------------------------------------
 // Stage 2: the footprint on the layout grid.
 
-struct LabelGrid {
-  int rows = 0;
-  int cols = 0;
-  std::vector<int> labels;
-
-  bool in(int r, int c) const { return r >= 0 && r < rows && c >= 0 && c < cols; }
-  int at(int r, int c) const { return in(r, c) ? labels[r * cols + c] : kOutsideCell; }
-  int& ref(int r, int c) { return labels[r * cols + c]; }
-};
 
 constexpr std::array<std::array<int, 2>, 4> kSteps = {{{-1, 0}, {1, 0}, {0, -1}, {0, 1}}};
 
@@ -353,80 +344,6 @@ int grow_hallway(LabelGrid& g, int label, Rng& rng) {
 
 // The counter-clockwise outline of a label's cells, or empty when they are not one simple
 // polygon (disconnected, holed, or touching themselves at a corner).
-Polygon trace_outline(const LabelGrid& g, int label, const Vec2& origin) {
-  std::map<std::pair<int, int>, std::vector<std::pair<int, int>>> next;  // (x, z) corners
-  size_t edges = 0;
-  for (int r = 0; r < g.rows; ++r)
-    for (int c = 0; c < g.cols; ++c) {
-      if (g.at(r, c) != label) continue;
-      auto add = [&](int x0, int z0, int x1, int z1) {
-        next[{x0, z0}].push_back({x1, z1});
-        ++edges;
-      };
-      if (g.at(r - 1, c) != label) add(c, r, c + 1, r);
-      if (g.at(r, c + 1) != label) add(c + 1, r, c + 1, r + 1);
-      if (g.at(r + 1, c) != label) add(c + 1, r + 1, c, r + 1);
-      if (g.at(r, c - 1) != label) add(c, r + 1, c, r);
-    }
-  if (edges == 0) return {};
-  for (const auto& [corner, outs] : next)
-    if (outs.size() != 1) return {};
-  Polygon loop;
-  auto corner = next.begin()->first;
-  for (size_t i = 0; i < edges; ++i) {
-    loop.push_back(origin + kCell * Vec2(corner.first, corner.second));
-    corner = next[corner][0];
-    if (corner == next.begin()->first) {
-      if (i + 1 != edges) return {};  // more than one loop: a hole or a second piece
-      break;
-    }
-  }
-  return remove_collinear(loop);
-}
-
-struct Segment {
-  Vec2 a, b;
-  int room_a, room_b;
-};
-
-// Maximal straight boundary pieces between two different labels (rooms or outside).
-std::vector<Segment> boundary_segments(const LabelGrid& g, const Vec2& origin) {
-  std::vector<Segment> out;
-  auto pair_of = [](int p, int q) {
-    if (p < 0) return std::make_pair(q, kOutside);
-    if (q < 0) return std::make_pair(p, kOutside);
-    return std::make_pair(std::min(p, q), std::max(p, q));
-  };
-  auto sweep = [&](bool horizontal) {
-    const int lines = horizontal ? g.rows : g.cols;
-    const int length = horizontal ? g.cols : g.rows;
-    for (int line = 0; line <= lines; ++line) {
-      int run_start = -1;
-      std::pair<int, int> run_pair{-9, -9};
-      for (int t = 0; t <= length; ++t) {
-        std::pair<int, int> pair{-9, -9};
-        if (t < length) {
-          const int p = horizontal ? g.at(line - 1, t) : g.at(t, line - 1);
-          const int q = horizontal ? g.at(line, t) : g.at(t, line);
-          if (p != q && (p >= 0 || q >= 0)) pair = pair_of(p, q);
-        }
-        if (pair != run_pair) {
-          if (run_start >= 0) {
-            const Vec2 a = horizontal ? Vec2(run_start, line) : Vec2(line, run_start);
-            const Vec2 b = horizontal ? Vec2(t, line) : Vec2(line, t);
-            out.push_back(
-                {origin + kCell * a, origin + kCell * b, run_pair.first, run_pair.second});
-          }
-          run_start = pair.first == -9 ? -1 : t;
-          run_pair = pair;
-        }
-      }
-    }
-  };
-  sweep(true);
-  sweep(false);
-  return out;
-}
 
 // ---------------------------------------------------------------------------------------
 // Stage 4: the door graph.
@@ -513,7 +430,7 @@ struct Layout {
   std::vector<RoomType> types;
   std::vector<double> target_area;
   std::vector<Polygon> polygons;
-  std::vector<Segment> segments;
+  std::vector<BoundarySegment> segments;
   std::vector<std::pair<int, int>> door_pairs;  // through a doorway
   std::set<std::pair<int, int>> open_pairs;     // joined by open walls
   int entrance_room = -1;
@@ -524,7 +441,7 @@ struct Layout {
 
 double shared_length(const Layout& layout, int a, int b) {
   double best = 0;
-  for (const Segment& s : layout.segments)
+  for (const BoundarySegment& s : layout.segments)
     if (s.room_a == std::min(a, b) && s.room_b == std::max(a, b))
       best = std::max(best, (s.b - s.a).norm());
   return best;
@@ -556,7 +473,7 @@ bool connect_rooms(Layout& layout, bool open_plan, Rng& rng, double& penalty) {
                           : pass == 1 ? t == RoomType::living_room
                                       : (is_open_plan_type(t) || t == RoomType::hallway);
       if (!wanted) continue;
-      for (const Segment& s : layout.segments)
+      for (const BoundarySegment& s : layout.segments)
         if (s.room_a == i && s.room_b == kOutside && (s.b - s.a).norm() >= 1.5 &&
             (s.b - s.a).norm() > best_outside)
           best_outside = (s.b - s.a).norm(), layout.entrance_room = i;
@@ -714,17 +631,17 @@ std::optional<Layout> try_layout(const Program& program, Rng& rng) {
   // Outlines; every room must be one simple polygon.
   const int n = static_cast<int>(layout.types.size());
   for (int i = 0; i < n; ++i) {
-    Polygon outline = trace_outline(g, i, origin);
+    Polygon outline = trace_outline(g, i, origin, kCell);
     if (outline.size() < 4) return std::nullopt;
     layout.polygons.push_back(std::move(outline));
   }
   {
     LabelGrid house = g;
     for (int& l : house.labels) l = l >= 0 ? 0 : kOutsideCell;
-    layout.footprint = trace_outline(house, 0, origin);
+    layout.footprint = trace_outline(house, 0, origin, kCell);
     if (layout.footprint.empty()) return std::nullopt;
   }
-  layout.segments = boundary_segments(g, origin);
+  layout.segments = boundary_segments(g, origin, kCell);
   double connection_penalty = 0;
   if (!connect_rooms(layout, program.open_plan, rng, connection_penalty)) return std::nullopt;
   layout.score = layout_penalty(layout) + 2 * connection_penalty;
@@ -741,7 +658,7 @@ std::optional<Layout> try_layout(const Program& program, Rng& rng) {
 void build_walls_and_openings(const Layout& layout, HousePlan& plan, Rng& rng) {
   const double interior = rng.uniform(0.10, 0.15);
   constexpr double kExterior = 0.2;
-  for (const Segment& s : layout.segments) {
+  for (const BoundarySegment& s : layout.segments) {
     Wall w;
     w.a = s.a, w.b = s.b, w.room_a = s.room_a, w.room_b = s.room_b;
     w.thickness = s.room_b == kOutside ? kExterior : interior;

@@ -1,12 +1,16 @@
 #include "viewer/cli/houses_command.h"
 
+#include <algorithm>
+#include <cstdio>
 #include <iostream>
 
 #include "render/plan_image.h"
 #include "sim/error.h"
+#include "sim/house.h"
 #include "sim/house_generator.h"
 #include "sim/house_stats.h"
 #include "sim/io.h"
+#include "sim/plan_import.h"
 #include "sim/scene.h"
 #include "sim/scene_glb.h"
 #include "viewer/cli/cli_options.h"
@@ -23,7 +27,67 @@ struct HousesOptions {
   bool glb = false;
   bool png = false;
   std::string stats;
+  std::string import_plans;
+  std::string format = "r2v";
+  double scale = 0;
 };
+
+// --import-plans DIR: every *.txt annotation in DIR (sorted) made into a plan of the split,
+// each built once to check that it is one walkable house; a plan that is not is skipped
+// with its reason. Exit 1 when none imports.
+void import_plans(const HousesOptions& o) {
+  const auto split = parse_split(o.split);
+  if (!split) throw UsageError("--split must be train, val or test, not '" + o.split + "'");
+  if (o.format != "r2v") throw UsageError("--format must be r2v, not '" + o.format + "'");
+  if (o.scale != 0 && !(o.scale >= 5 && o.scale <= 500))
+    throw UsageError("--scale must be 0 (from the doors) or lie in [5, 500] px/m");
+  if (o.out.empty()) throw UsageError("--out is required when importing plans");
+  std::error_code ec;
+  if (!std::filesystem::is_directory(o.import_plans, ec))
+    throw Error(o.import_plans + ": not a directory of floor plans");
+  std::vector<std::filesystem::path> files;
+  for (const auto& entry : std::filesystem::directory_iterator(o.import_plans, ec))
+    if (entry.path().extension() == ".txt" && entry.is_regular_file())
+      files.push_back(entry.path());
+  std::sort(files.begin(), files.end());
+  if (files.empty()) throw Error(o.import_plans + ": no *.txt floor plans");
+  make_directories(o.out);
+  PlanImportSettings settings;
+  settings.pixels_per_metre = o.scale;
+  int imported = 0, added = 0;
+  std::vector<HousePlan> plans;
+  for (size_t i = 0; i < files.size(); ++i) {
+    const std::string id = "real-" + files[i].stem().string();
+    try {
+      PlanImportReport report;
+      HousePlan plan = import_r2v_plan(read_file(files[i]), files[i].string(), id, *split,
+                                       o.seed + i, settings, &report);
+      if (const auto problem = walkability_problem(*House::build(plan)))
+        throw Error(files[i].string() + ": cannot be made into a house: " + *problem);
+      const std::filesystem::path base = std::filesystem::path(o.out) / id;
+      save_house_plan(plan, base.string() + ".house.json");
+      if (o.glb) write_glb(build_scene(plan), base.string() + ".glb");
+      if (o.png) {
+        write_plan_image(plan, base.string() + ".png");
+        plans.push_back(plan);
+      }
+      std::printf(
+          "%-12s %2d rooms, %2d doors (%d added, %d off every wall), %5.1f m2 at %.1f px/m%s%s\n",
+          id.c_str(), report.rooms, report.doors, report.doors_added, report.doors_dropped,
+          plan.floor_area(), report.pixels_per_metre,
+          report.labels_outside ? ", labels outside the walls ignored" : "",
+          report.unlabelled_rooms ? ", unlabelled spaces made rooms" : "");
+      ++imported;
+      added += report.doors_added;
+    } catch (const Error& e) {
+      std::printf("skipped: %s\n", e.what());
+    }
+  }
+  if (o.png && !plans.empty()) write_plan_sheet(plans, std::filesystem::path(o.out) / "plans.png");
+  std::printf("imported %d of %zu plans into %s (%d doors added)\n", imported, files.size(),
+              o.out.c_str(), added);
+  if (imported == 0) throw Error(o.import_plans + ": no plan could be imported");
+}
 
 void generate(const HousesOptions& o) {
   const auto split = parse_split(o.split);
@@ -65,7 +129,18 @@ void add_houses_command(CLI::App& app) {
                 "also write a top-down picture of each plan, and plans.png with all of them");
   cmd->add_option("--stats", options->stats,
                   "print room statistics of the plans in DIR beside real-plan targets");
+  cmd->add_option("--import-plans", options->import_plans,
+                  "import the real floor plans (*.txt) of DIR instead of generating houses");
+  cmd->add_option("--format", options->format, "format of --import-plans: r2v (Raster-to-Vector)")
+      ->capture_default_str();
+  cmd->add_option("--scale", options->scale,
+                  "pixels a metre of the imported plans; 0 takes it from each plan's doors")
+      ->capture_default_str();
   cmd->callback([options] {
+    if (!options->import_plans.empty()) {
+      import_plans(*options);
+      return;
+    }
     if (!options->stats.empty()) {
       std::cout << format_house_stats(compute_house_stats(load_house_plans(options->stats)));
       return;
