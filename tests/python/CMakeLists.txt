@@ -1,6 +1,6 @@
 # The Python module's tests (viewer/python), with Debian's interpreter and the module built
 # into build/python. Each file is one ctest test.
-foreach(name module example)
+foreach(name module example foreign_record)
   add_test(NAME Python.${name}
     COMMAND ${UNSCENE_PYTHON_EXECUTABLE} -m unittest -v test_${name}
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})

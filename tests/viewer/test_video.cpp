@@ -110,7 +110,7 @@ TEST_F(VideoTest, AFrameRenderedAgainFromTheRecordEqualsTheFrameOfTheRun) {
   options.frames = true;
   const fs::path again = *root_ / "again";
   const int frames =
-      render_episode(*root_ / "run", "0", options, houses_->get(record.episode.scene_id), again);
+      render_episode(*root_ / "run", "0", options, &houses_->get(record.episode.scene_id), again);
   EXPECT_EQ(frames, static_cast<int>(record.steps.size()) + 1);
   for (const char* name : {"frame_0000.png", "frame_0005.png"})
     EXPECT_EQ(read_file(again / name), read_file(episode_dir() / name)) << name;

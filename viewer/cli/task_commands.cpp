@@ -11,8 +11,8 @@
 #include "viewer/cli/cli_options.h"
 #include "viewer/run/mpi_world.h"
 #include "viewer/run/record.h"
-#include "viewer/video/render_episode.h"
 #include "viewer/run/run_driver.h"
+#include "viewer/video/render_episode.h"
 
 namespace unscene {
 namespace {
@@ -216,12 +216,15 @@ void add_render_command(CLI::App& app) {
   cmd->callback([o] {
     check_video_options(o->video);
     const std::filesystem::path run(o->run_dir);
-    std::string houses = o->houses;
-    if (houses.empty()) houses = run_houses_dir(run);
-    const EpisodeRecord record = load_run_record(run, o->episode);
-    const HouseSet set(houses);
-    const int frames =
-        render_episode(run, o->episode, o->video, set.get(record.episode.scene_id), o->out);
+    int frames = 0;
+    if (o->houses.empty()) {
+      frames = render_episode(run, o->episode, o->video, o->out);
+    } else {
+      const EpisodeRecord record = load_run_record(run, o->episode);
+      const HouseSet set(o->houses);
+      frames = render_episode(run, o->episode, o->video,
+                              record.topdown ? nullptr : &set.get(record.episode.scene_id), o->out);
+    }
     std::printf("wrote %d frames to %s/video.mp4%s\n", frames, o->out.c_str(),
                 o->video.frames ? " and frame_NNNN.png" : "");
   });

@@ -619,9 +619,7 @@ PYBIND11_MODULE(_native, m) {
         options.fps = fps;
         options.frames = frames;
         check_video_options(options);
-        const EpisodeRecord record = load_run_record(run, episode);
-        const HouseSet houses(run_houses_dir(run));
-        return render_episode(run, episode, options, houses.get(record.episode.scene_id), out);
+        return render_episode(run, episode, options, out);
       },
       py::arg("run"), py::arg("episode"), py::arg("out") = std::filesystem::path(),
       py::arg("scale") = 1, py::arg("fps") = 10, py::arg("frames") = false,

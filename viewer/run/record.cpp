@@ -350,6 +350,10 @@ void save_record(const EpisodeRecord& r, const fs::path& dir, const std::string&
             {"renderer", r.renderer},
             {"metrics", json::parse(metrics_line)},
             {"episodes", episodes["episodes"]}};
+  if (r.topdown)
+    j["topdown"] = {{"file", r.topdown->file},
+                    {"origin", {r.topdown->origin_x, r.topdown->origin_z}},
+                    {"metres_per_cell", r.topdown->metres_per_cell}};
   write_file_atomic(dir / "episode.json", j.dump() + "\n");
 }
 
@@ -371,7 +375,110 @@ EpisodeRecord parse_episode_file(const std::string& text, const std::string& sou
   if (r.renderer != "gl" && r.renderer != "embree")
     f.fail("field 'renderer' must be gl or embree, not '" + r.renderer + "'");
   r.metrics = read_metrics(f.at("metrics"), source + ": metrics");
+  if (j.contains("topdown") && !j.at("topdown").is_null()) {
+    const json& t = j.at("topdown");
+    const Fields tf{t, source + ": topdown"};
+    if (!t.is_object()) tf.fail("must be an object");
+    RecordedTopDown d;
+    d.file = tf.string("file");
+    if (d.file.empty() || d.file.size() > 64 ||
+        d.file.find_first_not_of(
+            "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-.") !=
+            std::string::npos ||
+        d.file.find("..") != std::string::npos)
+      tf.fail("field 'file' must be a plain file name in the episode's directory");
+    const json& origin = tf.at("origin");
+    if (!origin.is_array() || origin.size() != 2 || !origin[0].is_number() ||
+        !origin[1].is_number())
+      tf.fail("field 'origin' must be [x, z]");
+    d.origin_x = origin[0].get<double>();
+    d.origin_z = origin[1].get<double>();
+    if (!std::isfinite(d.origin_x) || !std::isfinite(d.origin_z) || std::abs(d.origin_x) > 1e4 ||
+        std::abs(d.origin_z) > 1e4)
+      tf.fail("field 'origin' out of range");
+    d.metres_per_cell = tf.number("metres_per_cell", 0.005, 1.0);
+    r.topdown = d;
+  }
   return r;
+}
+
+TopDownMaps load_recorded_topdown(const fs::path& episode_dir, const RecordedTopDown& topdown,
+                                  const RecordFileReader& read) {
+  const fs::path path = episode_dir / topdown.file;
+  std::optional<std::string> bytes;
+  if (read) {
+    bytes = read(path);
+  } else {
+    std::error_code ec;
+    if (fs::exists(path, ec)) bytes = read_file(path);
+  }
+  const std::string where = path.string();
+  if (!bytes) throw Error(where + ": cannot read: " + std::strerror(ENOENT));
+  // NPY 1.0/2.0: magic, version, header length, a Python dict, the data (C order).
+  const std::string& b = *bytes;
+  if (b.size() < 10 || b.compare(0, 6, "\x93NUMPY") != 0) throw Error(where + ": not an NPY file");
+  const int major = static_cast<unsigned char>(b[6]);
+  size_t header_len = 0, at = 0;
+  if (major == 1) {
+    header_len = static_cast<unsigned char>(b[8]) | (static_cast<unsigned char>(b[9]) << 8);
+    at = 10;
+  } else if (major == 2 || major == 3) {
+    if (b.size() < 12) throw Error(where + ": truncated NPY header");
+    for (int i = 0; i < 4; ++i)
+      header_len |= size_t{static_cast<unsigned char>(b[8 + i])} << (8 * i);
+    at = 12;
+  } else {
+    throw Error(where + ": NPY version " + std::to_string(major) + " is not supported");
+  }
+  if (at + header_len > b.size()) throw Error(where + ": truncated NPY header");
+  const std::string header = b.substr(at, header_len);
+  at += header_len;
+  auto value_of = [&](const std::string& key) {
+    const size_t k = header.find("'" + key + "'");
+    if (k == std::string::npos) throw Error(where + ": NPY header has no '" + key + "'");
+    const size_t colon = header.find(':', k);
+    return header.substr(colon + 1);
+  };
+  const std::string descr = value_of("descr");
+  if (descr.find("'|u1'") == std::string::npos && descr.find("'u1'") == std::string::npos &&
+      descr.find("'<u1'") == std::string::npos)
+    throw Error(where + ": the map must be uint8 (descr '|u1')");
+  if (value_of("fortran_order").find("False") != value_of("fortran_order").find_first_not_of(' '))
+    throw Error(where + ": the map must be in C order (fortran_order False)");
+  const std::string shape = value_of("shape");
+  long rows = 0, cols = 0;
+  if (std::sscanf(shape.c_str(), " (%ld, %ld)", &rows, &cols) != 2 || rows < 1 || cols < 1 ||
+      rows > 8192 || cols > 8192)
+    throw Error(where + ": the map's shape must be (rows, cols), each 1 to 8192");
+  if (b.size() - at != static_cast<size_t>(rows * cols))
+    throw Error(where + ": " + std::to_string(b.size() - at) + " bytes of data for a " +
+                std::to_string(rows) + " x " + std::to_string(cols) + " map");
+  TopDownMaps maps;
+  maps.grid.origin_x = topdown.origin_x;
+  maps.grid.origin_z = topdown.origin_z;
+  maps.grid.metres_per_cell = topdown.metres_per_cell;
+  maps.grid.rows = static_cast<int>(rows);
+  maps.grid.cols = static_cast<int>(cols);
+  const size_t n = static_cast<size_t>(rows * cols);
+  maps.navigable.assign(n, 0);
+  maps.room.assign(n, -1);
+  std::array<int, kNumRoomTypes> room_of_type;
+  room_of_type.fill(-1);
+  for (size_t i = 0; i < n; ++i) {
+    const int v = static_cast<unsigned char>(b[at + i]);
+    if (v == 255) continue;
+    const int type = v >= 128 ? v - 128 : v;
+    if (type >= kNumRoomTypes)
+      throw Error(where + ": cell " + std::to_string(i) + " holds " + std::to_string(v) +
+                  " (a room type 0-10, 128 + a type, or 255 outside)");
+    if (room_of_type[type] < 0) {
+      room_of_type[type] = static_cast<int>(maps.room_types.size());
+      maps.room_types.push_back(static_cast<RoomType>(type));
+    }
+    maps.room[i] = static_cast<int16_t>(room_of_type[type]);
+    maps.navigable[i] = v < 128;
+  }
+  return maps;
 }
 
 std::vector<StepRecord> parse_steps(const std::string& text, const std::string& source) {

@@ -16,6 +16,7 @@
 #include "agent/agent.h"
 #include "sim/episode.h"
 #include "sim/metrics.h"
+#include "sim/topdown.h"
 
 namespace unscene {
 
@@ -35,9 +36,20 @@ struct StepRecord {
 };
 inline constexpr int kMaxScalars = 32;
 
+// A record's own top-down map, for an episode of a house unscene does not have (a record
+// written by another simulator, docs/formats.md): episode.json's `topdown`.
+struct RecordedTopDown {
+  std::string file = "topdown.npy";   // in the episode's directory
+  double origin_x = 0, origin_z = 0;  // world (x, z) of cell (0, 0)'s corner
+  double metres_per_cell = 0.05;
+};
+
 struct EpisodeRecord {
   Episode episode;
   std::string renderer = "gl";  // the back-end pictures are drawn with
+  // Set for a record of a house unscene does not have: the frames are drawn from this map,
+  // and the RGB view from the record's own rgb/NNNN.png where it has them.
+  std::optional<RecordedTopDown> topdown;
   std::vector<StepRecord> steps;
   std::vector<std::optional<BeliefMaps>> beliefs;  // per step, or empty
   EpisodeMetrics metrics;
@@ -75,6 +87,14 @@ using RecordFileReader =
 // file it opened, that it lies inside its run, so no file is read by a second lookup of its
 // name after the check.
 EpisodeRecord load_record(const std::filesystem::path& dir, const RecordFileReader& read);
+
+// The top-down maps of a record's own map (record.topdown, the file in `episode_dir`): a
+// uint8 NPY array of rows x cols, each cell the room type (0-10, docs/formats.md) where it
+// is navigable floor, 128 + the type where it is in a room but not navigable, 255 outside
+// the house. One room per type. Throws Error naming the file and the problem.
+TopDownMaps load_recorded_topdown(const std::filesystem::path& episode_dir,
+                                  const RecordedTopDown& topdown,
+                                  const RecordFileReader& read = {});
 
 // The parts of load_record, on text already read (for the fuzzers and the corpus test):
 // episode.json into the episode, renderer and metrics of a record; steps.jsonl into its

@@ -684,7 +684,7 @@ RunSummary run_into(const RunConfig& c, const fs::path& work, Target target,
         const fs::path dir = work / "episodes" / e.episode_id;
         lines[i] = metrics_to_json_line(e.episode_id, e.scene_id, e.target, record.metrics);
         save_record(record, dir, lines[i]);
-        if (c.video) render_episode(work, e.episode_id, c.video_options, house);
+        if (c.video) render_episode(work, e.episode_id, c.video_options, &house);
         write_file_atomic(dir / "metrics.json", lines[i] + "\n");
         done[i] = true;
         progress.advance(world.size());  // the others keep about the same pace

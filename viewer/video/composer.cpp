@@ -3,6 +3,9 @@
 #include <cmath>
 #include <cstdio>
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "render/room_palette.h"
 
 namespace unscene {
@@ -52,14 +55,20 @@ struct Composer::Layout {
 
 Composer::Composer(const House& house, const EpisodeRecord& record,
                    const ComposerSettings& settings)
-    : house_(house),
-      record_(record),
+    : Composer(&house.scene, house.topdown, record, settings) {}
+
+Composer::Composer(const Scene* scene, const TopDownMaps& maps, const EpisodeRecord& record,
+                   const ComposerSettings& settings, ViewReader views)
+    : record_(record),
       settings_(settings),
       layout_(new Layout),
-      maps_(house.topdown),
-      embree_(house.scene),
-      fog_(embree_, maps_.grid),
-      seen_(maps_.grid.size(), 0) {
+      maps_(maps),
+      seen_(maps_.grid.size(), scene ? 0 : 1),
+      views_(std::move(views)) {
+  if (scene) {
+    embree_ = std::make_unique<EmbreeScene>(*scene);
+    fog_ = std::make_unique<FogOfWar>(*embree_, maps_.grid);
+  }
   Layout& L = *layout_;
   const int s = std::max(1, settings.scale);
   L.s = s, L.margin = 8 * s, L.gap = 8 * s;
@@ -109,7 +118,7 @@ Composer::Composer(const House& house, const EpisodeRecord& record,
   // The sensor's own resolution (Habitat's 256), scaled smoothly into the panel.
   camera.width = camera.height = 256 * s;
   camera.threads = settings.render_threads;
-  renderer_ = make_renderer(record.renderer, house.scene, camera);
+  if (scene) renderer_ = make_renderer(record.renderer, *scene, camera);
 }
 
 Composer::~Composer() = default;
@@ -148,12 +157,28 @@ Eigen::Vector2d Composer::map_to_panel(const Vec3& w) const {
                                               (w.z() - g.origin_z) / g.metres_per_cell);
 }
 
+std::optional<Image> Composer::recorded_view(int step) const {
+  if (!views_) return std::nullopt;
+  const std::optional<std::string> png = views_(step);
+  if (!png) return std::nullopt;
+  const cv::Mat bytes(1, static_cast<int>(png->size()), CV_8U, const_cast<char*>(png->data()));
+  const cv::Mat bgr = cv::imdecode(bytes, cv::IMREAD_COLOR);
+  if (bgr.empty() || bgr.cols > 4096 || bgr.rows > 4096) return std::nullopt;
+  cv::Mat rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  Image image;
+  image.width = rgb.cols, image.height = rgb.rows;
+  image.rgb.assign(rgb.data, rgb.data + static_cast<size_t>(rgb.cols) * rgb.rows * 3);
+  return image;
+}
+
 void Composer::advance_fog(int step) {
+  if (!fog_) return;  // without a scene everything counts as seen
   // The first-seen lists are disjoint, so any step's fog is reached from any other by setting
   // or clearing the cells of the steps between: a user scrubbing back costs no ray casting.
   while (static_cast<int>(first_seen_.size()) <= step) {
     const Pose& pose = record_.steps[first_seen_.size()].pose;
-    fog_.update(pose, &first_seen_.emplace_back());
+    fog_->update(pose, &first_seen_.emplace_back());
   }
   for (; seen_step_ < step; ++seen_step_)
     for (uint32_t cell : first_seen_[seen_step_ + 1]) seen_[cell] = 1;
@@ -172,9 +197,17 @@ FrameDescription Composer::describe(int frame_index) {
   f.width = width_, f.height = height_;
   advance_fog(k);
 
-  // Row 1: the RGB view, re-rendered from the recorded pose.
-  renderer_->render(step.pose, frame_);
-  f.images.push_back({"rgb", rgb_image(frame_), L.rgb, true});
+  // Row 1: the RGB view, re-rendered from the recorded pose (or the record's own view).
+  if (renderer_) {
+    renderer_->render(step.pose, frame_);
+    f.images.push_back({"rgb", rgb_image(frame_), L.rgb, true});
+  } else if (auto view = recorded_view(k)) {
+    f.images.push_back({"rgb", std::move(*view), L.rgb, true});
+  } else {
+    f.rectangles.push_back({L.rgb, Color{236, 236, 236}, 0, 1.0f});
+    f.labels.push_back({Eigen::Vector2d(L.rgb.x + 10 * s, L.rgb.y + 10 * s),
+                        "no RGB view in this record", 13.0 * s, kMuted, false});
+  }
 
   // The allocentric map with fog of war: unseen cells at half brightness.
   Image fogged = base_map_;
@@ -411,7 +444,9 @@ FrameDescription Composer::describe(int frame_index) {
   f.lines.push_back(ramp);
   f.labels.push_back(
       {Eigen::Vector2d(x + 46 * s, ly - 8 * s),
-       "trajectory (time)   darker: unseen   row 2: ground truth   row 3: predicted belief maps",
+       fog_ ? "trajectory (time)   darker: unseen   row 2: ground truth   row 3: predicted belief "
+              "maps"
+            : "trajectory (time)   row 2: ground truth   row 3: predicted belief maps",
        13.0 * s, kText, false});
 
   // The rooms' colours on the maps, for the types this house has.

@@ -9,7 +9,10 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "render/embree_scene.h"
@@ -17,8 +20,8 @@
 #include "render/renderer.h"
 #include "sim/house.h"
 #include "sim/topdown.h"
-#include "viewer/video/frame.h"
 #include "viewer/run/record.h"
+#include "viewer/video/frame.h"
 
 namespace unscene {
 
@@ -30,6 +33,13 @@ struct ComposerSettings {
 class Composer {
  public:
   Composer(const House& house, const EpisodeRecord& record, const ComposerSettings& settings = {});
+  // The bytes of the record's own RGB view of step N (rgb/NNNN.png), or nullopt.
+  using ViewReader = std::function<std::optional<std::string>(int step)>;
+  // Without a scene (a record of a house unscene does not have, with its own top-down map):
+  // no fog of war, and the RGB view from `views` where the record has one, else a
+  // placeholder.
+  Composer(const Scene* scene, const TopDownMaps& maps, const EpisodeRecord& record,
+           const ComposerSettings& settings = {}, ViewReader views = {});
   ~Composer();
 
   int width() const { return width_; }
@@ -44,20 +54,22 @@ class Composer {
   // A scale bar of a round length in the panel's bottom-left corner.
   void scale_bar(FrameDescription& f, const Box& panel, double pixels_per_metre) const;
   void advance_fog(int step);
+  // The record's own RGB view of a step, when it has one.
+  std::optional<Image> recorded_view(int step) const;
 
-  const House& house_;
   const EpisodeRecord& record_;
   ComposerSettings settings_;
   int width_ = 0, height_ = 0;
   std::unique_ptr<Layout> layout_;
   const TopDownMaps& maps_;
-  Image base_map_;  // rooms tinted, obstacles dark; one pixel per map cell
-  EmbreeScene embree_;
-  FogOfWar fog_;  // run forward over the record once, step by step, as frames ask
+  Image base_map_;                       // rooms tinted, obstacles dark; one pixel per map cell
+  std::unique_ptr<EmbreeScene> embree_;  // none without a scene
+  std::unique_ptr<FogOfWar> fog_;  // run forward over the record once, step by step, as frames ask
   std::vector<std::vector<uint32_t>> first_seen_;  // per step: the cells it sees first
   std::vector<uint8_t> seen_;                      // the fog of war at seen_step_
   int seen_step_ = -1;
-  std::unique_ptr<Renderer> renderer_;
+  std::unique_ptr<Renderer> renderer_;  // none without a scene
+  ViewReader views_;
   Frame frame_;
   bool oracle_point_ = true;  // every step's point is the aim point (an oracle's, not predicted)
 };

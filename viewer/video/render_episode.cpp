@@ -1,16 +1,28 @@
 #include "viewer/video/render_episode.h"
 
 #include <cstdio>
+#include <optional>
 
 #include "render/map_image.h"
 #include "sim/error.h"
 #include "sim/io.h"
+#include "viewer/run/record.h"
+#include "viewer/run/run_driver.h"
 #include "viewer/video/composer.h"
 #include "viewer/video/rasterizer.h"
-#include "viewer/run/record.h"
 #include "viewer/video/video_writer.h"
 
 namespace unscene {
+
+Composer::ViewReader recorded_views(const std::filesystem::path& episode_dir) {
+  return [episode_dir](int step) -> std::optional<std::string> {
+    char name[32];
+    std::snprintf(name, sizeof name, "rgb/%04d.png", step);
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(episode_dir / name, ec)) return std::nullopt;
+    return read_file(episode_dir / name);
+  };
+}
 
 void check_video_options(const VideoOptions& o) {
   if (o.scale < 1 || o.scale > 8)
@@ -19,14 +31,23 @@ void check_video_options(const VideoOptions& o) {
 }
 
 int render_episode(const std::filesystem::path& run_dir, const std::string& episode_id,
-                   const VideoOptions& o, const House& house,
+                   const VideoOptions& o, const House* house,
                    const std::filesystem::path& out_dir) {
   const std::filesystem::path dir = run_dir / "episodes" / episode_id;
   const std::filesystem::path out = out_dir.empty() ? dir : out_dir;
   check_video_options(o);
   const EpisodeRecord record = load_record(dir);
+  std::optional<TopDownMaps> own;
+  if (record.topdown) {
+    own = load_recorded_topdown(dir, *record.topdown);
+  } else if (!house) {
+    throw Error(dir.string() + ": the record is of house '" + record.episode.scene_id +
+                "' and no house was given");
+  }
   make_directories(out);
-  Composer composer(house, record, ComposerSettings{o.scale, 1});
+  const ComposerSettings settings{o.scale, 1};
+  Composer composer = own ? Composer(nullptr, *own, record, settings, recorded_views(dir))
+                          : Composer(*house, record, settings);
   Rasterizer rasterizer;
   VideoWriter video(out / "video.mp4", composer.width(), composer.height(),
                     VideoSettings{o.fps, o.crf, o.preset, o.threads});
@@ -41,6 +62,15 @@ int render_episode(const std::filesystem::path& run_dir, const std::string& epis
   }
   video.close();
   return composer.frame_count();
+}
+
+int render_episode(const std::filesystem::path& run_dir, const std::string& episode_id,
+                   const VideoOptions& options, const std::filesystem::path& out_dir) {
+  const EpisodeRecord record = load_run_record(run_dir, episode_id);
+  if (record.topdown) return render_episode(run_dir, episode_id, options, nullptr, out_dir);
+  const HouseSet houses(run_houses_dir(run_dir));
+  return render_episode(run_dir, episode_id, options, &houses.get(record.episode.scene_id),
+                        out_dir);
 }
 
 }  // namespace unscene

@@ -4,6 +4,8 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
+#include <optional>
 #include <string>
 
 #include "sim/house.h"
@@ -23,10 +25,19 @@ struct VideoOptions {
 // [1, 120], --crf in [0, 51], a known x264 --preset. Checked before any work starts.
 void check_video_options(const VideoOptions& options);
 
+// A record's own RGB views: episode_dir/rgb/NNNN.png of step N (docs/formats.md).
+std::function<std::optional<std::string>(int step)> recorded_views(
+    const std::filesystem::path& episode_dir);
+
 // Draws run_dir/episodes/<id>/ into out_dir: video.mp4 and, with frames, frame_NNNN.png.
-// Returns the number of frames.
+// `house` is the record's house; a record with its own top-down map (docs/formats.md)
+// needs none (nullptr). Returns the number of frames.
 int render_episode(const std::filesystem::path& run_dir, const std::string& episode_id,
-                   const VideoOptions& options, const House& house,
+                   const VideoOptions& options, const House* house,
                    const std::filesystem::path& out_dir = {});
+// The same, with the house from the run's houses directory (run.json) when the record needs
+// one. Throws Error in one line for a record that cannot be drawn.
+int render_episode(const std::filesystem::path& run_dir, const std::string& episode_id,
+                   const VideoOptions& options, const std::filesystem::path& out_dir = {});
 
 }  // namespace unscene

@@ -187,6 +187,7 @@ void append_metrics(const std::string& text, const std::string& source, json& ou
 // is used by one worker at a time (the mutex) and may be destroyed by any thread.
 struct Drawing {
   EpisodeRecord record;
+  std::optional<TopDownMaps> own_maps;  // a record's own top-down map, when it has one
   std::unique_ptr<Composer> composer;
   Rasterizer rasterizer;
   std::mutex mutex;
@@ -343,9 +344,23 @@ struct WebServer::Impl {
       if (auto d = find()) return d;
     }
     auto d = std::make_shared<Drawing>();
-    d->record = load_record(r, episode_dir(r, id));
-    d->composer = std::make_unique<Composer>(house(r, d->record.episode.scene_id), d->record,
-                                             ComposerSettings{scale, 1});
+    const fs::path dir = episode_dir(r, id);
+    d->record = load_record(r, dir);
+    if (d->record.topdown) {
+      // Every file through the run's checked reader: nothing outside the run is read.
+      const auto read = [&r](const fs::path& path) { return r.read_if_present(path); };
+      d->own_maps = load_recorded_topdown(dir, *d->record.topdown, read);
+      d->composer = std::make_unique<Composer>(
+          nullptr, *d->own_maps, d->record, ComposerSettings{scale, 1},
+          [&r, dir](int step) -> std::optional<std::string> {
+            char name[32];
+            std::snprintf(name, sizeof name, "%04d.png", step);
+            return r.read_if_present(dir / "rgb" / name);
+          });
+    } else {
+      d->composer = std::make_unique<Composer>(house(r, d->record.episode.scene_id), d->record,
+                                               ComposerSettings{scale, 1});
+    }
     std::shared_ptr<Drawing> evicted;  // destroyed after the lock is released
     std::lock_guard<std::mutex> lock(drawings_mutex);
     if (auto other = find()) return other;  // another worker made it meanwhile
