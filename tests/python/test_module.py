@@ -8,6 +8,7 @@ import shutil
 import subprocess
 import threading
 import unittest
+import urllib.error
 import urllib.request
 
 import numpy as np
@@ -47,8 +48,10 @@ def random_run(run_dir, episodes, max_steps=40, seed=0, **recorder_options):
             while not env.episode_over:
                 action = int(rng.integers(1, 4))
                 obs = env.step(action)
+                depth = (obs["depth"][:, :, 0] * 255).astype(np.uint8)
                 rec.log_step(action, debug={"scalars": {"mean_depth": float(obs["depth"].mean()),
-                                                        "signed": -1.0}})
+                                                        "signed": -1.0},
+                                            "images": {"depth": depth}})
             rec.end_episode()
     return rec
 
@@ -208,6 +211,13 @@ class RecorderTest(unittest.TestCase):
             self.assertIn("mean_depth", episode["steps"][5]["scalars"])
             frame = urllib.request.urlopen(f"{viewer.url}api/runs/0/episodes/{first}/frames/3.png")
             self.assertEqual(frame.read(8), b"\x89PNG\r\n\x1a\n")
+            # The agent's own image panel, step by step.
+            self.assertEqual(episode["panels"], ["depth"])
+            panel = urllib.request.urlopen(
+                f"{viewer.url}api/runs/0/episodes/{first}/panels/depth/0005.png").read()
+            self.assertEqual(panel[:8], b"\x89PNG\r\n\x1a\n")
+            with self.assertRaises(urllib.error.HTTPError):
+                urllib.request.urlopen(f"{viewer.url}api/runs/0/episodes/{first}/panels/x..y/1.png")
         finally:
             viewer.stop()
 
@@ -247,6 +257,9 @@ class RecorderTest(unittest.TestCase):
         with self.assertRaises(ValueError):
             env.step("TURN_LEFT")
             rec.log_step("TURN_LEFT", debug={"beliefs": np.zeros((5, 2, 8, 8))})
+        with self.assertRaises(unscene.Error):
+            env.step("TURN_LEFT")
+            rec.log_step("TURN_LEFT", debug={"images": {"no/slash": np.zeros((4, 4), np.uint8)}})
         metrics = rec.end_episode(error="the policy diverged")
         self.assertEqual(metrics["outcome"], "agent_error")
         self.assertEqual(rec.close()["outcomes"]["agent_error"], 1)

@@ -27,8 +27,8 @@
 #include "sim/house_plan.h"
 #include "sim/io.h"
 #include "viewer/run/recorder.h"
-#include "viewer/video/render_episode.h"
 #include "viewer/run/run_driver.h"
+#include "viewer/video/render_episode.h"
 #include "viewer/web/web_server.h"
 
 namespace py = pybind11;
@@ -235,7 +235,8 @@ py::object observation_object(Observation&& o, const PyEnv& env) {
 }
 
 // AgentDebug from the dict a Python agent logs (or make_agent's debug() gave).
-AgentDebug to_debug(const py::handle& value, std::vector<std::pair<std::string, double>>& scalars) {
+AgentDebug to_debug(const py::handle& value, std::vector<std::pair<std::string, double>>& scalars,
+                    std::vector<std::pair<std::string, Image>>& images) {
   AgentDebug d;
   if (value.is_none()) return d;
   if (!py::isinstance<py::dict>(value)) throw py::type_error("debug must be a dict or None");
@@ -271,9 +272,29 @@ AgentDebug to_debug(const py::handle& value, std::vector<std::pair<std::string, 
       for (const auto& [name, v] : py::reinterpret_borrow<py::dict>(item))
         scalars.emplace_back(py::str(name),
                              py::float_(py::reinterpret_borrow<py::object>(v)).cast<double>());
+    } else if (key == "images") {
+      if (item.is_none()) continue;
+      if (!py::isinstance<py::dict>(item)) throw py::type_error("debug['images'] must be a dict");
+      for (const auto& [name, array] : py::reinterpret_borrow<py::dict>(item)) {
+        const auto a =
+            py::array_t<uint8_t, py::array::c_style | py::array::forcecast>::ensure(array);
+        if (!a || !(a.ndim() == 2 || (a.ndim() == 3 && (a.shape(2) == 3 || a.shape(2) == 1))))
+          throw py::value_error("debug['images']['" + std::string(py::str(name)) +
+                                "'] must be an H x W x 3 (or H x W) uint8 array");
+        Image image;
+        image.height = static_cast<int>(a.shape(0));
+        image.width = static_cast<int>(a.shape(1));
+        const bool colour = a.ndim() == 3 && a.shape(2) == 3;
+        image.rgb.resize(static_cast<size_t>(image.width) * image.height * 3);
+        const uint8_t* p = a.data();
+        for (size_t i = 0; i < static_cast<size_t>(image.width) * image.height; ++i)
+          for (int c = 0; c < 3; ++c) image.rgb[3 * i + c] = colour ? p[3 * i + c] : p[i];
+        images.emplace_back(py::str(name), std::move(image));
+      }
     } else {
       throw py::key_error("debug['" + key +
-                          "']: known keys are predicted_point, waypoint, plan, beliefs, scalars");
+                          "']: known keys are predicted_point, waypoint, plan, beliefs, scalars, "
+                          "images");
     }
   }
   return d;
@@ -596,8 +617,9 @@ PYBIND11_MODULE(_native, m) {
           "log_step",
           [](RunRecorder& r, const py::object& action, const py::object& debug) {
             std::vector<std::pair<std::string, double>> scalars;
-            const AgentDebug d = to_debug(debug, scalars);
-            r.log_step(to_action(action), d, scalars);
+            std::vector<std::pair<std::string, Image>> images;
+            const AgentDebug d = to_debug(debug, scalars, images);
+            r.log_step(to_action(action), d, scalars, images);
           },
           py::arg("action"), py::arg("debug") = py::none())
       .def(

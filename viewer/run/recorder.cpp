@@ -2,8 +2,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "sim/episode_frame.h"
 #include "sim/error.h"
@@ -184,7 +187,8 @@ void RunRecorder::start_episode(const House& house, const Env& env, const std::s
 }
 
 void RunRecorder::log_step(Action action, const AgentDebug& debug,
-                           const std::vector<std::pair<std::string, double>>& scalars) {
+                           const std::vector<std::pair<std::string, double>>& scalars,
+                           const std::vector<std::pair<std::string, Image>>& images) {
   if (!open_) throw Error(options_.out.string() + ": log_step() without start_episode()");
   const auto& last = env_->trajectory().back();
   if (!last.action || *last.action != action)
@@ -199,7 +203,29 @@ void RunRecorder::log_step(Action action, const AgentDebug& debug,
     if (name.empty() || name.size() > 64 || !std::isfinite(value))
       throw Error(options_.out.string() + ": scalar '" + name +
                   "' must have a name of 1 to 64 characters and a finite value");
+  if (images.size() > 4) throw Error(options_.out.string() + ": at most 4 image panels a step");
+  for (const auto& [name, image] : images) {
+    const bool plain = !name.empty() && name.size() <= 32 &&
+                       std::all_of(name.begin(), name.end(), [](unsigned char c) {
+                         return std::isalnum(c) || c == '_' || c == '-';
+                       });
+    if (!plain)
+      throw Error(options_.out.string() + ": image panel '" + name +
+                  "' must be named with 1 to 32 of A-Z a-z 0-9 _ -");
+    if (image.width < 1 || image.height < 1 || image.width > 2048 || image.height > 2048 ||
+        image.rgb.size() != static_cast<size_t>(image.width) * image.height * 3)
+      throw Error(options_.out.string() + ": image panel '" + name +
+                  "' must be 1 to 2048 pixels a side, RGB");
+  }
   open_->record(debug, scalars);
+  const int t = static_cast<int>(env_->trajectory().size()) - 1;
+  char file[32];
+  std::snprintf(file, sizeof file, "%04d.png", t);
+  for (const auto& [name, image] : images) {
+    const fs::path dir = work_ / "episodes" / env_->episode().episode_id / "images" / name;
+    make_directories(dir);
+    write_file_atomic(dir / file, encode_png(image));
+  }
 }
 
 EpisodeMetrics RunRecorder::end_episode(const std::optional<std::string>& agent_error) {

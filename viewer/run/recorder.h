@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "agent/agent.h"
+#include "render/map_image.h"
 #include "sim/env.h"
 #include "sim/house.h"
 #include "viewer/run/record.h"
@@ -75,10 +76,13 @@ class RunRecorder {
   // images `renderer` drew (the options' renderer when empty); throws Error while another
   // is open, or for an episode id already recorded.
   void start_episode(const House& house, const Env& env, const std::string& renderer = {});
-  // After each env.step(action): records the step with the agent's debug state. Throws
-  // Error when no episode is open or the Env's last action is not `action`.
+  // After each env.step(action): records the step with the agent's debug state, its own
+  // scalars, and its own image panels (episodes/<id>/images/<name>/NNNN.png, at most 4 a
+  // step, names [A-Za-z0-9_-]{1,32}, shown by the viewer). Throws Error when no episode is
+  // open or the Env's last action is not `action`.
   void log_step(Action action, const AgentDebug& debug,
-                const std::vector<std::pair<std::string, double>>& scalars = {});
+                const std::vector<std::pair<std::string, double>>& scalars = {},
+                const std::vector<std::pair<std::string, Image>>& images = {});
   // Writes the open episode's directory (its metrics.json last); returns its metrics.
   EpisodeMetrics end_episode(const std::optional<std::string>& agent_error = std::nullopt);
   // metrics.jsonl, summary.json and summary.md over the episodes recorded, run.json

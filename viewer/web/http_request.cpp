@@ -303,6 +303,12 @@ bool is_episode_id(std::string_view id) {
   });
 }
 
+bool is_panel_name(std::string_view name) {
+  return !name.empty() && name.size() <= 32 &&
+         std::all_of(name.begin(), name.end(),
+                     [](unsigned char c) { return std::isalnum(c) || c == '_' || c == '-'; });
+}
+
 Route route_request(const HttpRequest& request) {
   const HttpError not_found{404, "not found"};
   Route route;
@@ -345,6 +351,18 @@ Route route_request(const HttpRequest& request) {
   }
   if (parts.size() == 6 && parts[5] == "video.mp4") {
     route.kind = Route::Kind::video;
+    return route;
+  }
+  if (parts.size() == 8 && parts[5] == "panels") {
+    // An agent's own image panel of a step (unscene.Recorder's debug images).
+    if (!is_panel_name(parts[6])) throw HttpError{400, "bad panel name"};
+    const std::string_view file = parts[7];
+    if (file.size() < 5 || file.substr(file.size() - 4) != ".png") throw not_found;
+    const auto step = number(file.substr(0, file.size() - 4), 6);
+    if (!step) throw HttpError{404, "no step '" + std::string(file.substr(0, 32)) + "'"};
+    route.kind = Route::Kind::panel;
+    route.panel = std::string(parts[6]);
+    route.frame = static_cast<int>(*step);
     return route;
   }
   if (parts.size() != 7 || parts[5] != "frames") throw not_found;

@@ -63,13 +63,14 @@ HeadResult parse_request_head(std::string_view bytes, HttpRequest& request);
 bool host_allowed(std::string_view host, const std::vector<std::string>& names);
 
 struct Route {
-  enum class Kind { asset, runs, episodes, episode, frame, video };
+  enum class Kind { asset, runs, episodes, episode, frame, video, panel };
   Kind kind = Kind::asset;
   std::string asset;       // asset: a file name of the compiled-in app (index.html for /)
   size_t run = 0;          // the run's index, not yet checked against the runs served
   std::string episode_id;  // [A-Za-z0-9_-]{1,64}
-  int frame = 0;
-  int scale = 1;  // frame: 1 to 4
+  int frame = 0;           // frame, panel: the step
+  std::string panel;       // panel: an agent's image panel, [A-Za-z0-9_-]{1,32}
+  int scale = 1;           // frame: 1 to 4
   // episodes: the optional filters ?success=0|1&target=T&outcome=O&scene=S
   std::optional<bool> success;
   std::optional<std::string> target, outcome, scene;
@@ -81,5 +82,7 @@ Route route_request(const HttpRequest& request);
 
 // Whether `id` is a valid episode id, [A-Za-z0-9_-]{1,64}.
 bool is_episode_id(std::string_view id);
+// Whether `name` is a valid name of an agent's image panel, [A-Za-z0-9_-]{1,32}.
+bool is_panel_name(std::string_view name);
 
 }  // namespace unscene

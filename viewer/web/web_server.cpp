@@ -350,13 +350,13 @@ struct WebServer::Impl {
       // Every file through the run's checked reader: nothing outside the run is read.
       const auto read = [&r](const fs::path& path) { return r.read_if_present(path); };
       d->own_maps = load_recorded_topdown(dir, *d->record.topdown, read);
-      d->composer = std::make_unique<Composer>(
-          nullptr, *d->own_maps, d->record, ComposerSettings{scale, 1},
-          [&r, dir](int step) -> std::optional<std::string> {
-            char name[32];
-            std::snprintf(name, sizeof name, "%04d.png", step);
-            return r.read_if_present(dir / "rgb" / name);
-          });
+      d->composer =
+          std::make_unique<Composer>(nullptr, *d->own_maps, d->record, ComposerSettings{scale, 1},
+                                     [&r, dir](int step) -> std::optional<std::string> {
+                                       char name[32];
+                                       std::snprintf(name, sizeof name, "%04d.png", step);
+                                       return r.read_if_present(dir / "rgb" / name);
+                                     });
     } else {
       d->composer = std::make_unique<Composer>(house(r, d->record.episode.scene_id), d->record,
                                                ComposerSettings{scale, 1});
@@ -377,6 +377,22 @@ struct WebServer::Impl {
   static EpisodeRecord load_record(const Run& r, const fs::path& dir) {
     return unscene::load_record(dir,
                                 [&r](const fs::path& path) { return r.read_if_present(path); });
+  }
+
+  // The agent's own image panels of an episode: the directories of images/ (docs/formats.md).
+  json panels(Run& r, const fs::path& dir) {
+    json out = json::array();
+    std::error_code ec;
+    if (!r.has(dir / "images") || !fs::is_directory(dir / "images", ec)) return out;
+    std::vector<std::string> names;
+    for (const auto& entry : fs::directory_iterator(dir / "images", ec)) {
+      const std::string name = entry.path().filename().string();
+      if (is_panel_name(name) && !entry.is_symlink(ec) && entry.is_directory(ec))
+        names.push_back(name);
+    }
+    std::sort(names.begin(), names.end());
+    for (const std::string& name : names) out.push_back(name);
+    return out;
   }
 
   json episode_detail(Run& r, const std::string& id) {
@@ -414,6 +430,7 @@ struct WebServer::Impl {
             {"frames", record.steps.size() + 1},
             {"has_video", r.has(dir / "video.mp4")},
             {"has_beliefs", !record.beliefs.empty()},
+            {"panels", panels(r, dir)},
             {"steps", steps}};
   }
 
@@ -484,6 +501,19 @@ struct WebServer::Impl {
           res.body = encode_png(d->rasterizer.draw(d->composer->describe(route.frame)));
         }
         cache_frame(key, res.body);
+        return res;
+      }
+      case Route::Kind::panel: {
+        Run& r = run(route.run);
+        char name[32];
+        std::snprintf(name, sizeof name, "%04d.png", route.frame);
+        const fs::path path = episode_dir(r, route.episode_id) / "images" / route.panel / name;
+        const auto bytes = r.read_if_present(path);
+        if (!bytes)
+          throw HttpError{404,
+                          "no panel " + route.panel + " at step " + std::to_string(route.frame)};
+        res.body = *bytes;
+        res.content_type = "image/png";
         return res;
       }
       case Route::Kind::video: {

@@ -274,6 +274,9 @@ async function showEpisode(runIndex, id, start = 0, scale = 1) {
   const e = await api(`/api/runs/${runIndex}/episodes/${id}`);
   const frameUrl = (t, k = 1) => `/api/runs/${runIndex}/episodes/${id}/frames/${t}.png${k > 1 ? `?scale=${k}` : ""}`;
   const img = el("img", { id: "frame", alt: "composed frame", src: frameUrl(0, scale) });
+  // The agent's own image panels (a Recorder's debug images), at each step where it has one.
+  const panels = (e.panels || []).map((name) => ({ name, img: el("img", { class: "agent-panel", alt: name }) }));
+  const panelUrl = (name, t) => `/api/runs/${runIndex}/episodes/${id}/panels/${name}/${String(t).padStart(4, "0")}.png`;
   const counter = el("span", { id: "step" }, "0");
   const scrubber = el("input", { type: "range", min: 0, max: e.frames - 1, value: 0, id: "scrubber" });
   const data = el("dl");
@@ -287,6 +290,11 @@ async function showEpisode(runIndex, id, start = 0, scale = 1) {
     counter.textContent = String(t);
     scrubber.value = t;
     img.src = frameUrl(t, scale);
+    for (const p of panels) {
+      p.img.onerror = () => { p.img.style.visibility = "hidden"; };
+      p.img.onload = () => { p.img.style.visibility = "visible"; };
+      p.img.src = panelUrl(p.name, Math.min(t, e.steps.length - 1));
+    }
     history.replaceState(null, "", stepLink(`#/run/${runIndex}/episode/${id}`, t, scale));
     exportLink.href = frameUrl(t, 2);
     exportLink.download = `episode-${id}-frame-${t}-2x.png`;
@@ -316,7 +324,8 @@ async function showEpisode(runIndex, id, start = 0, scale = 1) {
           el("button", { id: "play", onclick: () => state.toggle() }, "play / pause"),
           el("button", { onclick: () => state.set(state.t - 1) }, "◀"), scrubber, el("button", { onclick: () => state.set(state.t + 1) }, "▶"),
           "step ", counter),
-       el("div", { class: "keys" }, "← → one step · shift+← → ten · space play · c next collision · s the stop · Home start")),
+       el("div", { class: "keys" }, "← → one step · shift+← → ten · space play · c next collision · s the stop · Home start"),
+       panels.length ? el("div", { class: "agent-panels" }, panels.map((p) => el("figure", {}, p.img, el("figcaption", {}, p.name)))) : ""),
     el("div", { class: "side card" },
        el("h2", {}, `episode ${e.episode_id}`),
        el("div", {}, `${e.scene_id} · target ${e.target_room_type} · l ${fmt(e.geodesic_distance, 2)} m`),
