@@ -18,7 +18,7 @@ using Outcome = testing::CommandOutcome;
 
 Outcome unscene(const std::string& args) { return testing::run_unscene(args); }
 
-const std::array<const char*, 18> kStages = {"houses-train",
+const std::array<const char*, 19> kStages = {"houses-train",
                                              "houses-val",
                                              "collect-train",
                                              "collect-val",
@@ -34,6 +34,7 @@ const std::array<const char*, 18> kStages = {"houses-train",
                                              "mapper-anticipation",
                                              "collect-train-anticipation",
                                              "collect-val-anticipation",
+                                             "collect-train-gtmaps",
                                              "point-gtmaps",
                                              "point-anticipation"};
 

@@ -33,6 +33,8 @@ std::vector<Stage> stages(const std::string& dir) {
   const std::string data_ant = dir + "/data-train-anticipation",
                     val_ant = dir + "/data-val-anticipation";
   const std::string data_point = dir + "/data-train-point", val_point = dir + "/data-val-point";
+  // The GT-maps point predictor reads no image and no mapper: a larger set, at a small view.
+  const std::string data_gt = dir + "/data-train-gtmaps";
   auto mapper = [&](const std::string& variant, const std::string& file, const std::string& epochs,
                     std::vector<std::string> extra = {}) {
     Stage s{file,
@@ -87,7 +89,10 @@ std::vector<Stage> stages(const std::string& dir) {
               {"--mapper", models + "/mapper-anticipation.pt"}),
       // The point predictors learn from the larger set (the shipped cards' commands), but the
       // paper's: it learns from its mapper's maps on episodes that mapper was not trained on.
-      point("gt", "point-gtmaps", {"--epochs", "4", "--max-minutes", "16"}, data_ant, val_ant),
+      collect("collect-train-gtmaps", houses_train, "train", "2000", "41", data_gt,
+              {"--renderer", "embree", "--resolution", "64"}),
+      point("gt", "point-gtmaps",
+            {"--image-features", "0", "--epochs", "3", "--max-minutes", "40"}, data_gt, val_ant),
       point("recorded", "point-anticipation", {"--epochs", "1"}, data_ant, val_ant),
       point("none", "point-nomaps", {"--epochs", "3", "--max-minutes", "10"}, data_ant, val_ant),
       collect("collect-train-point", houses_train, "train", "400", "31", data_point),
