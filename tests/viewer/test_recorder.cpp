@@ -10,6 +10,7 @@
 #include "tests/viewer/helpers.h"
 #include "viewer/run/record.h"
 #include "viewer/run/recorder.h"
+#include "viewer/video/composer.h"
 #include "viewer/run/run_driver.h"
 
 namespace unscene {
@@ -90,6 +91,46 @@ TEST(Recorder, ScalarsRoundTripAndBadOnesAreRefusedNamingTheLine) {
       EXPECT_NE(std::string(e.what()).find("scalars"), std::string::npos) << e.what();
     }
   }
+}
+
+TEST(Recorder, PlansRoundTripAndThePlannerLayerDrawsThemUnlessTurnedOff) {
+  StepRecord step;
+  step.plan = {Vec3(1, 0.01, 2), Vec3(1.5, 0.01, 2.5), Vec3(2, 0.01, 3)};
+  step.waypoint = Vec3(1.5, 0.01, 2.5);
+  const std::vector<StepRecord> back = parse_steps(steps_to_jsonl({step}), "steps.jsonl");
+  ASSERT_EQ(back[0].plan.size(), 3u);
+  EXPECT_TRUE(back[0].plan[2].isApprox(step.plan[2]));
+  StepRecord long_plan;
+  long_plan.plan.assign(kMaxPlanPoints + 1, Vec3(1, 0, 1));
+  EXPECT_THROW(parse_steps(steps_to_jsonl({long_plan}), "steps.jsonl"), Error);
+
+  // A recorded episode with a plan at step 3: drawn on both maps, or not at all.
+  const fs::path root = testing::scratch_dir("recorder-plan");
+  const fs::path houses_dir = testing::golden_house_with_episodes(root, 1, 5);
+  const HouseSet houses(houses_dir);
+  const Episode e = load_episodes(root / "episodes.json.gz").front();
+  const House& house = houses.get(e.scene_id);
+  Env env(house);
+  env.reset(e);
+  EpisodeRecorder recorder(house, env);
+  for (int t = 0; t < 5; ++t) {
+    env.step(Action::turn_left);
+    AgentDebug debug;
+    if (t == 2) debug.plan = {{0, 0}, {1, 0}, {1, 1}}, debug.waypoint = Eigen::Vector2d(1, 0);
+    recorder.record(debug);
+  }
+  const EpisodeRecord record = recorder.finish();
+  ASSERT_EQ(record.steps[3].plan.size(), 3u);
+  Composer with(house, record);
+  const FrameDescription f = with.describe(3);
+  EXPECT_TRUE(f.marker("waypoint"));
+  EXPECT_TRUE(f.marker("ego_waypoint"));
+  EXPECT_FALSE(with.describe(1).marker("waypoint"));  // no plan at that step
+  ComposerSettings off;
+  off.planner = false;
+  Composer without(house, record, off);
+  EXPECT_FALSE(without.describe(3).marker("waypoint"));
+  EXPECT_LT(without.describe(3).lines.size(), f.lines.size());
 }
 
 TEST(Recorder, RefusesADirectoryThatHoldsFilesAndMarksAnUnclosedRunFailed) {

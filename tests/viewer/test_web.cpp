@@ -117,6 +117,10 @@ TEST_F(WebTest, AFrameIsTheRecordedFrame) {
   EXPECT_EQ(frame->body, read_file(*root_ / "shortest-path" / "episodes" / "0" / "frame_0003.png"));
   EXPECT_EQ(get("/api/runs/0/episodes/0/frames/3.png?scale=2")->status, 200);
   EXPECT_EQ(get("/api/runs/0/episodes/0/video.mp4")->status, 200);
+  // Without a plan in the record, the planner's layer changes nothing; a bad value is a 400.
+  EXPECT_EQ(get("/api/runs/0/episodes/0/frames/3.png?planner=0")->body, frame->body);
+  EXPECT_EQ(get("/api/runs/0/episodes/0/frames/3.png?planner=2")->status, 400);
+  EXPECT_EQ(json::parse(get("/api/runs/0/episodes/0")->body)["has_planner"], false);
 }
 
 TEST_F(WebTest, RefusesEverythingOutsideTheRuns) {

@@ -213,6 +213,9 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--crf", o->video.crf, "x264 constant rate factor")->capture_default_str();
   cmd->add_option("--preset", o->video.preset, "x264 preset")->capture_default_str();
   cmd->add_flag("--frames", o->video.frames, "also write the frames as PNGs");
+  cmd->add_flag(
+      "--no-planner", [o](int64_t) { o->video.planner = false; },
+      "leave out the planner's layer (its planned path and waypoint)");
   cmd->callback([o] {
     check_video_options(o->video);
     const std::filesystem::path run(o->run_dir);

@@ -179,6 +179,17 @@ StepRecord read_step(const json& s, int index, const std::string& where) {
   step.predicted_point = f.optional_position("predicted_point");
   step.waypoint = f.optional_position("waypoint");
   if (s.contains("map_iou")) step.map_iou = f.optional_number("map_iou", 0, 100);
+  if (s.contains("plan")) {
+    const json& plan = s.at("plan");
+    if (!plan.is_array() || plan.size() > kMaxPlanPoints)
+      f.fail("field 'plan' must be a list of at most " + std::to_string(kMaxPlanPoints) +
+             " positions");
+    for (const json& p : plan) {
+      const json wrapped = {{"plan", p}};  // each point checked as a position is
+      const Fields point{wrapped, where};
+      step.plan.push_back(point.position("plan"));
+    }
+  }
   if (s.contains("scalars")) {
     const json& scalars = s.at("scalars");
     if (!scalars.is_object() || scalars.size() > kMaxScalars)
@@ -259,6 +270,11 @@ std::string steps_to_jsonl(const std::vector<StepRecord>& steps) {
         {"predicted_point", optional_vec3(s.predicted_point)},
         {"waypoint", optional_vec3(s.waypoint)},
         {"map_iou", s.map_iou ? json(round_to(*s.map_iou, 2)) : json(nullptr)}};
+    if (!s.plan.empty()) {
+      json plan = json::array();
+      for (const Vec3& p : s.plan) plan.push_back(vec3_json(p));
+      line["plan"] = plan;
+    }
     if (!s.scalars.empty()) {
       json scalars = json::object();
       for (const auto& [name, value] : s.scalars) scalars[name] = value;

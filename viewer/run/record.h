@@ -29,12 +29,14 @@ struct StepRecord {
   std::optional<RoomType> room_type;
   std::optional<Vec3> predicted_point;
   std::optional<Vec3> waypoint;
+  std::vector<Vec3> plan;  // the path the agent meant to follow (its planner's), at most 24 points
   std::optional<double> map_iou;  // the belief maps' mIoU against the true crops, percent
   // An external agent's own per-step values (the Recorder's debug scalars), plotted by the
   // viewer; at most kMaxScalars, names of 1 to 64 characters, finite values.
   std::vector<std::pair<std::string, double>> scalars;
 };
 inline constexpr int kMaxScalars = 32;
+inline constexpr size_t kMaxPlanPoints = 24;
 
 // A record's own top-down map, for an episode of a house unscene does not have (a record
 // written by another simulator, docs/formats.md): episode.json's `topdown`.

@@ -65,6 +65,11 @@ void EpisodeRecorder::record(const AgentDebug& debug,
     step.geodesic_distance = env_.ground_truth().distance_to_target(taken.pose.position);
     step.predicted_point = to_world(debug.predicted_point);
     step.waypoint = to_world(debug.waypoint);
+    // The plan, thinned to at most kMaxPlanPoints evenly spaced points (its ends kept).
+    const size_t n = debug.plan.size();
+    const size_t keep = std::min(n, kMaxPlanPoints);
+    for (size_t j = 0; j < keep; ++j)
+      step.plan.push_back(frame.to_world(debug.plan[keep == 1 ? 0 : j * (n - 1) / (keep - 1)]));
     if (const auto room = house_.scene.room_at(taken.pose.position))
       step.room_type = house_.plan().rooms[*room].type;
     if (step.predicted_point) {

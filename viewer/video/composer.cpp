@@ -14,6 +14,7 @@ namespace {
 constexpr Color kStart{0, 0, 200};      // Habitat's start blue
 constexpr Color kGoal{200, 0, 0};       // Habitat's goal red
 constexpr Color kPredicted{0, 200, 0};  // predicted point green
+constexpr Color kPlan{150, 40, 200};    // the planner's path and waypoint, violet
 constexpr Color kAgent{255, 140, 0};
 constexpr Color kText{20, 20, 20};
 constexpr Color kMuted{110, 110, 110};
@@ -88,6 +89,8 @@ Composer::Composer(const Scene* scene, const TopDownMaps& maps, const EpisodeRec
   }
   L.legend_y = row3 + crop + L.gap;
   height_ = L.legend_y + 2 * 22 * s + L.margin;  // the markers' legend, then the rooms'
+  for (const auto& step : record.steps)
+    has_plan_ |= settings.planner && (!step.plan.empty() || step.waypoint.has_value());
   for (const auto& step : record.steps)
     oracle_point_ &=
         step.predicted_point && (*step.predicted_point - record.episode.aim_position).norm() < 1e-3;
@@ -272,6 +275,21 @@ FrameDescription Composer::describe(int frame_index) {
   }
   f.lines.push_back(map_path);
   f.lines.push_back(ego_path);
+  if (has_plan_) {
+    // The planner's layer: the path it planned at this step, and its waypoint.
+    if (step.plan.size() >= 2) {
+      Polyline map_plan, ego_plan;
+      map_plan.width = ego_plan.width = 2.0 * s;
+      map_plan.colors = ego_plan.colors = {kPlan};
+      map_plan.clip = L.map, ego_plan.clip = L.ego;
+      for (const Vec3& p : step.plan) {
+        map_plan.points.push_back(map_to_panel(p));
+        ego_plan.points.push_back(to_ego(p));
+      }
+      f.lines.push_back(map_plan);
+      f.lines.push_back(ego_plan);
+    }
+  }
 
   const double marker = 5.0 * s;
   auto add_marker = [&](const std::string& name, Eigen::Vector2d at, MarkerShape shape, Color color,
@@ -288,6 +306,10 @@ FrameDescription Composer::describe(int frame_index) {
                marker, L.map);
     add_marker("ego_predicted", to_ego(*step.predicted_point), MarkerShape::circle, kPredicted,
                marker, L.ego);
+  }
+  if (has_plan_ && step.waypoint) {
+    add_marker("waypoint", map_to_panel(*step.waypoint), MarkerShape::cross, kPlan, 4.0 * s, L.map);
+    add_marker("ego_waypoint", to_ego(*step.waypoint), MarkerShape::cross, kPlan, 5.0 * s, L.ego);
   }
   add_marker("agent", map_to_panel(step.pose.position), MarkerShape::arrow, kAgent, 8.0 * s, L.map,
              std::atan2(forward.z(), forward.x()));
@@ -434,6 +456,7 @@ FrameDescription Composer::describe(int frame_index) {
   // An oracle's point is the episode's aim point, not a prediction.
   legend(MarkerShape::circle, kPredicted, oracle_point_ ? "aim point (oracle)" : "predicted point");
   legend(MarkerShape::arrow, kAgent, "agent");
+  if (has_plan_) legend(MarkerShape::cross, kPlan, "plan, waypoint");
   Polyline ramp;
   ramp.width = 3.0 * s;
   ramp.clip = Box{0, 0, width_, height_};

@@ -28,6 +28,7 @@ namespace unscene {
 struct ComposerSettings {
   int scale = 1;  // every panel at this multiple of its size (paper figures)
   int render_threads = 1;
+  bool planner = true;  // the planner's layer: its planned path and waypoint, where recorded
 };
 
 class Composer {
@@ -71,6 +72,7 @@ class Composer {
   std::unique_ptr<Renderer> renderer_;  // none without a scene
   ViewReader views_;
   Frame frame_;
+  bool has_plan_ = false;     // some step recorded a plan or a waypoint
   bool oracle_point_ = true;  // every step's point is the aim point (an oracle's, not predicted)
 };
 

@@ -45,7 +45,7 @@ int render_episode(const std::filesystem::path& run_dir, const std::string& epis
                 "' and no house was given");
   }
   make_directories(out);
-  const ComposerSettings settings{o.scale, 1};
+  const ComposerSettings settings{o.scale, 1, o.planner};
   Composer composer = own ? Composer(nullptr, *own, record, settings, recorded_views(dir))
                           : Composer(*house, record, settings);
   Rasterizer rasterizer;

@@ -19,6 +19,7 @@ struct VideoOptions {
   std::string preset = "superfast";
   bool frames = false;  // also frame_NNNN.png
   int threads = 1;      // encoder threads
+  bool planner = true;  // the planner's layer (its path and waypoint) where recorded
 };
 
 // Throws UsageError naming the option when one is out of range: --scale in [1, 8], --fps in

@@ -377,6 +377,10 @@ Route route_request(const HttpRequest& request) {
     if (!scale || *scale < 1 || *scale > 4) throw HttpError{400, "scale must lie in [1, 4]"};
     route.scale = static_cast<int>(*scale);
   }
+  if (const std::string* p = request.param("planner")) {
+    if (*p != "0" && *p != "1") throw HttpError{400, "planner must be 0 or 1"};
+    route.planner = *p == "1";
+  }
   return route;
 }
 

@@ -71,6 +71,7 @@ struct Route {
   int frame = 0;           // frame, panel: the step
   std::string panel;       // panel: an agent's image panel, [A-Za-z0-9_-]{1,32}
   int scale = 1;           // frame: 1 to 4
+  bool planner = true;     // frame: the planner's layer (?planner=0 hides it)
   // episodes: the optional filters ?success=0|1&target=T&outcome=O&scene=S
   std::optional<bool> success;
   std::optional<std::string> target, outcome, scene;

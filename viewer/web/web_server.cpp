@@ -329,8 +329,10 @@ struct WebServer::Impl {
     return r.houses->get(scene);
   }
 
-  std::shared_ptr<Drawing> drawing(Run& r, size_t run_index, const std::string& id, int scale) {
-    const std::string key = std::to_string(run_index) + "/" + id + "/" + std::to_string(scale);
+  std::shared_ptr<Drawing> drawing(Run& r, size_t run_index, const std::string& id, int scale,
+                                   bool planner) {
+    const std::string key = std::to_string(run_index) + "/" + id + "/" + std::to_string(scale) +
+                            (planner ? "" : "/no-planner");
     auto find = [&]() -> std::shared_ptr<Drawing> {
       for (auto it = drawings.begin(); it != drawings.end(); ++it)
         if (it->first == key) {
@@ -350,16 +352,16 @@ struct WebServer::Impl {
       // Every file through the run's checked reader: nothing outside the run is read.
       const auto read = [&r](const fs::path& path) { return r.read_if_present(path); };
       d->own_maps = load_recorded_topdown(dir, *d->record.topdown, read);
-      d->composer =
-          std::make_unique<Composer>(nullptr, *d->own_maps, d->record, ComposerSettings{scale, 1},
-                                     [&r, dir](int step) -> std::optional<std::string> {
-                                       char name[32];
-                                       std::snprintf(name, sizeof name, "%04d.png", step);
-                                       return r.read_if_present(dir / "rgb" / name);
-                                     });
+      d->composer = std::make_unique<Composer>(nullptr, *d->own_maps, d->record,
+                                               ComposerSettings{scale, 1, planner},
+                                               [&r, dir](int step) -> std::optional<std::string> {
+                                                 char name[32];
+                                                 std::snprintf(name, sizeof name, "%04d.png", step);
+                                                 return r.read_if_present(dir / "rgb" / name);
+                                               });
     } else {
       d->composer = std::make_unique<Composer>(house(r, d->record.episode.scene_id), d->record,
-                                               ComposerSettings{scale, 1});
+                                               ComposerSettings{scale, 1, planner});
     }
     std::shared_ptr<Drawing> evicted;  // destroyed after the lock is released
     std::lock_guard<std::mutex> lock(drawings_mutex);
@@ -431,6 +433,9 @@ struct WebServer::Impl {
             {"has_video", r.has(dir / "video.mp4")},
             {"has_beliefs", !record.beliefs.empty()},
             {"panels", panels(r, dir)},
+            {"has_planner",
+             std::any_of(record.steps.begin(), record.steps.end(),
+                         [](const StepRecord& s) { return !s.plan.empty() || s.waypoint; })},
             {"steps", steps}};
   }
 
@@ -493,7 +498,7 @@ struct WebServer::Impl {
         }
         if (const int count = known_frame_count(route); count >= 0 && route.frame >= count)
           throw HttpError{404, "no frame " + std::to_string(route.frame)};
-        auto d = drawing(r, route.run, route.episode_id, route.scale);
+        auto d = drawing(r, route.run, route.episode_id, route.scale, route.planner);
         {
           std::lock_guard<std::mutex> lock(d->mutex);
           if (route.frame >= d->composer->frame_count())
@@ -531,7 +536,7 @@ struct WebServer::Impl {
 
   static std::string frame_key(const Route& route) {
     return std::to_string(route.run) + "/" + route.episode_id + "/" + std::to_string(route.scale) +
-           "/" + std::to_string(route.frame);
+           "/" + std::to_string(route.frame) + (route.planner ? "" : "/no-planner");
   }
 
   // The episode's frame count once a composer has been made for it, else -1.

@@ -211,6 +211,41 @@ function plot(canvas, series, cursor, label) {
   }
 }
 
+const ACTION_COLOURS = { MOVE_FORWARD: "#9a9aa0", TURN_LEFT: "#1f6fd1", TURN_RIGHT: "#d46a00", STOP: "#111111" };
+
+// The actions step by step as coloured ticks on the plots' step axis, collisions as red dots
+// above them, and the cursor.
+function actionStrip(canvas, steps, cursor) {
+  const ratio = window.devicePixelRatio || 1;
+  canvas.width = canvas.clientWidth * ratio;
+  canvas.height = canvas.clientHeight * ratio;
+  const g = canvas.getContext("2d");
+  g.scale(ratio, ratio);
+  const w = canvas.clientWidth, h = canvas.clientHeight;
+  const { left, right } = PLOT;
+  const n = Math.max(1, steps.length);
+  canvas.dataset.steps = String(n);
+  const X = (i) => left + (i / Math.max(n - 1, 1)) * (w - left - right);
+  g.clearRect(0, 0, w, h);
+  g.font = "11px sans-serif";
+  g.fillStyle = "#3b3b40";
+  g.fillText("actions and collisions", left, 12);
+  const width = Math.max(1, (w - left - right) / n);
+  steps.forEach((x, i) => {
+    if (x.action) { g.fillStyle = ACTION_COLOURS[x.action] || "#000"; g.fillRect(X(i) - width / 2, 26, width, 14); }
+    if (x.collided) { g.fillStyle = "#d62828"; g.beginPath(); g.arc(X(i), 20, 2.5, 0, 2 * Math.PI); g.fill(); }
+  });
+  let lx = left;
+  g.font = "10px sans-serif";
+  for (const [name, colour] of [["forward", ACTION_COLOURS.MOVE_FORWARD], ["left", ACTION_COLOURS.TURN_LEFT], ["right", ACTION_COLOURS.TURN_RIGHT], ["stop", ACTION_COLOURS.STOP], ["collision", "#d62828"]]) {
+    g.fillStyle = colour; g.fillRect(lx, h - 10, 8, 8);
+    g.fillStyle = "#6b6b70"; g.fillText(name, lx + 11, h - 2);
+    lx += g.measureText(name).width + 24;
+  }
+  g.strokeStyle = "#d46a00";
+  g.beginPath(); g.moveTo(X(Math.min(cursor, n - 1)), 16); g.lineTo(X(Math.min(cursor, n - 1)), 42); g.stroke();
+}
+
 // A plot canvas that seeks: a click, or a drag, sets the step under the pointer.
 function seekablePlot(set) {
   const canvas = el("canvas", { class: "plot" });
@@ -272,7 +307,15 @@ async function showEpisode(runIndex, id, start = 0, scale = 1) {
   const run = runs[runIndex];
   crumbs.replaceChildren(el("a", { href: "#/" }, "runs"), ` / ${run ? run.name : runIndex} / episode ${id}`);
   const e = await api(`/api/runs/${runIndex}/episodes/${id}`);
-  const frameUrl = (t, k = 1) => `/api/runs/${runIndex}/episodes/${id}/frames/${t}.png${k > 1 ? `?scale=${k}` : ""}`;
+  let planner = true;  // the planner's layer on the maps, where the record has one
+  const frameUrl = (t, k = 1) => {
+    const query = [k > 1 ? `scale=${k}` : "", planner ? "" : "planner=0"].filter(Boolean).join("&");
+    return `/api/runs/${runIndex}/episodes/${id}/frames/${t}.png${query ? `?${query}` : ""}`;
+  };
+  const plannerToggle = e.has_planner
+    ? el("label", { class: "toggle" }, el("input", { type: "checkbox", id: "planner-layer", checked: "",
+        onchange: (event) => { planner = event.target.checked; state.set(state.t); } }), " planner layer (path, waypoint)")
+    : "";
   const img = el("img", { id: "frame", alt: "composed frame", src: frameUrl(0, scale) });
   // The agent's own image panels (a Recorder's debug images), at each step where it has one.
   const panels = (e.panels || []).map((name) => ({ name, img: el("img", { class: "agent-panel", alt: name }) }));
@@ -282,7 +325,7 @@ async function showEpisode(runIndex, id, start = 0, scale = 1) {
   const data = el("dl");
   // The agent's own per-step values (a Recorder's debug scalars), one plot each after ours.
   const scalarNames = [...new Set(e.steps.flatMap((x) => Object.keys(x.scalars || {})))].slice(0, 8);
-  const plots = [0, 1, 2, ...scalarNames].map(() => seekablePlot((t) => state.set(t)));
+  const plots = [0, 1, 2, 3, ...scalarNames].map(() => seekablePlot((t) => state.set(t)));
   const exportLink = el("a", { class: "button", id: "export", download: `episode-${id}-frame-0-2x.png`, href: frameUrl(0, 2) }, "export frame (2x PNG)");
   const collisions = e.steps.map((s, i) => (s.collided ? i : -1)).filter((i) => i >= 0);
   const others = runs.filter((r) => r.index !== runIndex);
@@ -310,7 +353,8 @@ async function showEpisode(runIndex, id, start = 0, scale = 1) {
     plot(plots[0], [{ values: e.steps.map((x) => x.geodesic_distance), colour: "#1f6fd1" }], t, "geodesic distance to the target (m)");
     plot(plots[1], [{ values: e.steps.map((x) => x.point_error), colour: "#1a8f3c" }], t, "point error (m)");
     plot(plots[2], [{ values: e.steps.map((x) => x.map_iou), colour: "#8e44ad" }], t, "map IoU (%)");
-    scalarNames.forEach((n, k) => plot(plots[3 + k], [{ values: e.steps.map((x) => (x.scalars ? x.scalars[n] : null)), colour: "#b03a2e" }], t, n));
+    actionStrip(plots[3], e.steps, Math.min(t, e.steps.length - 1));
+    scalarNames.forEach((n, k) => plot(plots[4 + k], [{ values: e.steps.map((x) => (x.scalars ? x.scalars[n] : null)), colour: "#b03a2e" }], t, n));
   });
   state.onCollision = () => {
     const next = collisions.find((i) => i > state.t);
@@ -332,7 +376,7 @@ async function showEpisode(runIndex, id, start = 0, scale = 1) {
        el("div", { class: m.success ? "ok" : "bad" }, `${m.outcome} · SPL ${fmt(m.spl)} · ${m.steps} steps · ${m.collisions} collisions`),
        data, ...plots,
        el("div", {}, e.has_video ? el("a", { class: "button", href: `/api/runs/${runIndex}/episodes/${id}/video.mp4`, download: `episode-${id}.mp4` }, "download video") : "",
-          exportLink, copyLinkButton()),
+          exportLink, copyLinkButton(), plannerToggle),
        others.length ? el("div", {}, "compare with: ", others.map((r) => el("a", { class: "button", href: `#/compare/${runIndex}/${r.index}/${id}` }, r.name))) : "")));
   state.set(Math.min(Math.max(0, start), e.frames - 1));
   cleanup = () => state.dispose();
