@@ -143,15 +143,20 @@ function ticks(lo, hi, count) {
 
 const PLOT = { left: 40, right: 8, top: 18, bottom: 17 };
 
-// A per-step plot with axes and ticks: one or more series ({values, colour, name}, a value
-// or null per step), the step cursor, and a legend when there are several series.
-function plot(canvas, series, cursor, label) {
+// The canvas at the screen's pixel ratio, cleared: its context and its size in CSS pixels.
+function canvasContext(canvas) {
   const ratio = window.devicePixelRatio || 1;
   canvas.width = canvas.clientWidth * ratio;
   canvas.height = canvas.clientHeight * ratio;
   const g = canvas.getContext("2d");
   g.scale(ratio, ratio);
-  const w = canvas.clientWidth, h = canvas.clientHeight;
+  return { g, w: canvas.clientWidth, h: canvas.clientHeight };
+}
+
+// A per-step plot with axes and ticks: one or more series ({values, colour, name}, a value
+// or null per step), the step cursor, and a legend when there are several series.
+function plot(canvas, series, cursor, label) {
+  const { g, w, h } = canvasContext(canvas);
   const { left, right, top, bottom } = PLOT;
   g.clearRect(0, 0, w, h);
   g.font = "11px sans-serif";
@@ -216,12 +221,7 @@ const ACTION_COLOURS = { MOVE_FORWARD: "#9a9aa0", TURN_LEFT: "#1f6fd1", TURN_RIG
 // The actions step by step as coloured ticks on the plots' step axis, collisions as red dots
 // above them, and the cursor.
 function actionStrip(canvas, steps, cursor) {
-  const ratio = window.devicePixelRatio || 1;
-  canvas.width = canvas.clientWidth * ratio;
-  canvas.height = canvas.clientHeight * ratio;
-  const g = canvas.getContext("2d");
-  g.scale(ratio, ratio);
-  const w = canvas.clientWidth, h = canvas.clientHeight;
+  const { g, w, h } = canvasContext(canvas);
   const { left, right } = PLOT;
   const n = Math.max(1, steps.length);
   canvas.dataset.steps = String(n);
