@@ -4,6 +4,7 @@
 //  - filters the random run's table to failures and opens one, presses the right arrow ten
 //    times and checks the step counter and the frame;
 //  - reloads the page and finds it at step 10 (every step has an address);
+//  - marks steps 10 and 15 and fetches the clip between them;
 //  - clicks a plot and checks that the step under the pointer is shown;
 //  - compares the random run with the oracle (both paths' plots on one axis) and with the
 //    run of other episodes (refused, with the reason);
@@ -64,6 +65,17 @@ try {
   await frameLoaded(page, 10);
   if ((await page.locator("#step").textContent()) !== "10") fail("a reload did not keep step 10");
   console.log("reload: still at step 10");
+
+  // A clip between two marked steps: its link names them, and the server encodes it.
+  await page.locator("#mark-from").click();
+  await page.locator("body").click({ position: { x: 5, y: 5 } });
+  for (let i = 0; i < 5; ++i) await page.keyboard.press("ArrowRight");
+  await page.locator("#mark-to").click();
+  const clipHref = await page.locator("#export-clip").getAttribute("href");
+  if (!clipHref || !clipHref.includes("from=10&to=15")) fail(`the clip link is ${clipHref}`);
+  const clip = await page.request.get(new URL(clipHref, url).href);
+  if (clip.status() !== 200 || clip.headers()["content-type"] !== "video/mp4") fail(`the clip answered ${clip.status()}`);
+  console.log(`clip: steps 10 to 15, ${(await clip.body()).length} bytes of MP4`);
 
   // A click at three quarters of the first plot's axis seeks to about three quarters in.
   const plot = page.locator("canvas.plot").first();

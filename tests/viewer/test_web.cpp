@@ -9,6 +9,7 @@
 #include "tests/sim/fixtures.h"
 #include "tests/viewer/helpers.h"
 #include "viewer/run/run_driver.h"
+#include "viewer/video/video_writer.h"
 #include "viewer/web/web_server.h"
 
 // Last: httplib pulls in <resolv.h>, whose `_res` macro breaks Eigen headers included after it.
@@ -78,6 +79,22 @@ TEST_F(WebTest, ServesTheAppAndTheRunSummaries) {
   EXPECT_EQ(j[1]["name"], "random");
   EXPECT_EQ(j[0]["episodes_done"], 4);
   EXPECT_EQ(j[0]["episodes_total"], 4);
+}
+
+TEST_F(WebTest, AClipBetweenTwoStepsIsEncodedOnDemand) {
+  const auto clip = get("/api/runs/0/episodes/0/clip.mp4?from=2&to=6");
+  ASSERT_EQ(clip->status, 200);
+  EXPECT_EQ(clip->get_header_value("Content-Type"), "video/mp4");
+  const fs::path file = *root_ / "clip.mp4";
+  write_file_atomic(file, clip->body);
+  const VideoInfo info = probe_video(file);
+  EXPECT_EQ(info.frames, 5);
+  EXPECT_EQ(info.codec, "h264");
+  EXPECT_EQ(get("/api/runs/0/episodes/0/clip.mp4?from=6&to=2")->status, 400);
+  EXPECT_EQ(get("/api/runs/0/episodes/0/clip.mp4?from=0&to=700")->status, 400);
+  EXPECT_EQ(get("/api/runs/0/episodes/0/clip.mp4?from=0&to=5000")->status, 400);
+  EXPECT_EQ(get("/api/runs/0/episodes/0/clip.mp4?from=500&to=510")->status, 404);
+  EXPECT_EQ(get("/api/runs/0/episodes/0/clip.mp4")->status, 400);
 }
 
 TEST_F(WebTest, TwoRunsOfOneNameInDifferentDirectoriesAreToldApart) {

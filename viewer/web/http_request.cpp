@@ -353,6 +353,32 @@ Route route_request(const HttpRequest& request) {
     route.kind = Route::Kind::video;
     return route;
   }
+  auto frame_options = [&] {
+    if (const std::string* s = request.param("scale")) {
+      const auto scale = number(*s, 1);
+      if (!scale || *scale < 1 || *scale > 4) throw HttpError{400, "scale must lie in [1, 4]"};
+      route.scale = static_cast<int>(*scale);
+    }
+    if (const std::string* p = request.param("planner")) {
+      if (*p != "0" && *p != "1") throw HttpError{400, "planner must be 0 or 1"};
+      route.planner = *p == "1";
+    }
+  };
+  if (parts.size() == 6 && parts[5] == "clip.mp4") {
+    // Frames from..to, encoded on demand: ?from=A&to=B, A <= B, at most kMaxClipFrames.
+    const std::string* from = request.param("from");
+    const std::string* to = request.param("to");
+    const auto a = from ? number(*from, 6) : std::nullopt;
+    const auto b = to ? number(*to, 6) : std::nullopt;
+    if (!a || !b || *a > *b || *b - *a + 1 > kMaxClipFrames)
+      throw HttpError{400, "a clip needs ?from=A&to=B, A <= B, at most " +
+                               std::to_string(kMaxClipFrames) + " frames"};
+    route.kind = Route::Kind::clip;
+    route.from = static_cast<int>(*a);
+    route.to = static_cast<int>(*b);
+    frame_options();
+    return route;
+  }
   if (parts.size() == 8 && parts[5] == "panels") {
     // An agent's own image panel of a step (unscene.Recorder's debug images).
     if (!is_panel_name(parts[6])) throw HttpError{400, "bad panel name"};
@@ -372,15 +398,7 @@ Route route_request(const HttpRequest& request) {
   if (!frame) throw HttpError{404, "no frame '" + std::string(file.substr(0, 32)) + "'"};
   route.kind = Route::Kind::frame;
   route.frame = static_cast<int>(*frame);
-  if (const std::string* s = request.param("scale")) {
-    const auto scale = number(*s, 1);
-    if (!scale || *scale < 1 || *scale > 4) throw HttpError{400, "scale must lie in [1, 4]"};
-    route.scale = static_cast<int>(*scale);
-  }
-  if (const std::string* p = request.param("planner")) {
-    if (*p != "0" && *p != "1") throw HttpError{400, "planner must be 0 or 1"};
-    route.planner = *p == "1";
-  }
+  frame_options();
   return route;
 }
 

@@ -62,8 +62,11 @@ HeadResult parse_request_head(std::string_view bytes, HttpRequest& request);
 // rebinding page always sends its own host name, never a literal.
 bool host_allowed(std::string_view host, const std::vector<std::string>& names);
 
+// The longest clip the viewer encodes on demand (a minute at the videos' 10 frames/s).
+inline constexpr int kMaxClipFrames = 600;
+
 struct Route {
-  enum class Kind { asset, runs, episodes, episode, frame, video, panel };
+  enum class Kind { asset, runs, episodes, episode, frame, video, panel, clip };
   Kind kind = Kind::asset;
   std::string asset;       // asset: a file name of the compiled-in app (index.html for /)
   size_t run = 0;          // the run's index, not yet checked against the runs served
@@ -71,7 +74,8 @@ struct Route {
   int frame = 0;           // frame, panel: the step
   std::string panel;       // panel: an agent's image panel, [A-Za-z0-9_-]{1,32}
   int scale = 1;           // frame: 1 to 4
-  bool planner = true;     // frame: the planner's layer (?planner=0 hides it)
+  bool planner = true;     // frame, clip: the planner's layer (?planner=0 hides it)
+  int from = 0, to = 0;    // clip: the first and last frame, at most kMaxClipFrames apart
   // episodes: the optional filters ?success=0|1&target=T&outcome=O&scene=S
   std::optional<bool> success;
   std::optional<std::string> target, outcome, scene;

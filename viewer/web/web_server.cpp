@@ -29,11 +29,13 @@
 #include "render/map_image.h"
 #include "sim/error.h"
 #include "sim/house.h"
+#include "sim/io.h"
 #include "viewer/run/record.h"
 #include "viewer/run/run_driver.h"
 #include "viewer/run/run_files.h"
 #include "viewer/video/composer.h"
 #include "viewer/video/rasterizer.h"
+#include "viewer/video/video_writer.h"
 #include "viewer/web/http_request.h"
 #include "viewer/web/web_assets.h"
 
@@ -241,6 +243,7 @@ struct WebServer::Impl {
   int listen_fd = -1;
   int wake_fd = -1;
   std::atomic<bool> stopping{false};
+  std::atomic<uint64_t> clip_counter{0};  // names the clips being encoded apart
 
   std::mutex drawings_mutex;
   std::list<std::pair<std::string, std::shared_ptr<Drawing>>> drawings;  // most recent first
@@ -521,6 +524,37 @@ struct WebServer::Impl {
         res.content_type = "image/png";
         return res;
       }
+      case Route::Kind::clip: {
+        // Encoded on demand into a temporary file, which is read back and removed.
+        Run& r = run(route.run);
+        auto d = drawing(r, route.run, route.episode_id, route.scale, route.planner);
+        const fs::path temporary =
+            fs::temp_directory_path() / ("unscene-clip-" + std::to_string(::getpid()) + "-" +
+                                         std::to_string(clip_counter.fetch_add(1)) + ".mp4");
+        struct Remover {
+          fs::path path;
+          ~Remover() {
+            std::error_code ec;
+            fs::remove(path, ec);
+          }
+        } remover{temporary};
+        {
+          std::lock_guard<std::mutex> lock(d->mutex);
+          if (route.to >= d->composer->frame_count())
+            throw HttpError{404, "no frame " + std::to_string(route.to) + " (the episode has " +
+                                     std::to_string(d->composer->frame_count()) + ")"};
+          VideoWriter video(temporary, d->composer->width(), d->composer->height());
+          for (int t = route.from; t <= route.to; ++t)
+            video.write(d->rasterizer.draw(d->composer->describe(t)));
+          video.close();
+        }
+        res.body = read_file(temporary);
+        res.content_type = "video/mp4";
+        res.extra_headers = "Content-Disposition: attachment; filename=\"episode-" +
+                            route.episode_id + "-" + std::to_string(route.from) + "-" +
+                            std::to_string(route.to) + ".mp4\"\r\n";
+        return res;
+      }
       case Route::Kind::video: {
         Run& r = run(route.run);
         const fs::path path = episode_dir(r, route.episode_id) / "video.mp4";
@@ -679,7 +713,8 @@ struct WebServer::Impl {
       return;
     }
     c.state = Connection::State::working;
-    const bool composes = route.kind == Route::Kind::frame && !frame_is_quick(route);
+    const bool composes = (route.kind == Route::Kind::frame && !frame_is_quick(route)) ||
+                          route.kind == Route::Kind::clip;
     Lane& lane = composes ? frame_lane : quick_lane;
     {
       std::lock_guard<std::mutex> lock(lane.mutex);

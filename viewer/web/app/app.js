@@ -326,7 +326,25 @@ async function showEpisode(runIndex, id, start = 0, scale = 1) {
   // The agent's own per-step values (a Recorder's debug scalars), one plot each after ours.
   const scalarNames = [...new Set(e.steps.flatMap((x) => Object.keys(x.scalars || {})))].slice(0, 8);
   const plots = [0, 1, 2, 3, ...scalarNames].map(() => seekablePlot((t) => state.set(t)));
-  const exportLink = el("a", { class: "button", id: "export", download: `episode-${id}-frame-0-2x.png`, href: frameUrl(0, 2) }, "export frame (2x PNG)");
+  let exportScale = 2;  // the exported frame's scale, 1x to 4x
+  const exportLink = el("a", { class: "button", id: "export", download: `episode-${id}-frame-0-2x.png`, href: frameUrl(0, 2) }, "export frame (PNG)");
+  const exportScaleSelect = el("select", { id: "export-scale", onchange: (event) => { exportScale = Number(event.target.value); state.set(state.t); } },
+    [1, 2, 3, 4].map((k) => el("option", k === 2 ? { value: k, selected: "" } : { value: k }, `${k}x`)));
+  // A clip between two marked steps, encoded on demand.
+  const marks = { from: null, to: null };
+  const clipLink = el("a", { class: "button", id: "export-clip", style: "display: none" }, "export clip (MP4)");
+  const showClip = () => {
+    if (marks.from === null || marks.to === null) { clipLink.style.display = "none"; return; }
+    const [a, b] = [Math.min(marks.from, marks.to), Math.max(marks.from, marks.to)];
+    const query = [`from=${a}`, `to=${b}`, planner ? "" : "planner=0"].filter(Boolean).join("&");
+    clipLink.href = `/api/runs/${runIndex}/episodes/${id}/clip.mp4?${query}`;
+    clipLink.download = `episode-${id}-${a}-${b}.mp4`;
+    clipLink.textContent = `export clip ${a}-${b} (MP4)`;
+    clipLink.style.display = "";
+  };
+  const markButtons = [
+    el("button", { id: "mark-from", onclick: () => { marks.from = state.t; showClip(); } }, "mark start"),
+    el("button", { id: "mark-to", onclick: () => { marks.to = state.t; showClip(); } }, "mark end")];
   const collisions = e.steps.map((s, i) => (s.collided ? i : -1)).filter((i) => i >= 0);
   const others = runs.filter((r) => r.index !== runIndex);
   const state = stepper(e.frames, (t) => {
@@ -339,8 +357,8 @@ async function showEpisode(runIndex, id, start = 0, scale = 1) {
       p.img.src = panelUrl(p.name, Math.min(t, e.steps.length - 1));
     }
     history.replaceState(null, "", stepLink(`#/run/${runIndex}/episode/${id}`, t, scale));
-    exportLink.href = frameUrl(t, 2);
-    exportLink.download = `episode-${id}-frame-${t}-2x.png`;
+    exportLink.href = frameUrl(t, exportScale);
+    exportLink.download = `episode-${id}-frame-${t}-${exportScale}x.png`;
     const s = e.steps[Math.min(t, e.steps.length - 1)];
     data.replaceChildren(
       ...[["step", `${s.t} / ${e.steps.length - 1}${t === e.frames - 1 ? " (final)" : ""}`], ["action", s.action || "start"],
@@ -376,7 +394,8 @@ async function showEpisode(runIndex, id, start = 0, scale = 1) {
        el("div", { class: m.success ? "ok" : "bad" }, `${m.outcome} · SPL ${fmt(m.spl)} · ${m.steps} steps · ${m.collisions} collisions`),
        data, ...plots,
        el("div", {}, e.has_video ? el("a", { class: "button", href: `/api/runs/${runIndex}/episodes/${id}/video.mp4`, download: `episode-${id}.mp4` }, "download video") : "",
-          exportLink, copyLinkButton(), plannerToggle),
+          exportLink, exportScaleSelect, copyLinkButton(), plannerToggle),
+       el("div", {}, ...markButtons, clipLink),
        others.length ? el("div", {}, "compare with: ", others.map((r) => el("a", { class: "button", href: `#/compare/${runIndex}/${r.index}/${id}` }, r.name))) : "")));
   state.set(Math.min(Math.max(0, start), e.frames - 1));
   cleanup = () => state.dispose();
