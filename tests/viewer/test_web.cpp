@@ -138,6 +138,12 @@ TEST_F(WebTest, AFrameIsTheRecordedFrame) {
   EXPECT_EQ(get("/api/runs/0/episodes/0/frames/3.png?planner=0")->body, frame->body);
   EXPECT_EQ(get("/api/runs/0/episodes/0/frames/3.png?planner=2")->status, 400);
   EXPECT_EQ(json::parse(get("/api/runs/0/episodes/0")->body)["has_planner"], false);
+  // Compare: the random run's path overlaid on the oracle's frame.
+  const auto overlaid = get("/api/runs/0/episodes/0/frames/3.png?with=1");
+  ASSERT_EQ(overlaid->status, 200);
+  EXPECT_NE(overlaid->body, frame->body);
+  EXPECT_EQ(get("/api/runs/0/episodes/0/frames/3.png?with=9")->status, 404);
+  EXPECT_EQ(get("/api/runs/0/episodes/0/frames/3.png?with=x")->status, 400);
 }
 
 TEST_F(WebTest, RefusesEverythingOutsideTheRuns) {

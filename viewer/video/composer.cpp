@@ -15,6 +15,8 @@ constexpr Color kStart{0, 0, 200};      // Habitat's start blue
 constexpr Color kGoal{200, 0, 0};       // Habitat's goal red
 constexpr Color kPredicted{0, 200, 0};  // predicted point green
 constexpr Color kPlan{150, 40, 200};    // the planner's path and waypoint, violet
+// Two runs compared on one map: the trajectories figure's first two run colours.
+constexpr Color kRunColours[] = {{31, 119, 180}, {214, 39, 40}};
 constexpr Color kAgent{255, 140, 0};
 constexpr Color kText{20, 20, 20};
 constexpr Color kMuted{110, 110, 110};
@@ -273,6 +275,18 @@ FrameDescription Composer::describe(int frame_index) {
     error_line.clip = L.map;
     f.lines.push_back(error_line);
   }
+  if (const EpisodeRecord* other = settings_.overlay) {
+    // Compare mode: the two runs' paths in their colours; the other's up to the same step.
+    map_path.colors = {kRunColours[0]};
+    Polyline other_path;
+    other_path.width = 2.0 * s;
+    other_path.colors = {kRunColours[1]};
+    other_path.clip = L.map;
+    const int j = std::min<int>(k, static_cast<int>(other->steps.size()) - 1);
+    for (int i = 0; i <= j; ++i)
+      other_path.points.push_back(map_to_panel(other->steps[i].pose.position));
+    f.lines.push_back(other_path);
+  }
   f.lines.push_back(map_path);
   f.lines.push_back(ego_path);
   if (has_plan_) {
@@ -306,6 +320,15 @@ FrameDescription Composer::describe(int frame_index) {
                marker, L.map);
     add_marker("ego_predicted", to_ego(*step.predicted_point), MarkerShape::circle, kPredicted,
                marker, L.ego);
+  }
+  if (const EpisodeRecord* other = settings_.overlay) {
+    const StepRecord& o =
+        other->steps[std::min<size_t>(static_cast<size_t>(k), other->steps.size() - 1)];
+    if (o.predicted_point)
+      add_marker("overlay_predicted", map_to_panel(*o.predicted_point), MarkerShape::circle,
+                 kRunColours[1], marker, L.map);
+    add_marker("overlay_agent", map_to_panel(o.pose.position), MarkerShape::arrow, kRunColours[1],
+               7.0 * s, L.map, std::atan2(o.pose.forward().z(), o.pose.forward().x()));
   }
   if (has_plan_ && step.waypoint) {
     add_marker("waypoint", map_to_panel(*step.waypoint), MarkerShape::cross, kPlan, 4.0 * s, L.map);

@@ -29,6 +29,9 @@ struct ComposerSettings {
   int scale = 1;  // every panel at this multiple of its size (paper figures)
   int render_threads = 1;
   bool planner = true;  // the planner's layer: its planned path and waypoint, where recorded
+  // Another run's record of the same episode, overlaid on the allocentric map: both paths in
+  // the trajectories figure's run colours (this one's first), and its predicted point.
+  const EpisodeRecord* overlay = nullptr;
 };
 
 class Composer {

@@ -363,6 +363,11 @@ Route route_request(const HttpRequest& request) {
       if (*p != "0" && *p != "1") throw HttpError{400, "planner must be 0 or 1"};
       route.planner = *p == "1";
     }
+    if (const std::string* w = request.param("with")) {
+      const auto other = number(*w, 6);
+      if (!other) throw HttpError{400, "with must be a run index"};
+      route.with = static_cast<size_t>(*other);
+    }
   };
   if (parts.size() == 6 && parts[5] == "clip.mp4") {
     // Frames from..to, encoded on demand: ?from=A&to=B, A <= B, at most kMaxClipFrames.

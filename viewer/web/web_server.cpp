@@ -189,7 +189,8 @@ void append_metrics(const std::string& text, const std::string& source, json& ou
 // is used by one worker at a time (the mutex) and may be destroyed by any thread.
 struct Drawing {
   EpisodeRecord record;
-  std::optional<TopDownMaps> own_maps;  // a record's own top-down map, when it has one
+  std::optional<EpisodeRecord> overlay;  // another run's record of the episode (compare)
+  std::optional<TopDownMaps> own_maps;   // a record's own top-down map, when it has one
   std::unique_ptr<Composer> composer;
   Rasterizer rasterizer;
   std::mutex mutex;
@@ -333,9 +334,10 @@ struct WebServer::Impl {
   }
 
   std::shared_ptr<Drawing> drawing(Run& r, size_t run_index, const std::string& id, int scale,
-                                   bool planner) {
+                                   bool planner, std::optional<size_t> with = std::nullopt) {
     const std::string key = std::to_string(run_index) + "/" + id + "/" + std::to_string(scale) +
-                            (planner ? "" : "/no-planner");
+                            (planner ? "" : "/no-planner") +
+                            (with ? "/with-" + std::to_string(*with) : "");
     auto find = [&]() -> std::shared_ptr<Drawing> {
       for (auto it = drawings.begin(); it != drawings.end(); ++it)
         if (it->first == key) {
@@ -351,20 +353,31 @@ struct WebServer::Impl {
     auto d = std::make_shared<Drawing>();
     const fs::path dir = episode_dir(r, id);
     d->record = load_record(r, dir);
+    ComposerSettings settings{scale, 1, planner};
+    if (with) {
+      Run& other = run(*with);
+      d->overlay = load_record(other, episode_dir(other, id));
+      const Episode &a = d->record.episode, &b = d->overlay->episode;
+      if (a.scene_id != b.scene_id || a.target != b.target ||
+          (a.start_position - b.start_position).norm() > 1e-3 ||
+          std::abs(a.start_yaw - b.start_yaw) > 1e-3)
+        throw HttpError{409, r.name + " and " + other.name + " do not hold the same episode " + id +
+                                 " (house, start or target differ)"};
+      settings.overlay = &*d->overlay;
+    }
     if (d->record.topdown) {
       // Every file through the run's checked reader: nothing outside the run is read.
       const auto read = [&r](const fs::path& path) { return r.read_if_present(path); };
       d->own_maps = load_recorded_topdown(dir, *d->record.topdown, read);
-      d->composer = std::make_unique<Composer>(nullptr, *d->own_maps, d->record,
-                                               ComposerSettings{scale, 1, planner},
+      d->composer = std::make_unique<Composer>(nullptr, *d->own_maps, d->record, settings,
                                                [&r, dir](int step) -> std::optional<std::string> {
                                                  char name[32];
                                                  std::snprintf(name, sizeof name, "%04d.png", step);
                                                  return r.read_if_present(dir / "rgb" / name);
                                                });
     } else {
-      d->composer = std::make_unique<Composer>(house(r, d->record.episode.scene_id), d->record,
-                                               ComposerSettings{scale, 1, planner});
+      d->composer =
+          std::make_unique<Composer>(house(r, d->record.episode.scene_id), d->record, settings);
     }
     std::shared_ptr<Drawing> evicted;  // destroyed after the lock is released
     std::lock_guard<std::mutex> lock(drawings_mutex);
@@ -501,7 +514,7 @@ struct WebServer::Impl {
         }
         if (const int count = known_frame_count(route); count >= 0 && route.frame >= count)
           throw HttpError{404, "no frame " + std::to_string(route.frame)};
-        auto d = drawing(r, route.run, route.episode_id, route.scale, route.planner);
+        auto d = drawing(r, route.run, route.episode_id, route.scale, route.planner, route.with);
         {
           std::lock_guard<std::mutex> lock(d->mutex);
           if (route.frame >= d->composer->frame_count())
@@ -570,7 +583,8 @@ struct WebServer::Impl {
 
   static std::string frame_key(const Route& route) {
     return std::to_string(route.run) + "/" + route.episode_id + "/" + std::to_string(route.scale) +
-           "/" + std::to_string(route.frame) + (route.planner ? "" : "/no-planner");
+           "/" + std::to_string(route.frame) + (route.planner ? "" : "/no-planner") +
+           (route.with ? "/with-" + std::to_string(*route.with) : "");
   }
 
   // The episode's frame count once a composer has been made for it, else -1.

@@ -424,8 +424,10 @@ async function showCompare(a, b, id, start = 0) {
     return;
   }
   const frames = Math.max(ea.frames, eb.frames);
-  const colours = ["#1f6fd1", "#d46a00"];
+  const colours = ["#1f77b4", "#d62728"];  // the trajectories figure's and the overlay's
   const panes = [[a, ea], [b, eb]].map(([r, e]) => ({ r, e, img: el("img", { alt: runs[r].name }) }));
+  // Both runs on one map: A's frame with B's path, point and agent overlaid.
+  const overlay = el("img", { id: "overlay", alt: `${runs[a].name} with ${runs[b].name} overlaid` });
   const counter = el("span", { id: "step" }, "0");
   const scrubber = el("input", { type: "range", min: 0, max: frames - 1, value: 0 });
   const plots = [0, 1, 2].map(() => seekablePlot((t) => state.set(t)));
@@ -434,6 +436,7 @@ async function showCompare(a, b, id, start = 0) {
     counter.textContent = String(t);
     scrubber.value = t;
     for (const p of panes) p.img.src = `/api/runs/${p.r}/episodes/${id}/frames/${Math.min(t, p.e.frames - 1)}.png`;
+    overlay.src = `/api/runs/${a}/episodes/${id}/frames/${Math.min(t, ea.frames - 1)}.png?with=${b}`;
     history.replaceState(null, "", stepLink(`#/compare/${a}/${b}/${id}`, t, 1));
     plot(plots[0], both("geodesic_distance"), t, "geodesic distance to the target (m)");
     plot(plots[1], both("point_error"), t, "point error (m)");
@@ -444,7 +447,10 @@ async function showCompare(a, b, id, start = 0) {
     el("div", { class: "controls" }, el("button", { onclick: () => state.toggle() }, "play / pause"), scrubber, "step ", counter, copyLinkButton()),
     el("div", { class: "compare" }, panes.map((p, k) => el("div", { class: "frame" },
       el("h2", { style: `color: ${colours[k]}` }, `${runs[p.r].name}: ${p.e.metrics.outcome}, SPL ${fmt(p.e.metrics.spl)}`), p.img))),
-    el("div", { class: "card compare-plots" }, ...plots));
+    el("div", { class: "card compare-plots" }, ...plots),
+    el("div", { class: "frame card" }, el("h2", {}, "both on one map: ",
+      el("span", { style: `color: ${colours[0]}` }, runs[a].name), " and ",
+      el("span", { style: `color: ${colours[1]}` }, runs[b].name)), overlay));
   state.set(Math.min(Math.max(0, start), frames - 1));
   cleanup = () => state.dispose();
 }
