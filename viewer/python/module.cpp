@@ -381,10 +381,7 @@ double native_steps_per_second(const House& house, const Episode& episode,
   PyEnv env(house, renderer, resolution, 1 << 30);
   env.reset(episode);
   const auto start = std::chrono::steady_clock::now();
-  for (int i = 0; i < steps; ++i) {
-    const Observation o = env.step(i % 8 == 7 ? Action::turn_left : Action::move_forward);
-    if (o.step < 0) break;  // keeps the observation alive to the end of the step
-  }
+  for (int i = 0; i < steps; ++i) env.step(i % 8 == 7 ? Action::turn_left : Action::move_forward);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return steps / std::max(s, 1e-9);
 }

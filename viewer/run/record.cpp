@@ -418,6 +418,12 @@ EpisodeRecord parse_episode_file(const std::string& text, const std::string& sou
   return r;
 }
 
+std::string step_png(int step) {
+  char name[32];
+  std::snprintf(name, sizeof name, "%04d.png", step);
+  return name;
+}
+
 TopDownMaps load_recorded_topdown(const fs::path& episode_dir, const RecordedTopDown& topdown,
                                   const RecordFileReader& read) {
   const fs::path path = episode_dir / topdown.file;
@@ -459,7 +465,8 @@ TopDownMaps load_recorded_topdown(const fs::path& episode_dir, const RecordedTop
   if (descr.find("'|u1'") == std::string::npos && descr.find("'u1'") == std::string::npos &&
       descr.find("'<u1'") == std::string::npos)
     throw Error(where + ": the map must be uint8 (descr '|u1')");
-  if (value_of("fortran_order").find("False") != value_of("fortran_order").find_first_not_of(' '))
+  const std::string order = value_of("fortran_order");
+  if (order.find("False") != order.find_first_not_of(' '))
     throw Error(where + ": the map must be in C order (fortran_order False)");
   const std::string shape = value_of("shape");
   long rows = 0, cols = 0;

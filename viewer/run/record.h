@@ -90,6 +90,10 @@ using RecordFileReader =
 // name after the check.
 EpisodeRecord load_record(const std::filesystem::path& dir, const RecordFileReader& read);
 
+// The file name of step N's picture in a record's per-step folders (rgb/, images/<name>/):
+// NNNN.png.
+std::string step_png(int step);
+
 // The top-down maps of a record's own map (record.topdown, the file in `episode_dir`): a
 // uint8 NPY array of rows x cols, each cell the room type (0-10, docs/formats.md) where it
 // is navigable floor, 128 + the type where it is in a room but not navigable, 255 outside

@@ -223,9 +223,7 @@ void RunRecorder::log_step(Action action, const AgentDebug& debug,
                   "' must be 1 to 2048 pixels a side, RGB");
   }
   open_->record(debug, scalars);
-  const int t = static_cast<int>(env_->trajectory().size()) - 1;
-  char file[32];
-  std::snprintf(file, sizeof file, "%04d.png", t);
+  const std::string file = step_png(static_cast<int>(env_->trajectory().size()) - 1);
   for (const auto& [name, image] : images) {
     const fs::path dir = work_ / "episodes" / env_->episode().episode_id / "images" / name;
     make_directories(dir);

@@ -40,8 +40,8 @@ class Composer {
   // The bytes of the record's own RGB view of step N (rgb/NNNN.png), or nullopt.
   using ViewReader = std::function<std::optional<std::string>(int step)>;
   // Without a scene (a record of a house unscene does not have, with its own top-down map):
-  // no fog of war, and the RGB view from `views` where the record has one, else a
-  // placeholder.
+  // no fog of war, and the RGB view from `views` where the record has one, else a grey
+  // panel that says the record has none.
   Composer(const Scene* scene, const TopDownMaps& maps, const EpisodeRecord& record,
            const ComposerSettings& settings = {}, ViewReader views = {});
   ~Composer();

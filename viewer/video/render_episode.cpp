@@ -14,13 +14,16 @@
 
 namespace unscene {
 
-Composer::ViewReader recorded_views(const std::filesystem::path& episode_dir) {
-  return [episode_dir](int step) -> std::optional<std::string> {
-    char name[32];
-    std::snprintf(name, sizeof name, "rgb/%04d.png", step);
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(episode_dir / name, ec)) return std::nullopt;
-    return read_file(episode_dir / name);
+Composer::ViewReader recorded_views(const std::filesystem::path& episode_dir,
+                                    RecordFileReader read) {
+  if (!read)
+    read = [](const std::filesystem::path& path) -> std::optional<std::string> {
+      std::error_code ec;
+      if (!std::filesystem::is_regular_file(path, ec)) return std::nullopt;
+      return read_file(path);
+    };
+  return [episode_dir, read = std::move(read)](int step) {
+    return read(episode_dir / "rgb" / step_png(step));
   };
 }
 

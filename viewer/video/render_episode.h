@@ -9,6 +9,7 @@
 #include <string>
 
 #include "sim/house.h"
+#include "viewer/run/record.h"
 
 namespace unscene {
 
@@ -26,9 +27,10 @@ struct VideoOptions {
 // [1, 120], --crf in [0, 51], a known x264 --preset. Checked before any work starts.
 void check_video_options(const VideoOptions& options);
 
-// A record's own RGB views: episode_dir/rgb/NNNN.png of step N (docs/formats.md).
+// A record's own RGB views: episode_dir/rgb/NNNN.png of step N (docs/formats.md), read
+// through `read` (the files themselves when it is empty).
 std::function<std::optional<std::string>(int step)> recorded_views(
-    const std::filesystem::path& episode_dir);
+    const std::filesystem::path& episode_dir, RecordFileReader read = {});
 
 // Draws run_dir/episodes/<id>/ into out_dir: video.mp4 and, with frames, frame_NNNN.png.
 // `house` is the record's house; a record with its own top-down map (docs/formats.md)

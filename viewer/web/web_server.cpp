@@ -35,6 +35,7 @@
 #include "viewer/run/run_files.h"
 #include "viewer/video/composer.h"
 #include "viewer/video/rasterizer.h"
+#include "viewer/video/render_episode.h"
 #include "viewer/video/video_writer.h"
 #include "viewer/web/http_request.h"
 #include "viewer/web/web_assets.h"
@@ -370,11 +371,7 @@ struct WebServer::Impl {
       const auto read = [&r](const fs::path& path) { return r.read_if_present(path); };
       d->own_maps = load_recorded_topdown(dir, *d->record.topdown, read);
       d->composer = std::make_unique<Composer>(nullptr, *d->own_maps, d->record, settings,
-                                               [&r, dir](int step) -> std::optional<std::string> {
-                                                 char name[32];
-                                                 std::snprintf(name, sizeof name, "%04d.png", step);
-                                                 return r.read_if_present(dir / "rgb" / name);
-                                               });
+                                               recorded_views(dir, read));
     } else {
       d->composer =
           std::make_unique<Composer>(house(r, d->record.episode.scene_id), d->record, settings);
@@ -526,9 +523,8 @@ struct WebServer::Impl {
       }
       case Route::Kind::panel: {
         Run& r = run(route.run);
-        char name[32];
-        std::snprintf(name, sizeof name, "%04d.png", route.frame);
-        const fs::path path = episode_dir(r, route.episode_id) / "images" / route.panel / name;
+        const fs::path path =
+            episode_dir(r, route.episode_id) / "images" / route.panel / step_png(route.frame);
         const auto bytes = r.read_if_present(path);
         if (!bytes)
           throw HttpError{404,
