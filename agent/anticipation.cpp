@@ -63,15 +63,19 @@ torch::Tensor upsampled(const torch::Tensor& x) {
 
 // RGB [B, 3, 64, 64] in [0, 1] -> evidence class logits [B, 7, 64, 64]: a full-resolution
 // layer, then dilated layers at half resolution (a receptive field of most of the image,
-// for furniture and floor context), upsampled and joined with the first layer.
+// for furniture and floor context), upsampled and joined with the first layer. With
+// `context`, the mean of the dilated features over the whole image, through a linear layer,
+// is added back at every pixel: what the view shows anywhere (a bed, a stove) informs each
+// pixel's room type, as a whole room is one type.
 struct SegNetImpl : torch::nn::Module {
-  explicit SegNetImpl(int width) : width(width) {
+  SegNetImpl(int width, bool context) : width(width), has_context(context) {
     const int w = width;
     full = register_module("full", convs({{5, w, 1, 1}}));
-    context = register_module(
+    this->context = register_module(
         "context",
         convs(
             {{w, 2 * w, 2, 1}, {2 * w, 2 * w, 1, 2}, {2 * w, 2 * w, 1, 4}, {2 * w, 2 * w, 1, 8}}));
+    if (context) global = register_module("global", torch::nn::Linear(2 * w, 2 * w));
     join = register_module("join", convs({{3 * w, w, 1, 1}}));
     head =
         register_module("head", FastConv2d(torch::nn::Conv2dOptions(width, kEvidenceClasses, 1)));
@@ -79,11 +83,15 @@ struct SegNetImpl : torch::nn::Module {
   }
   torch::Tensor forward(const torch::Tensor& rgb) {
     const torch::Tensor f = full->forward(channels_last(with_coordinates(rgb)));
-    const torch::Tensor c = upsampled(context->forward(f));
-    return head->forward(join->forward(torch::cat({f, c}, 1)));
+    torch::Tensor c = context->forward(f);
+    if (has_context)
+      c = c + torch::relu(global->forward(c.mean({2, 3}))).view({c.size(0), c.size(1), 1, 1});
+    return head->forward(join->forward(torch::cat({f, upsampled(c)}, 1)));
   }
   int width;
+  bool has_context;
   torch::nn::Sequential full{nullptr}, context{nullptr}, join{nullptr};
+  torch::nn::Linear global{nullptr};
   FastConv2d head{nullptr};
 };
 TORCH_MODULE(SegNet);
@@ -140,7 +148,8 @@ struct AnticipationModel {
 SegNet load_segmenter(const std::string& path) {
   torch::serialize::InputArchive archive;
   const nlohmann::json config = model_file::open(path, kSegmentationKind, archive);
-  SegNet net(model_file::field<int>(config, "width", 24, path));
+  SegNet net(model_file::field<int>(config, "width", 24, path),
+             model_file::field<bool>(config, "context", false, path));
   model_file::load_into(*net, archive, path);
   net->eval();
   return net;
@@ -150,7 +159,8 @@ AnticipationModel load_anticipation(const std::string& path) {
   torch::serialize::InputArchive archive;
   const nlohmann::json config = model_file::open(path, kAnticipationKind, archive);
   AnticipationModel m;
-  m.segmenter = SegNet(model_file::field<int>(config, "segmenter_width", 24, path));
+  m.segmenter = SegNet(model_file::field<int>(config, "segmenter_width", 24, path),
+                       model_file::field<bool>(config, "segmenter_context", false, path));
   m.completion = CompletionNet(model_file::field<int>(config, "width", 16, path));
   model_file::load_into(*m.segmenter, archive, path, "segmenter/");
   model_file::load_into(*m.completion, archive, path, "completion/");
@@ -164,7 +174,10 @@ void save_anticipation(const SegNet& segmenter, const CompletionNet& completion,
                        const std::string& path) {
   model_file::save({{"segmenter/", segmenter.ptr().get()}, {"completion/", completion.ptr().get()}},
                    kAnticipationKind,
-                   {{"width", completion->width}, {"segmenter_width", segmenter->width}}, path);
+                   {{"width", completion->width},
+                    {"segmenter_width", segmenter->width},
+                    {"segmenter_context", segmenter->has_context}},
+                   path);
 }
 
 // One loaded copy of each model file per process, shared read-only by every episode.
@@ -467,7 +480,7 @@ SegmentationMetrics train_segmentation(const std::vector<SegmentationSample>& tr
   require(s.width >= 4 && s.width <= 128, "--width must be in [4, 128]");
   torch::set_num_threads(s.threads);
   torch::manual_seed(s.seed);
-  SegNet net(s.width);
+  SegNet net(s.width, s.context);
   const SegTensors train = seg_tensors(train_samples), val = seg_tensors(val_samples);
   // Inverse square-root frequency weights: "no room" and the large rooms dominate the pixels.
   const torch::Tensor frequency =
@@ -490,10 +503,23 @@ SegmentationMetrics train_segmentation(const std::vector<SegmentationSample>& tr
     for (int64_t i = 0; i < n; i += s.batch) {
       const torch::Tensor index = torch::tensor(
           std::vector<int64_t>(order.begin() + i, order.begin() + std::min(n, i + s.batch)));
-      const torch::Tensor rgb =
+      torch::Tensor rgb =
           train.rgb.index_select(0, index).permute({0, 3, 1, 2}).to(torch::kFloat).div(255);
+      torch::Tensor labels = train.labels.index_select(0, index);
+      if (s.mirror) {
+        // Half the views mirrored left to right, labels with them: a room is no other type
+        // in a mirror, and the data doubles.
+        std::vector<int64_t> flipped;
+        for (int64_t k = 0; k < index.size(0); ++k)
+          if (rng.uniform() < 0.5) flipped.push_back(k);
+        if (!flipped.empty()) {
+          const torch::Tensor f = torch::tensor(flipped);
+          rgb.index_copy_(0, f, rgb.index_select(0, f).flip({3}));
+          labels.index_copy_(0, f, labels.index_select(0, f).flip({2}));
+        }
+      }
       const torch::Tensor loss = torch::nn::functional::cross_entropy(
-          net->forward(rgb), train.labels.index_select(0, index),
+          net->forward(rgb), labels,
           torch::nn::functional::CrossEntropyFuncOptions().weight(weight));
       optimizer.zero_grad();
       loss.backward();
@@ -534,7 +560,8 @@ SegmentationMetrics train_segmentation(const std::vector<SegmentationSample>& tr
     }
     report.seconds = seconds_since(start);
     model_file::save(*net, kSegmentationKind,
-                     {{"width", s.width}, {"val_confusion", metrics.confusion}}, s.out);
+                     {{"width", s.width}, {"context", s.context}, {"val_confusion", metrics.confusion}},
+                     s.out);
     model_file::save_checkpoint(*net, optimizer, epoch, checkpoint);
     if (hooks.epoch_done) hooks.epoch_done(report);
   }
@@ -545,7 +572,8 @@ SegmentationMetrics train_segmentation(const std::vector<SegmentationSample>& tr
     const torch::Tensor rgb = val.rgb.permute({0, 3, 1, 2}).to(torch::kFloat).div(255);
     metrics = seg_metrics(seg_confusion(finished->forward(rgb).argmax(1), val.labels));
     model_file::save(*finished, kSegmentationKind,
-                     {{"width", s.width}, {"val_confusion", metrics.confusion}}, s.out);
+                     {{"width", s.width}, {"context", s.context}, {"val_confusion", metrics.confusion}},
+                     s.out);
   }
   return metrics;
 }

@@ -71,6 +71,8 @@ std::vector<std::vector<double>> segmentation_confusion(const std::string& path)
 
 struct SegmentationTrainSettings : TrainSettings {
   int width = 24;
+  bool context = true;  // the image-wide context layer (SegNet); files without it load too
+  bool mirror = true;   // mirror half the training views (labels with them)
 };
 
 // Returns the final val metrics; `report.map.miou` holds the segmentation mean IoU too.

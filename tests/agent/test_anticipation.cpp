@@ -170,6 +170,7 @@ const TinySegmenter& tiny_segmenter() {
     s.batch = 12;
     s.learning_rate = 1e-2;
     s.threads = 1;
+    s.mirror = false;  // what it must fit is these views, not their mirror images
     TinySegmenter t{s.out, train_segmentation(views, views, s),
                     evaluate_segmentation_prior(views, views)};
     return t;
@@ -261,6 +262,9 @@ TEST(Completion, ASmallSeededRunBeatsThePriorOnHeldOutHouses) {
 TEST(AnticipationMapper, RunsAnEpisodeWithNormalisedBeliefsThatFillInAsItSees) {
   const std::vector<CompletionSample> samples = synthetic(Split::train, 0, 1, 1, 2);
   CompletionTrainSettings s = tiny_completion("mapper");
+  // A segmenter that labels rooms: the map only counts points of pixels labelled as one (a
+  // one-epoch net may call every pixel "no room").
+  s.segmenter = tiny_segmenter().path;
   s.epochs = 1;
   train_completion(samples, samples, s);
   EXPECT_TRUE(is_anticipation_model(s.out));
@@ -357,6 +361,46 @@ std::vector<float> evidence_of(const std::string& model, const House& house,
   mapper.reset();
   mapper.update(o);
   return mapper.last_input();
+}
+
+// The first shipped segmenter had no image-wide context layer; its files must still load as
+// the net they were trained as, and a mapper must see with either.
+TEST(Segmentation, ModelsWithAndWithoutTheContextLayerLoadIntoMappers) {
+  std::vector<SegmentationSample> views =
+      rendered_views(generated_house(Split::train, 3), "anticipation-seg-views", 3);
+  views.resize(std::min<size_t>(views.size(), 4));
+  const std::vector<CompletionSample> samples = synthetic(Split::train, 0, 1, 1, 2);
+  const House& house = generated_house(Split::val, 1);
+  const Episode episode = first_episode(house, "anticipation-mapper-episode", 3);
+  for (bool context : {false, true}) {
+    SegmentationTrainSettings seg;
+    seg.out = testing::scratch_dir(context ? "anticipation-seg-context" : "anticipation-seg-plain") +
+              "/seg.pt";
+    seg.width = 8;
+    seg.epochs = 1;
+    seg.threads = 1;
+    seg.context = context;
+    train_segmentation(views, views, seg);
+    CompletionTrainSettings s = tiny_completion(context ? "context-mapper" : "plain-mapper");
+    s.segmenter = seg.out;
+    s.epochs = 1;
+    train_completion(samples, samples, s);
+    // A file loaded as the wrong net would throw here: its parameters would not match.
+    const std::vector<float> evidence = evidence_of(s.out, house, episode);
+    EXPECT_EQ(evidence.size(), kEvidenceChannels * kPlane);
+    const BeliefMaps maps = [&] {
+      CameraSettings camera;
+      camera.width = camera.height = 128;
+      RendererSensors sensors(make_renderer("embree", house.scene, camera));
+      Env env(house, &sensors);
+      AnticipationMapper mapper(s.out);
+      mapper.reset();
+      return mapper.update(env.reset(episode));
+    }();
+    for (int t = 0; t < kNumTargetTypes; ++t)
+      EXPECT_NEAR(maps.at(t, 0, 32, 32) + maps.at(t, 1, 32, 32) + maps.at(t, 2, 32, 32), 1, 1e-4)
+          << (context ? "with" : "without") << " the context layer";
+  }
 }
 
 TEST(Completion, ReplacingTheSegmenterKeepsTheCompletionNetAndSeesWithTheNewOne) {

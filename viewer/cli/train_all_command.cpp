@@ -73,7 +73,7 @@ std::vector<Stage> stages(const std::string& dir) {
       mapper("lstm-nomaps", "mapper-lstm-nomaps", "2", aligned),
       {"seg-rooms",
        {"train", "segmentation", "--houses", houses_train, "--val-houses", houses_val, "--episodes",
-        "150", "--val-episodes", "30", "--width", "16", "--epochs", "6", "--out",
+        "400", "--val-episodes", "30", "--width", "16", "--epochs", "6", "--out",
         models + "/seg-rooms.pt", "--resume"}},
       {"mapper-anticipation-synthetic",
        {"train", "completion", "--train-houses", "1200", "--val-houses", "40", "--segmenter",

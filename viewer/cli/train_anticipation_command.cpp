@@ -173,6 +173,8 @@ void train_segmentation_command(const SegmentationOptions& o, SegmentationTrainS
                  fs::path(out).filename().string(),
              command,
              {{"width", s.width},
+              {"context", s.context},
+              {"mirror", s.mirror},
               {"epochs", s.epochs},
               {"seed", s.seed},
               {"lr", s.learning_rate},
@@ -447,6 +449,11 @@ void add_anticipation_train_commands(CLI::App* train, const std::string& command
   seg->add_option("--collect-threads", so->collect_threads, "episodes rendered in parallel")
       ->capture_default_str();
   seg->add_option("--width", ss->width, "first-layer channels")->capture_default_str();
+  seg->add_option("--context", ss->context,
+                  "1: the image-wide context layer; 0: the net of the first shipped segmenter")
+      ->capture_default_str();
+  seg->add_option("--mirror", ss->mirror, "1: mirror half the training views")
+      ->capture_default_str();
   add_settings(seg, *sout, *ss);
   seg->callback(
       [so, ss, sout, command_line] { train_segmentation_command(*so, *ss, *sout, command_line); });
