@@ -24,7 +24,8 @@ unscene_module(viewer
     cli/figure_command.h cli/figure_command.cpp cli/view_command.h cli/view_command.cpp
     run/run_driver.h run/run_driver.cpp run/run_files.h run/run_files.cpp
     run/record.h run/record.cpp run/recorder.h run/recorder.cpp run/mpi_world.h run/mpi_world.cpp
-    video/frame.h video/rasterizer.h video/rasterizer.cpp video/composer.h video/composer.cpp
+    video/frame.h video/frame_layout.h video/planner_replay.h
+    video/planner_replay.cpp video/map_svg.h video/map_svg.cpp video/rasterizer.h video/rasterizer.cpp video/composer.h video/composer.cpp
     video/video_writer.h video/video_writer.cpp video/render_episode.h video/render_episode.cpp
     figures/tables.h figures/tables.cpp figures/figures.h figures/figures.cpp
     figures/figure_canvas.h figures/figure_canvas.cpp figures/room_priors.h figures/room_priors.cpp

@@ -194,6 +194,7 @@ struct RenderOptions {
   std::string episode;
   std::string houses;
   std::string out;
+  std::string layout = "default";
   VideoOptions video;
 };
 
@@ -216,7 +217,16 @@ void add_render_command(CLI::App& app) {
   cmd->add_flag(
       "--no-planner", [o](int64_t) { o->video.planner = false; },
       "leave out the planner's layer (its planned path and waypoint)");
+  cmd->add_option("--layout", o->layout,
+                  "panels: default, all, +NAME,-NAME (changes to the default) or NAME,NAME "
+                  "(exactly these); NAME: rgb map ego status crops beliefs depth occupancy")
+      ->capture_default_str();
   cmd->callback([o] {
+    try {
+      o->video.layout = parse_frame_layout(o->layout);
+    } catch (const Error& e) {
+      throw UsageError(e.what());  // a bad option, as --scale's: exit 2, nothing written
+    }
     check_video_options(o->video);
     const std::filesystem::path run(o->run_dir);
     int frames = 0;

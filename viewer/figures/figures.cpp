@@ -11,12 +11,12 @@
 #include "sim/error.h"
 #include "sim/house.h"
 #include "sim/io.h"
-#include "viewer/video/composer.h"
-#include "viewer/figures/figure_canvas.h"
 #include "viewer/cli/pose_option.h"
-#include "viewer/run/record.h"
+#include "viewer/figures/figure_canvas.h"
 #include "viewer/figures/room_priors.h"
+#include "viewer/run/record.h"
 #include "viewer/run/run_driver.h"
+#include "viewer/video/composer.h"
 
 namespace unscene {
 namespace {
@@ -503,7 +503,9 @@ fs::path draw_frame_figure(const FrameFigure& o) {
                 " (" + std::to_string(last) + " is the final frame), not " +
                 std::to_string(o.step));
   const HouseSet set(o.houses.empty() ? run_houses_dir(o.run) : o.houses);
-  Composer composer(set.get(record.episode.scene_id), record, ComposerSettings{o.scale, 1});
+  ComposerSettings settings;
+  settings.scale = o.scale;
+  Composer composer(set.get(record.episode.scene_id), record, settings);
   const FrameDescription frame = composer.describe(o.step);
   const double k = figure::kPageWidth / frame.width;
   const fs::path base = fs::path(o.out) / ("frame_" + o.episode + "_" + std::to_string(o.step));

@@ -22,6 +22,8 @@ constexpr Color kText{20, 20, 20};
 constexpr Color kMuted{110, 110, 110};
 constexpr Color kTargetMark{230, 120, 0};
 constexpr double kEgoMetres = 10;  // the egocentric map's side
+// The depth planner's cells: unknown, free, occupied.
+constexpr Color kOccupancy[3] = {{200, 200, 200}, {255, 255, 255}, {40, 40, 40}};
 
 Color from(Rgb8 c) { return {c.r, c.g, c.b}; }
 
@@ -47,13 +49,32 @@ Color jet(double t) {
   return {channel(t - 0.75), channel(t - 0.5), channel(t - 0.25)};
 }
 
+Color depth_color(double normalised) {
+  // Viridis, sampled at nine stops and interpolated linearly between them.
+  static constexpr Color kStops[] = {{68, 1, 84},    {71, 44, 122},  {59, 81, 139},
+                                     {44, 113, 142}, {33, 144, 141}, {39, 173, 129},
+                                     {92, 200, 99},  {170, 220, 50}, {253, 231, 37}};
+  const double t = std::clamp(std::isfinite(normalised) ? normalised : 1.0, 0.0, 1.0) * 8;
+  const int i = std::min(7, static_cast<int>(t));
+  const double a = t - i;
+  auto mix = [a](uint8_t p, uint8_t q) {
+    return static_cast<uint8_t>(std::lround(p + a * (q - p)));
+  };
+  return {mix(kStops[i].r, kStops[i + 1].r), mix(kStops[i].g, kStops[i + 1].g),
+          mix(kStops[i].b, kStops[i + 1].b)};
+}
+
 struct Composer::Layout {
   int s, margin, gap;
   Box rgb, map, ego, status;
+  Box depth, occupancy, planner_legend;  // the planner's row, where the layout has it
   std::array<Box, kNumTargetTypes> truth, belief;
   int header_y, legend_y;
-  double map_scale;  // panel pixels per map cell
-  Eigen::Vector2d map_offset;
+  int crops_row = 0, beliefs_row = 0;  // the rows' numbers in the legend; 0 where absent
+  double map_scale;                    // panel pixels per map cell
+  Eigen::Vector2d map_inset;           // the map's top-left inside a map-sized panel
+  Eigen::Vector2d map_offset;          // ... on the canvas, in the map panel
+  FrameLayout panels;
 };
 
 Composer::Composer(const House& house, const EpisodeRecord& record,
@@ -73,23 +94,47 @@ Composer::Composer(const Scene* scene, const TopDownMaps& maps, const EpisodeRec
     fog_ = std::make_unique<FogOfWar>(*embree_, maps_.grid);
   }
   Layout& L = *layout_;
+  const FrameLayout& panels = L.panels = settings.layout;
   const int s = std::max(1, settings.scale);
   L.s = s, L.margin = 8 * s, L.gap = 8 * s;
   width_ = 1280 * s;
-  L.rgb = {L.margin, L.margin, 300 * s, 300 * s};
-  L.map = {L.rgb.x + L.rgb.width + L.gap, L.margin, 400 * s, 300 * s};
-  L.ego = {L.map.x + L.map.width + L.gap, L.margin, 300 * s, 300 * s};
-  L.status = {L.ego.x + L.ego.width + L.gap, L.margin,
-              width_ - L.margin - (L.ego.x + L.ego.width + L.gap), 300 * s};
-  L.header_y = L.margin + 300 * s + L.gap;
+  // Rows of panels, each panel after the one before it; a row's last panel takes what width is
+  // left. With the default layout this is the paper's layout (docs/video.md).
+  int y = L.margin, row = 0, x = L.margin;
+  auto put = [&](Panel panel, Box& box, int w) {
+    if (!panels.has(panel)) return;
+    box = {x, y, w, 300 * s};
+    x += w + L.gap;
+  };
+  auto next_row = [&] {
+    if (x == L.margin) return;  // nothing in it
+    y += 300 * s + L.gap, x = L.margin;
+    ++row;
+  };
+  put(Panel::rgb, L.rgb, 300 * s);
+  put(Panel::map, L.map, 400 * s);
+  put(Panel::ego, L.ego, 300 * s);
+  put(Panel::status, L.status, width_ - L.margin - x);
+  next_row();
+  // The planner's row: the depth image under the RGB view, the grid at the map's size (and
+  // scale) under the map, their legend in what is left.
+  put(Panel::depth, L.depth, 300 * s);
+  put(Panel::occupancy, L.occupancy, 400 * s);
+  if (x != L.margin) L.planner_legend = {x, y, width_ - L.margin - x, 300 * s};
+  next_row();
+  L.header_y = y;
   const int crop = (width_ - 2 * L.margin - 4 * L.gap) / kNumTargetTypes;
-  const int row2 = L.header_y + 20 * s, row3 = row2 + crop + L.gap;
-  for (int t = 0; t < kNumTargetTypes; ++t) {
-    const int x = L.margin + t * (crop + L.gap);
-    L.truth[t] = {x, row2, crop, crop};
-    L.belief[t] = {x, row3, crop, crop};
-  }
-  L.legend_y = row3 + crop + L.gap;
+  if (panels.has(Panel::crops) || panels.has(Panel::beliefs)) y += 20 * s;  // the types' names
+  auto crop_row = [&](Panel panel, std::array<Box, kNumTargetTypes>& boxes, int& number) {
+    if (!panels.has(panel)) return;
+    for (int t = 0; t < kNumTargetTypes; ++t)
+      boxes[t] = {L.margin + t * (crop + L.gap), y, crop, crop};
+    number = ++row;
+    y += crop + L.gap;
+  };
+  crop_row(Panel::crops, L.truth, L.crops_row);
+  crop_row(Panel::beliefs, L.belief, L.beliefs_row);
+  L.legend_y = y;
   height_ = L.legend_y + 2 * 22 * s + L.margin;  // the markers' legend, then the rooms'
   for (const auto& step : record.steps)
     has_plan_ |= settings.planner && (!step.plan.empty() || step.waypoint.has_value());
@@ -114,17 +159,24 @@ Composer::Composer(const Scene* scene, const TopDownMaps& maps, const EpisodeRec
       p[2] = static_cast<uint8_t>(c.b / 3 + 30);
     }
   }
-  L.map_scale = std::min(static_cast<double>(L.map.width) / g.cols,
-                         static_cast<double>(L.map.height) / g.rows);
-  L.map_offset = Eigen::Vector2d(L.map.x + (L.map.width - g.cols * L.map_scale) / 2,
-                                 L.map.y + (L.map.height - g.rows * L.map_scale) / 2);
+  // The map keeps its scale in any panel of the map's size (the occupancy grid's too).
+  const Box map_size{0, 0, 400 * s, 300 * s};
+  L.map_scale = std::min(static_cast<double>(map_size.width) / g.cols,
+                         static_cast<double>(map_size.height) / g.rows);
+  L.map_inset = Eigen::Vector2d((map_size.width - g.cols * L.map_scale) / 2,
+                                (map_size.height - g.rows * L.map_scale) / 2);
+  L.map_offset = Eigen::Vector2d(L.map.x, L.map.y) + L.map_inset;
 
   CameraSettings camera;
   // The sensor's own resolution (Habitat's 256), scaled smoothly into the panel.
   camera.width = camera.height = 256 * s;
   camera.threads = settings.render_threads;
   if (scene) renderer_ = make_renderer(record.renderer, *scene, camera);
+  if (scene && panels.has(Panel::occupancy) && settings.planner_run && !record.steps.empty())
+    replay_ = std::make_unique<PlannerReplay>(*scene, record, *settings.planner_run);
 }
+
+Box Composer::map_panel() const { return layout_->map; }
 
 Composer::~Composer() = default;
 
@@ -146,6 +198,7 @@ void Composer::scale_bar(FrameDescription& f, const Box& panel, double pixels_pe
            static_cast<int>(std::lround(length + (14 + 7.5 * words.size()) * s)), 18 * s},
        Color{255, 255, 255}, 0, 0.75f});
   Polyline bar;
+  bar.name = "scale_bar";
   bar.points = {{x0, y0 - 5.0 * s}, {x0, y0}, {x0 + length, y0}, {x0 + length, y0 - 5.0 * s}};
   bar.colors = {kText};
   bar.width = 2.0 * s;
@@ -155,11 +208,12 @@ void Composer::scale_bar(FrameDescription& f, const Box& panel, double pixels_pe
       {Eigen::Vector2d(x0 + length + 4.0 * s, y0 - 12.0 * s), words, 12.0 * s, kText, false});
 }
 
-Eigen::Vector2d Composer::map_to_panel(const Vec3& w) const {
+Eigen::Vector2d Composer::map_to_panel(const Vec3& w, const Box* panel) const {
   const MapGrid& g = maps_.grid;
-  return layout_->map_offset +
-         layout_->map_scale * Eigen::Vector2d((w.x() - g.origin_x) / g.metres_per_cell,
-                                              (w.z() - g.origin_z) / g.metres_per_cell);
+  const Eigen::Vector2d offset =
+      panel ? Eigen::Vector2d(panel->x, panel->y) + layout_->map_inset : layout_->map_offset;
+  return offset + layout_->map_scale * Eigen::Vector2d((w.x() - g.origin_x) / g.metres_per_cell,
+                                                       (w.z() - g.origin_z) / g.metres_per_cell);
 }
 
 std::optional<Image> Composer::recorded_view(int step) const {
@@ -193,6 +247,7 @@ void Composer::advance_fog(int step) {
 
 FrameDescription Composer::describe(int frame_index) {
   const Layout& L = *layout_;
+  const FrameLayout& panels = L.panels;
   const bool final_frame = frame_index >= static_cast<int>(record_.steps.size());
   const int k = std::min(frame_index, static_cast<int>(record_.steps.size()) - 1);
   const StepRecord& step = record_.steps[k];
@@ -202,16 +257,20 @@ FrameDescription Composer::describe(int frame_index) {
   f.width = width_, f.height = height_;
   advance_fog(k);
 
-  // Row 1: the RGB view, re-rendered from the recorded pose (or the record's own view).
-  if (renderer_) {
-    renderer_->render(step.pose, frame_);
-    f.images.push_back({"rgb", rgb_image(frame_), L.rgb, true});
-  } else if (auto view = recorded_view(k)) {
-    f.images.push_back({"rgb", std::move(*view), L.rgb, true});
-  } else {
-    f.rectangles.push_back({L.rgb, Color{236, 236, 236}, 0, 1.0f});
-    f.labels.push_back({Eigen::Vector2d(L.rgb.x + 10 * s, L.rgb.y + 10 * s),
-                        "no RGB view in this record", 13.0 * s, kMuted, false});
+  // Row 1: the RGB view, re-rendered from the recorded pose (or the record's own view). The
+  // same rendering gives the depth panel its image.
+  const bool view = panels.has(Panel::rgb) || panels.has(Panel::depth);
+  if (renderer_ && view) renderer_->render(step.pose, frame_);
+  if (panels.has(Panel::rgb)) {
+    if (renderer_) {
+      f.images.push_back({"rgb", rgb_image(frame_), L.rgb, true});
+    } else if (auto recorded = recorded_view(k)) {
+      f.images.push_back({"rgb", std::move(*recorded), L.rgb, true});
+    } else {
+      f.rectangles.push_back({L.rgb, Color{236, 236, 236}, 0, 1.0f});
+      f.labels.push_back({Eigen::Vector2d(L.rgb.x + 10 * s, L.rgb.y + 10 * s),
+                          "no RGB view in this record", 13.0 * s, kMuted, false});
+    }
   }
 
   // The allocentric map with fog of war: unseen cells at half brightness.
@@ -221,35 +280,37 @@ FrameDescription Composer::describe(int frame_index) {
       for (int c = 0; c < 3; ++c)
         fogged.rgb[3 * i + c] = static_cast<uint8_t>(fogged.rgb[3 * i + c] / 2);
   const MapGrid& g = maps_.grid;
-  f.images.push_back({"map", fogged,
-                      Box{static_cast<int>(std::lround(L.map_offset.x())),
-                          static_cast<int>(std::lround(L.map_offset.y())),
-                          static_cast<int>(std::lround(g.cols * L.map_scale)),
-                          static_cast<int>(std::lround(g.rows * L.map_scale))},
-                      false});
+  const Box map_area{static_cast<int>(std::lround(L.map_offset.x())),
+                     static_cast<int>(std::lround(L.map_offset.y())),
+                     static_cast<int>(std::lround(g.cols * L.map_scale)),
+                     static_cast<int>(std::lround(g.rows * L.map_scale))};
+  if (panels.has(Panel::map)) f.images.push_back({"map", fogged, map_area, false});
 
   // The egocentric map: the fogged map around the agent, heading up.
   const Vec3 forward = step.pose.forward();
   const Vec3 right(std::cos(step.pose.yaw), 0, -std::sin(step.pose.yaw));
   const double ego_ppm = L.ego.width / kEgoMetres;  // panel pixels per metre
-  // Sampled once per map cell (10 m / 5 cm = 200 samples a side); the rasteriser scales it.
-  const int samples = static_cast<int>(std::lround(kEgoMetres / g.metres_per_cell));
-  const double spm = samples / kEgoMetres;  // samples per metre
-  Image ego;
-  ego.width = ego.height = samples;
-  ego.rgb.assign(static_cast<size_t>(samples) * samples * 3, 255);
-  for (int v = 0; v < samples; ++v)
-    for (int u = 0; u < samples; ++u) {
-      const double ahead = (samples / 2.0 - v - 0.5) / spm, aside = (u + 0.5 - samples / 2.0) / spm;
-      const Cell c =
-          g.world_to_cell(step.pose.position.x() + ahead * forward.x() + aside * right.x(),
-                          step.pose.position.z() + ahead * forward.z() + aside * right.z());
-      if (!g.in_bounds(c)) continue;
-      const uint8_t* p = &fogged.rgb[3 * static_cast<size_t>(g.index(c))];
-      uint8_t* q = &ego.rgb[3 * (static_cast<size_t>(v) * samples + u)];
-      q[0] = p[0], q[1] = p[1], q[2] = p[2];
-    }
-  f.images.push_back({"ego", std::move(ego), L.ego, false});
+  if (panels.has(Panel::ego)) {
+    // Sampled once per map cell (10 m / 5 cm = 200 samples a side); the rasteriser scales it.
+    const int samples = static_cast<int>(std::lround(kEgoMetres / g.metres_per_cell));
+    const double spm = samples / kEgoMetres;  // samples per metre
+    Image ego;
+    ego.width = ego.height = samples;
+    ego.rgb.assign(static_cast<size_t>(samples) * samples * 3, 255);
+    for (int v = 0; v < samples; ++v)
+      for (int u = 0; u < samples; ++u) {
+        const double ahead = (samples / 2.0 - v - 0.5) / spm,
+                     aside = (u + 0.5 - samples / 2.0) / spm;
+        const Cell c =
+            g.world_to_cell(step.pose.position.x() + ahead * forward.x() + aside * right.x(),
+                            step.pose.position.z() + ahead * forward.z() + aside * right.z());
+        if (!g.in_bounds(c)) continue;
+        const uint8_t* p = &fogged.rgb[3 * static_cast<size_t>(g.index(c))];
+        uint8_t* q = &ego.rgb[3 * (static_cast<size_t>(v) * samples + u)];
+        q[0] = p[0], q[1] = p[1], q[2] = p[2];
+      }
+    f.images.push_back({"ego", std::move(ego), L.ego, false});
+  }
   auto to_ego = [&](const Vec3& w) {
     const Vec3 d = w - step.pose.position;
     return Eigen::Vector2d(L.ego.x + L.ego.width / 2.0 + d.dot(right) * ego_ppm,
@@ -258,6 +319,7 @@ FrameDescription Composer::describe(int frame_index) {
 
   // Trajectories in a time ramp over the whole episode, on both maps.
   Polyline map_path, ego_path;
+  map_path.name = "path", ego_path.name = "ego_path";
   map_path.width = ego_path.width = 2.0 * s;
   map_path.clip = L.map, ego_path.clip = L.ego;
   const double last = std::max<size_t>(1, record_.steps.size() - 1);
@@ -266,19 +328,21 @@ FrameDescription Composer::describe(int frame_index) {
     ego_path.points.push_back(to_ego(record_.steps[i].pose.position));
     if (i > 0) map_path.colors.push_back(jet(i / last)), ego_path.colors.push_back(jet(i / last));
   }
-  if (step.predicted_point) {
+  if (step.predicted_point && panels.has(Panel::map)) {
     // The point error: from the predicted point to P_GT.
     Polyline error_line;
+    error_line.name = "point_error";
     error_line.points = {map_to_panel(*step.predicted_point), map_to_panel(e.goal_position())};
     error_line.colors = {kPredicted};
     error_line.width = 1.5 * s;
     error_line.clip = L.map;
     f.lines.push_back(error_line);
   }
-  if (const EpisodeRecord* other = settings_.overlay) {
+  if (const EpisodeRecord* other = settings_.overlay; other && panels.has(Panel::map)) {
     // Compare mode: the two runs' paths in their colours; the other's up to the same step.
     map_path.colors = {kRunColours[0]};
     Polyline other_path;
+    other_path.name = "overlay_path";
     other_path.width = 2.0 * s;
     other_path.colors = {kRunColours[1]};
     other_path.clip = L.map;
@@ -287,12 +351,13 @@ FrameDescription Composer::describe(int frame_index) {
       other_path.points.push_back(map_to_panel(other->steps[i].pose.position));
     f.lines.push_back(other_path);
   }
-  f.lines.push_back(map_path);
-  f.lines.push_back(ego_path);
+  if (panels.has(Panel::map)) f.lines.push_back(map_path);
+  if (panels.has(Panel::ego)) f.lines.push_back(ego_path);
   if (has_plan_) {
     // The planner's layer: the path it planned at this step, and its waypoint.
     if (step.plan.size() >= 2) {
       Polyline map_plan, ego_plan;
+      map_plan.name = "plan", ego_plan.name = "ego_plan";
       map_plan.width = ego_plan.width = 2.0 * s;
       map_plan.colors = ego_plan.colors = {kPlan};
       map_plan.clip = L.map, ego_plan.clip = L.ego;
@@ -300,14 +365,15 @@ FrameDescription Composer::describe(int frame_index) {
         map_plan.points.push_back(map_to_panel(p));
         ego_plan.points.push_back(to_ego(p));
       }
-      f.lines.push_back(map_plan);
-      f.lines.push_back(ego_plan);
+      if (panels.has(Panel::map)) f.lines.push_back(map_plan);
+      if (panels.has(Panel::ego)) f.lines.push_back(ego_plan);
     }
   }
 
   const double marker = 5.0 * s;
   auto add_marker = [&](const std::string& name, Eigen::Vector2d at, MarkerShape shape, Color color,
                         double size, Box clip, double heading = 0) {
+    if (clip.width <= 0) return;  // a panel the layout leaves out
     f.markers.push_back({name, at, shape, color, size, heading, clip});
   };
   const Vec3& start = record_.steps.front().pose.position;
@@ -341,7 +407,7 @@ FrameDescription Composer::describe(int frame_index) {
              MarkerShape::arrow, kAgent, 7.0 * s, L.ego, -M_PI / 2);
 
   for (const Box& b : {L.rgb, L.map, L.ego, L.status})
-    f.rectangles.push_back({b, Color{90, 90, 90}, std::max(1, s)});
+    if (b.width > 0) f.rectangles.push_back({b, Color{90, 90, 90}, std::max(1, s)});
 
   // The status panel.
   const double line = 20.0 * s, text = 14.0 * s;
@@ -352,23 +418,27 @@ FrameDescription Composer::describe(int frame_index) {
         {Eigen::Vector2d(L.status.x + 8 * s, y), words, size > 0 ? size : text, color, bold});
     y += size > 0 ? size * 1.45 : line;
   };
-  say("episode " + e.episode_id, kText, true);
-  say(e.scene_id, kMuted);
-  say("target: " + std::string(name_of(e.target)), kTargetMark, true);
-  say("step " + std::to_string(step.t) + " / " + std::to_string(record_.steps.size() - 1));
-  say("action: " + (step.action ? std::string(name_of(*step.action)) : std::string("start")));
-  say(step.collided ? "collision: yes" : "collision: no", step.collided ? Color{200, 0, 0} : kText);
-  say("to target: " + (std::isfinite(step.geodesic_distance) ? fmt("%.2f m", step.geodesic_distance)
-                                                             : std::string("unreachable")));
-  if (step.predicted_point) {
-    const Vec3 d = *step.predicted_point - e.goal_position();
-    say("point error: " + fmt("%.2f m", std::hypot(d.x(), d.z())));
-  } else {
-    say("point error: none (no point)", kMuted);
+  if (panels.has(Panel::status)) {
+    say("episode " + e.episode_id, kText, true);
+    say(e.scene_id, kMuted);
+    say("target: " + std::string(name_of(e.target)), kTargetMark, true);
+    say("step " + std::to_string(step.t) + " / " + std::to_string(record_.steps.size() - 1));
+    say("action: " + (step.action ? std::string(name_of(*step.action)) : std::string("start")));
+    say(step.collided ? "collision: yes" : "collision: no",
+        step.collided ? Color{200, 0, 0} : kText);
+    say("to target: " + (std::isfinite(step.geodesic_distance)
+                             ? fmt("%.2f m", step.geodesic_distance)
+                             : std::string("unreachable")));
+    if (step.predicted_point) {
+      const Vec3 d = *step.predicted_point - e.goal_position();
+      say("point error: " + fmt("%.2f m", std::hypot(d.x(), d.z())));
+    } else {
+      say("point error: none (no point)", kMuted);
+    }
+    say("in: " + (step.room_type ? std::string(name_of(*step.room_type)) : std::string("no room")));
+    say("l = " + fmt("%.2f m", e.geodesic_distance), kMuted);
   }
-  say("in: " + (step.room_type ? std::string(name_of(*step.room_type)) : std::string("no room")));
-  say("l = " + fmt("%.2f m", e.geodesic_distance), kMuted);
-  if (final_frame) {
+  if (final_frame && panels.has(Panel::status)) {
     const EpisodeMetrics& m = record_.metrics;
     y += 4 * s;
     say(m.success ? "SUCCESS" : "FAILED: " + std::string(name_of(m.outcome)),
@@ -391,7 +461,11 @@ FrameDescription Composer::describe(int frame_index) {
     }
   }
 
+  if (panels.has(Panel::depth) || panels.has(Panel::occupancy))
+    describe_planner_row(f, k, renderer_ && view);
+
   // Rows 2 and 3: ground-truth crops and predicted belief maps, per type.
+  const bool crops_shown = panels.has(Panel::crops), beliefs_shown = panels.has(Panel::beliefs);
   const auto crops = ego_crops(maps_, step.pose);
   const int cells = EgoCropSettings{}.cells;
   // The belief maps made at this pose, from its observation: the record keeps them with the
@@ -409,12 +483,14 @@ FrameDescription Composer::describe(int frame_index) {
     else
       ended = true;
   }
-  for (int t = 0; t < kNumTargetTypes; ++t) {
+  for (int t = 0; t < kNumTargetTypes && (crops_shown || beliefs_shown); ++t) {
     const Color type = from(room_color(static_cast<RoomType>(t)));
     const Color classes[3] = {{250, 250, 250}, {150, 150, 150}, type};
-    f.images.push_back({"truth_" + std::string(name_of(static_cast<RoomType>(t))),
-                        crop_image(crops[t], cells, static_cast<RoomType>(t)), L.truth[t], false});
-    if (beliefs) {
+    if (crops_shown)
+      f.images.push_back({"truth_" + std::string(name_of(static_cast<RoomType>(t))),
+                          crop_image(crops[t], cells, static_cast<RoomType>(t)), L.truth[t],
+                          false});
+    if (beliefs_shown && beliefs) {
       Image belief;
       belief.width = belief.height = beliefs->size;
       belief.rgb.resize(static_cast<size_t>(beliefs->size) * beliefs->size * 3);
@@ -432,7 +508,7 @@ FrameDescription Composer::describe(int frame_index) {
         }
       f.images.push_back(
           {"belief_" + std::string(name_of(static_cast<RoomType>(t))), belief, L.belief[t], false});
-    } else {
+    } else if (beliefs_shown) {
       f.rectangles.push_back({L.belief[t], Color{238, 238, 238}, 0});
       if (t == 0)
         f.labels.push_back({Eigen::Vector2d(L.belief[t].x + 8 * s, L.belief[t].y + 8 * s),
@@ -443,14 +519,16 @@ FrameDescription Composer::describe(int frame_index) {
                             kMuted, false});
     }
     for (const Box& b : {L.truth[t], L.belief[t]})
-      f.rectangles.push_back({b, Color{90, 90, 90}, std::max(1, s)});
+      if (b.width > 0) f.rectangles.push_back({b, Color{90, 90, 90}, std::max(1, s)});
     const bool target = static_cast<int>(e.target) == t;
-    f.labels.push_back({Eigen::Vector2d(L.truth[t].x, L.header_y),
+    const Box& top = crops_shown ? L.truth[t] : L.belief[t];
+    const Box& bottom = beliefs_shown ? L.belief[t] : L.truth[t];
+    f.labels.push_back({Eigen::Vector2d(top.x, L.header_y),
                         (target ? "target: " : "") + std::string(name_of(static_cast<RoomType>(t))),
                         14.0 * s, target ? kTargetMark : kText, target});
     if (target) {
-      const Box column{L.truth[t].x - 3 * s, L.truth[t].y - 3 * s, L.truth[t].width + 6 * s,
-                       L.belief[t].y + L.belief[t].height - L.truth[t].y + 6 * s};
+      const Box column{top.x - 3 * s, top.y - 3 * s, top.width + 6 * s,
+                       bottom.y + bottom.height - top.y + 6 * s};
       f.rectangles.push_back({column, kTargetMark, 3 * s});
     }
     // The agent at the centre of each crop, heading up.
@@ -460,10 +538,11 @@ FrameDescription Composer::describe(int frame_index) {
   }
 
   // Scale bars: on both maps and on the first crop (the crops share one scale).
-  const double crop_ppm = L.truth[0].width / EgoCropSettings{}.size_m;
-  scale_bar(f, L.map, L.map_scale / g.metres_per_cell);
-  scale_bar(f, L.ego, ego_ppm);
-  scale_bar(f, L.truth[0], crop_ppm);
+  const Box& first_crop = crops_shown ? L.truth[0] : L.belief[0];
+  const double crop_ppm = first_crop.width / EgoCropSettings{}.size_m;
+  if (panels.has(Panel::map)) scale_bar(f, L.map, L.map_scale / g.metres_per_cell);
+  if (panels.has(Panel::ego)) scale_bar(f, L.ego, ego_ppm);
+  if (crops_shown || beliefs_shown) scale_bar(f, first_crop, crop_ppm);
 
   // The legend.
   double x = L.margin;
@@ -481,6 +560,7 @@ FrameDescription Composer::describe(int frame_index) {
   legend(MarkerShape::arrow, kAgent, "agent");
   if (has_plan_) legend(MarkerShape::cross, kPlan, "plan, waypoint");
   Polyline ramp;
+  ramp.name = "legend_ramp";
   ramp.width = 3.0 * s;
   ramp.clip = Box{0, 0, width_, height_};
   for (int i = 0; i <= 10; ++i) {
@@ -488,12 +568,12 @@ FrameDescription Composer::describe(int frame_index) {
     if (i > 0) ramp.colors.push_back(jet(i / 10.0));
   }
   f.lines.push_back(ramp);
-  f.labels.push_back(
-      {Eigen::Vector2d(x + 46 * s, ly - 8 * s),
-       fog_ ? "trajectory (time)   darker: unseen   row 2: ground truth   row 3: predicted belief "
-              "maps"
-            : "trajectory (time)   row 2: ground truth   row 3: predicted belief maps",
-       13.0 * s, kText, false});
+  std::string rows_words = "trajectory (time)";
+  if (fog_) rows_words += "   darker: unseen";
+  if (L.crops_row) rows_words += "   row " + std::to_string(L.crops_row) + ": ground truth";
+  if (L.beliefs_row)
+    rows_words += "   row " + std::to_string(L.beliefs_row) + ": predicted belief maps";
+  f.labels.push_back({Eigen::Vector2d(x + 46 * s, ly - 8 * s), rows_words, 13.0 * s, kText, false});
 
   // The rooms' colours on the maps, for the types this house has.
   const double ry = ly + 22.0 * s;
@@ -514,6 +594,196 @@ FrameDescription Composer::describe(int frame_index) {
   if (step.collided)
     f.rectangles.push_back({Box{0, 0, width_, height_}, Color{220, 0, 0}, 8 * s, 0.6f});
   return f;
+}
+
+void Composer::describe_planner_row(FrameDescription& f, int k, bool rendered) {
+  const Layout& L = *layout_;
+  const int s = L.s;
+  const MapGrid& g = maps_.grid;
+  auto title = [&](const Box& panel, const std::string& words) {
+    f.rectangles.push_back(
+        {Box{panel.x + 3 * s, panel.y + 3 * s,
+             static_cast<int>(std::lround((12 + 7.0 * words.size()) * s)), 19 * s},
+         Color{255, 255, 255}, 0, 0.8f});
+    f.labels.push_back(
+        {Eigen::Vector2d(panel.x + 8.0 * s, panel.y + 6.0 * s), words, 12.0 * s, kText, false});
+  };
+  auto placeholder = [&](const Box& panel, const std::string& first, const std::string& second) {
+    f.rectangles.push_back({panel, Color{238, 238, 238}, 0, 1.0f});
+    f.labels.push_back(
+        {Eigen::Vector2d(panel.x + 10 * s, panel.y + 10 * s), first, 13.0 * s, kMuted, false});
+    f.labels.push_back(
+        {Eigen::Vector2d(panel.x + 10 * s, panel.y + 28 * s), second, 13.0 * s, kMuted, false});
+  };
+
+  if (L.depth.width > 0) {
+    if (rendered) {
+      Image depth;
+      depth.width = frame_.width, depth.height = frame_.height;
+      depth.rgb.resize(frame_.depth.size() * 3);
+      for (size_t i = 0; i < frame_.depth.size(); ++i) {
+        const Color c = depth_color(frame_.depth[i]);
+        depth.rgb[3 * i] = c.r, depth.rgb[3 * i + 1] = c.g, depth.rgb[3 * i + 2] = c.b;
+      }
+      f.images.push_back({"depth", std::move(depth), L.depth, true});
+      title(L.depth, "depth");
+    } else {
+      placeholder(L.depth, "no depth in this record", "(no scene to render it from)");
+    }
+    f.rectangles.push_back({L.depth, Color{90, 90, 90}, std::max(1, s)});
+  }
+
+  const int acted = replay_ ? replay_->acted_step(k) : k;
+  if (L.occupancy.width > 0) {
+    const Box& panel = L.occupancy;
+    if (replay_) {
+      replay_->seek(k, rendered ? &frame_ : nullptr);
+      if (planner_cell_of_.empty()) {
+        // Which planner cell lies under each map cell's centre: the grid drawn in the world's
+        // orientation, at the allocentric map's framing and scale.
+        planner_cell_of_.assign(g.size(), -1);
+        const EpisodeFrame frame(record_.steps.front().pose);
+        const MapGrid& p = replay_->grid();
+        for (int i = 0; i < g.size(); ++i) {
+          const Vec2 w = g.cell_to_world({i / g.cols, i % g.cols});
+          const Eigen::Vector2d gps = frame.from_world(Vec3(w.x(), 0, w.y()));
+          const Cell c = p.world_to_cell(Vec2(gps.x(), gps.y()));
+          if (p.in_bounds(c)) planner_cell_of_[i] = p.index(c);
+        }
+      }
+      Image grid;
+      grid.width = g.cols, grid.height = g.rows;
+      grid.rgb.resize(static_cast<size_t>(g.size()) * 3);
+      const std::vector<uint8_t>& cells = replay_->cells();
+      for (int i = 0; i < g.size(); ++i) {
+        const int j = planner_cell_of_[i];
+        const Color c = kOccupancy[j < 0 ? 0 : std::min<int>(cells[j], 2)];
+        uint8_t* q = &grid.rgb[3 * static_cast<size_t>(i)];
+        q[0] = c.r, q[1] = c.g, q[2] = c.b;
+      }
+      const Eigen::Vector2d at = Eigen::Vector2d(panel.x, panel.y) + L.map_inset;
+      f.images.push_back(
+          {"occupancy", std::move(grid),
+           Box{static_cast<int>(std::lround(at.x())), static_cast<int>(std::lround(at.y())),
+               static_cast<int>(std::lround(g.cols * L.map_scale)),
+               static_cast<int>(std::lround(g.rows * L.map_scale))},
+           false});
+      // The path so far, the plan the planner made at this pose and its waypoint, the point it
+      // was sent to, and the agent.
+      Polyline path;
+      path.name = "occupancy_path";
+      path.width = 2.0 * s;
+      path.clip = panel;
+      const double last = std::max<size_t>(1, record_.steps.size() - 1);
+      for (int i = 0; i <= k; ++i) {
+        path.points.push_back(map_to_panel(record_.steps[i].pose.position, &panel));
+        if (i > 0) path.colors.push_back(jet(i / last));
+      }
+      f.lines.push_back(path);
+      const size_t made = static_cast<size_t>(acted) + 1;  // recorded with the next step
+      const StepRecord* plan_step = made < record_.steps.size() ? &record_.steps[made] : nullptr;
+      if (plan_step && plan_step->plan.size() >= 2) {
+        Polyline plan;
+        plan.name = "occupancy_plan";
+        plan.width = 2.0 * s;
+        plan.colors = {kPlan};
+        plan.clip = panel;
+        for (const Vec3& p : plan_step->plan) plan.points.push_back(map_to_panel(p, &panel));
+        f.lines.push_back(plan);
+      }
+      auto mark = [&](const std::string& name, const Vec3& w, MarkerShape shape, Color color,
+                      double size, double heading = 0) {
+        f.markers.push_back({name, map_to_panel(w, &panel), shape, color, size, heading, panel});
+      };
+      mark("occupancy_start", record_.steps.front().pose.position, MarkerShape::square, kStart,
+           5.0 * s);
+      if (plan_step && plan_step->predicted_point)
+        mark("occupancy_goal", *plan_step->predicted_point, MarkerShape::circle, kPredicted,
+             5.0 * s);
+      if (plan_step && plan_step->waypoint)
+        mark("occupancy_waypoint", *plan_step->waypoint, MarkerShape::cross, kPlan, 4.0 * s);
+      const Pose& pose = record_.steps[k].pose;
+      mark("occupancy_agent", pose.position, MarkerShape::arrow, kAgent, 8.0 * s,
+           std::atan2(pose.forward().z(), pose.forward().x()));
+      scale_bar(f, panel, L.map_scale / g.metres_per_cell);
+      title(panel, "depth planner's occupancy grid");
+    } else if (!renderer_) {
+      placeholder(panel, "no occupancy grid: the record has", "no scene to replay the planner in");
+    } else {
+      placeholder(panel, "no occupancy grid: this run's", "navigator is not the depth planner");
+    }
+    f.rectangles.push_back({panel, Color{90, 90, 90}, std::max(1, s)});
+  }
+
+  // The legend of the row: the depth colours in metres, the grid's classes, and which step the
+  // grid is of.
+  const Box& box = L.planner_legend;
+  if (box.width < 120 * s) return;
+  const double x0 = box.x + 6.0 * s;
+  double y = box.y + 4.0 * s;
+  f.labels.push_back({Eigen::Vector2d(x0, y), "the planner's view", 14.0 * s, kText, true});
+  y += 26.0 * s;
+  if (L.depth.width > 0) {
+    const double metres = DepthPlannerSettings{}.max_depth;
+    f.labels.push_back({Eigen::Vector2d(x0, y), "depth, metres", 13.0 * s, kText, false});
+    y += 20.0 * s;
+    const int bar_width = std::min(box.width - 24 * s, 260 * s);
+    Image ramp;
+    ramp.width = 256, ramp.height = 1;
+    for (int i = 0; i < 256; ++i) {
+      const Color c = depth_color(i / 255.0);
+      ramp.rgb.insert(ramp.rgb.end(), {c.r, c.g, c.b});
+    }
+    const Box bar{static_cast<int>(x0) + 4 * s, static_cast<int>(y), bar_width, 14 * s};
+    f.images.push_back({"depth_scale", std::move(ramp), bar, false});
+    f.rectangles.push_back({bar, Color{90, 90, 90}, 1, 1.0f});
+    for (int tick = 0; tick <= 10; tick += 2) {
+      const double tx = bar.x + bar.width * tick / metres;
+      Polyline mark;
+      mark.name = "depth_tick";
+      mark.points = {{tx, bar.y + bar.height + 0.0}, {tx, bar.y + bar.height + 4.0 * s}};
+      mark.colors = {kText};
+      mark.width = 1.0 * s;
+      mark.clip = box;
+      f.lines.push_back(mark);
+      const std::string words = std::to_string(tick);
+      f.labels.push_back(
+          {Eigen::Vector2d(tx - 3.5 * s * words.size(), bar.y + bar.height + 6.0 * s), words,
+           11.0 * s, kText, false});
+    }
+    y += 40.0 * s;
+    f.labels.push_back(
+        {Eigen::Vector2d(x0, y),
+         "the planner maps what lies within " + fmt("%g m", DepthPlannerSettings{}.range), 12.0 * s,
+         kMuted, false});
+    y += 28.0 * s;
+  }
+  if (L.occupancy.width > 0 && replay_) {
+    f.labels.push_back({Eigen::Vector2d(x0, y), "occupancy grid", 13.0 * s, kText, false});
+    y += 20.0 * s;
+    const char* classes[] = {"unknown", "free", "occupied"};
+    double x = x0 + 4.0 * s;
+    for (int c = 0; c < 3; ++c) {
+      const Box swatch{static_cast<int>(x), static_cast<int>(y + 1.0 * s), 12 * s, 12 * s};
+      f.rectangles.push_back({swatch, kOccupancy[c], 0, 1.0f});
+      f.rectangles.push_back({swatch, Color{90, 90, 90}, 1, 1.0f});
+      f.labels.push_back({Eigen::Vector2d(x + 16.0 * s, y), classes[c], 12.0 * s, kText, false});
+      x += (16 + 7.0 * std::string(classes[c]).size() + 14) * s;
+    }
+    y += 22.0 * s;
+    auto entry = [&](MarkerShape shape, Color color, const std::string& words) {
+      f.markers.push_back({"occupancy_legend", Eigen::Vector2d(x0 + 10.0 * s, y + 7.0 * s), shape,
+                           color, 5.0 * s, 0, box});
+      f.labels.push_back({Eigen::Vector2d(x0 + 22.0 * s, y), words, 12.0 * s, kText, false});
+      y += 19.0 * s;
+    };
+    entry(MarkerShape::cross, kPlan, "the plan it made here, its waypoint");
+    entry(MarkerShape::circle, kPredicted, "the point it was sent to");
+    y += 6.0 * s;
+    const std::string when = acted == k ? "the grid after its depth of step " + std::to_string(k)
+                                        : "the planner acted last at step " + std::to_string(acted);
+    f.labels.push_back({Eigen::Vector2d(x0, y), when, 12.0 * s, kMuted, false});
+  }
 }
 
 }  // namespace unscene

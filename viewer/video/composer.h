@@ -6,6 +6,10 @@
 //   the final frame (index steps.size()) repeats the last step with the episode's metrics.
 // Everything is drawn from the record: the RGB view is re-rendered from the recorded pose,
 // the fog of war re-accumulated from the recorded poses.
+// Optional panels (FrameLayout, viewer/video/frame_layout.h) form a row under row 1: the depth
+// image of the step, re-rendered as the RGB view is, and the depth planner's occupancy grid as
+// the planner held it at the step, replayed from the record (PlannerReplay), with the plan and
+// waypoint it made there; a legend beside them.
 #pragma once
 
 #include <cstdint>
@@ -22,6 +26,8 @@
 #include "sim/topdown.h"
 #include "viewer/run/record.h"
 #include "viewer/video/frame.h"
+#include "viewer/video/frame_layout.h"
+#include "viewer/video/planner_replay.h"
 
 namespace unscene {
 
@@ -32,6 +38,10 @@ struct ComposerSettings {
   // Another run's record of the same episode, overlaid on the allocentric map: both paths in
   // the trajectories figure's run colours (this one's first), and its predicted point.
   const EpisodeRecord* overlay = nullptr;
+  FrameLayout layout = {};  // which panels; the default is the paper's layout
+  // Set for runs whose navigator was the depth planner (planner_run_of): the occupancy panel
+  // replays it. Without it the panel says the run has no depth planner.
+  std::optional<PlannerRun> planner_run = std::nullopt;
 };
 
 class Composer {
@@ -51,13 +61,21 @@ class Composer {
   // Frames 0 .. steps.size() - 1 show the steps; frame steps.size() is the final frame.
   int frame_count() const { return static_cast<int>(record_.steps.size()) + 1; }
   FrameDescription describe(int frame);
+  // The allocentric map's panel (the SVG export draws what lies in it); empty when the layout
+  // has no map.
+  Box map_panel() const;
 
  private:
   struct Layout;
-  Eigen::Vector2d map_to_panel(const Vec3& world) const;
+  // Where a world point falls on the allocentric map, or on another panel of the map's size
+  // and scale (the occupancy grid's).
+  Eigen::Vector2d map_to_panel(const Vec3& world, const Box* panel = nullptr) const;
   // A scale bar of a round length in the panel's bottom-left corner.
   void scale_bar(FrameDescription& f, const Box& panel, double pixels_per_metre) const;
   void advance_fog(int step);
+  // The planner's row: the depth image and the occupancy grid, and their legend.
+  // `rendered`: frame_ holds this step's view.
+  void describe_planner_row(FrameDescription& f, int k, bool rendered);
   // The record's own RGB view of a step, when it has one.
   std::optional<Image> recorded_view(int step) const;
 
@@ -75,11 +93,16 @@ class Composer {
   std::unique_ptr<Renderer> renderer_;  // none without a scene
   ViewReader views_;
   Frame frame_;
-  bool has_plan_ = false;     // some step recorded a plan or a waypoint
+  std::unique_ptr<PlannerReplay> replay_;  // the occupancy panel's, for depth-planner runs
+  std::vector<int32_t> planner_cell_of_;   // per map cell: the planner's cell there, or -1
+  bool has_plan_ = false;                  // some step recorded a plan or a waypoint
   bool oracle_point_ = true;  // every step's point is the aim point (an oracle's, not predicted)
 };
 
 // The trajectory colour ramp (JET, as Habitat's) at t in [0, 1].
 Color jet(double t);
+// The depth panel's colour of a normalised depth (metres / max depth, clipped to [0, 1]): the
+// perceptual viridis ramp, dark near, yellow far.
+Color depth_color(double normalised);
 
 }  // namespace unscene

@@ -39,7 +39,8 @@ struct Polyline {
   std::vector<Eigen::Vector2d> points;
   std::vector<Color> colors;  // one per segment, or a single colour for all
   double width = 2;
-  Box clip;  // drawn only inside this box (the panel it belongs to)
+  Box clip;          // drawn only inside this box (the panel it belongs to)
+  std::string name;  // what it shows ("path", "plan"), for tests and the SVG export
 };
 
 enum class MarkerShape { circle, square, arrow, cross };

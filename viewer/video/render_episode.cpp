@@ -8,6 +8,7 @@
 #include "sim/io.h"
 #include "viewer/run/record.h"
 #include "viewer/run/run_driver.h"
+#include "viewer/run/run_files.h"
 #include "viewer/video/composer.h"
 #include "viewer/video/rasterizer.h"
 #include "viewer/video/video_writer.h"
@@ -25,6 +26,11 @@ Composer::ViewReader recorded_views(const std::filesystem::path& episode_dir,
   return [episode_dir, read = std::move(read)](int step) {
     return read(episode_dir / "rgb" / step_png(step));
   };
+}
+
+std::optional<PlannerRun> run_planner(const std::filesystem::path& run_dir) {
+  const std::filesystem::path path = run_dir / "run.json";
+  return planner_run_of(parse_run_file(read_file(path), path.string()), path.string());
 }
 
 void check_video_options(const VideoOptions& o) {
@@ -47,8 +53,13 @@ int render_episode(const std::filesystem::path& run_dir, const std::string& epis
     throw Error(dir.string() + ": the record is of house '" + record.episode.scene_id +
                 "' and no house was given");
   }
+  ComposerSettings settings;
+  settings.scale = o.scale;
+  settings.planner = o.planner;
+  settings.layout = o.layout;
+  // Only the occupancy panel needs to know the run's navigator.
+  if (o.layout.has(Panel::occupancy)) settings.planner_run = run_planner(run_dir);
   make_directories(out);
-  const ComposerSettings settings{o.scale, 1, o.planner};
   Composer composer = own ? Composer(nullptr, *own, record, settings, recorded_views(dir))
                           : Composer(*house, record, settings);
   Rasterizer rasterizer;

@@ -10,6 +10,8 @@
 
 #include "sim/house.h"
 #include "viewer/run/record.h"
+#include "viewer/video/frame_layout.h"
+#include "viewer/video/planner_replay.h"
 
 namespace unscene {
 
@@ -21,11 +23,16 @@ struct VideoOptions {
   bool frames = false;  // also frame_NNNN.png
   int threads = 1;      // encoder threads
   bool planner = true;  // the planner's layer (its path and waypoint) where recorded
+  FrameLayout layout;   // --layout: the panels drawn (frame_layout.h)
 };
 
 // Throws UsageError naming the option when one is out of range: --scale in [1, 8], --fps in
 // [1, 120], --crf in [0, 51], a known x264 --preset. Checked before any work starts.
 void check_video_options(const VideoOptions& options);
+
+// The depth planner of the run in run_dir (its run.json), for the occupancy panel; nullopt for
+// runs of another navigator. Throws Error naming run.json when it cannot be read.
+std::optional<PlannerRun> run_planner(const std::filesystem::path& run_dir);
 
 // A record's own RGB views: episode_dir/rgb/NNNN.png of step N (docs/formats.md), read
 // through `read` (the files themselves when it is empty).

@@ -7,6 +7,9 @@
 #include <charconv>
 #include <cstring>
 
+#include "sim/error.h"
+#include "viewer/video/frame_layout.h"
+
 namespace unscene {
 namespace {
 
@@ -368,6 +371,13 @@ Route route_request(const HttpRequest& request) {
       if (!other) throw HttpError{400, "with must be a run index"};
       route.with = static_cast<size_t>(*other);
     }
+    if (const std::string* l = request.param("layout")) {
+      try {
+        route.layout = parse_frame_layout(*l).spec();
+      } catch (const Error& e) {
+        throw HttpError{400, e.what()};
+      }
+    }
   };
   if (parts.size() == 6 && parts[5] == "clip.mp4") {
     // Frames from..to, encoded on demand: ?from=A&to=B, A <= B, at most kMaxClipFrames.
@@ -394,6 +404,15 @@ Route route_request(const HttpRequest& request) {
     route.kind = Route::Kind::panel;
     route.panel = std::string(parts[6]);
     route.frame = static_cast<int>(*step);
+    return route;
+  }
+  if (parts.size() == 8 && parts[5] == "frames" && parts[7] == "map.svg") {
+    // The allocentric map of a step as SVG.
+    const auto frame = number(parts[6], 6);
+    if (!frame) throw HttpError{404, "no frame '" + std::string(parts[6].substr(0, 32)) + "'"};
+    route.kind = Route::Kind::map_svg;
+    route.frame = static_cast<int>(*frame);
+    frame_options();
     return route;
   }
   if (parts.size() != 7 || parts[5] != "frames") throw not_found;

@@ -66,15 +66,17 @@ bool host_allowed(std::string_view host, const std::vector<std::string>& names);
 inline constexpr int kMaxClipFrames = 600;
 
 struct Route {
-  enum class Kind { asset, runs, episodes, episode, frame, video, panel, clip };
+  enum class Kind { asset, runs, episodes, episode, frame, map_svg, video, panel, clip };
   Kind kind = Kind::asset;
-  std::string asset;           // asset: a file name of the compiled-in app (index.html for /)
-  size_t run = 0;              // the run's index, not yet checked against the runs served
-  std::string episode_id;      // [A-Za-z0-9_-]{1,64}
-  int frame = 0;               // frame, panel: the step
-  std::string panel;           // panel: an agent's image panel, [A-Za-z0-9_-]{1,32}
-  int scale = 1;               // frame: 1 to 4
-  bool planner = true;         // frame, clip: the planner's layer (?planner=0 hides it)
+  std::string asset;       // asset: a file name of the compiled-in app (index.html for /)
+  size_t run = 0;          // the run's index, not yet checked against the runs served
+  std::string episode_id;  // [A-Za-z0-9_-]{1,64}
+  int frame = 0;           // frame, map_svg, panel: the step
+  std::string panel;       // panel: an agent's image panel, [A-Za-z0-9_-]{1,32}
+  int scale = 1;           // frame: 1 to 4
+  bool planner = true;     // frame, map_svg, clip: the planner's layer (?planner=0 hides it)
+  // frame, clip: the panels (?layout=SPEC, viewer/video/frame_layout.h), as a canonical spec
+  std::string layout = "default";
   int from = 0, to = 0;        // clip: the first and last frame, at most kMaxClipFrames apart
   std::optional<size_t> with;  // frame: another run's path overlaid (?with=RUN, compare)
   // episodes: the optional filters ?success=0|1&target=T&outcome=O&scene=S

@@ -34,6 +34,7 @@
 #include "viewer/run/run_driver.h"
 #include "viewer/run/run_files.h"
 #include "viewer/video/composer.h"
+#include "viewer/video/map_svg.h"
 #include "viewer/video/rasterizer.h"
 #include "viewer/video/render_episode.h"
 #include "viewer/video/video_writer.h"
@@ -334,10 +335,13 @@ struct WebServer::Impl {
     return r.houses->get(scene);
   }
 
+  // `layout` is a canonical spec (Route::layout).
   std::shared_ptr<Drawing> drawing(Run& r, size_t run_index, const std::string& id, int scale,
-                                   bool planner, std::optional<size_t> with = std::nullopt) {
+                                   bool planner, const std::string& layout = "default",
+                                   std::optional<size_t> with = std::nullopt) {
     const std::string key = std::to_string(run_index) + "/" + id + "/" + std::to_string(scale) +
                             (planner ? "" : "/no-planner") +
+                            (layout == "default" ? "" : "/layout-" + layout) +
                             (with ? "/with-" + std::to_string(*with) : "");
     auto find = [&]() -> std::shared_ptr<Drawing> {
       for (auto it = drawings.begin(); it != drawings.end(); ++it)
@@ -354,7 +358,15 @@ struct WebServer::Impl {
     auto d = std::make_shared<Drawing>();
     const fs::path dir = episode_dir(r, id);
     d->record = load_record(r, dir);
-    ComposerSettings settings{scale, 1, planner};
+    ComposerSettings settings;
+    settings.scale = scale;
+    settings.planner = planner;
+    settings.layout = parse_frame_layout(layout);
+    if (settings.layout.has(Panel::occupancy)) {
+      // The occupancy panel replays the run's depth planner, where it had one.
+      const fs::path path = r.dir / "run.json";
+      settings.planner_run = planner_run_of(run_info(r), r.where(path));
+    }
     if (with) {
       Run& other = run(*with);
       d->overlay = load_record(other, episode_dir(other, id));
@@ -410,6 +422,15 @@ struct WebServer::Impl {
     return out;
   }
 
+  // Whether the run's navigator was the depth planner, whose grid the occupancy panel replays.
+  bool replays_planner(Run& r) {
+    try {
+      return planner_run_of(run_info(r), r.where(r.dir / "run.json")).has_value();
+    } catch (const Error&) {
+      return false;  // the frame itself reports what is wrong with run.json
+    }
+  }
+
   json episode_detail(Run& r, const std::string& id) {
     const fs::path dir = episode_dir(r, id);
     const EpisodeRecord record = load_record(r, dir);
@@ -449,6 +470,7 @@ struct WebServer::Impl {
             {"has_planner",
              std::any_of(record.steps.begin(), record.steps.end(),
                          [](const StepRecord& s) { return !s.plan.empty() || s.waypoint; })},
+            {"has_occupancy", !record.topdown && replays_planner(r)},
             {"steps", steps}};
   }
 
@@ -511,7 +533,8 @@ struct WebServer::Impl {
         }
         if (const int count = known_frame_count(route); count >= 0 && route.frame >= count)
           throw HttpError{404, "no frame " + std::to_string(route.frame)};
-        auto d = drawing(r, route.run, route.episode_id, route.scale, route.planner, route.with);
+        auto d = drawing(r, route.run, route.episode_id, route.scale, route.planner, route.layout,
+                         route.with);
         {
           std::lock_guard<std::mutex> lock(d->mutex);
           if (route.frame >= d->composer->frame_count())
@@ -519,6 +542,26 @@ struct WebServer::Impl {
           res.body = encode_png(d->rasterizer.draw(d->composer->describe(route.frame)));
         }
         cache_frame(key, res.body);
+        return res;
+      }
+      case Route::Kind::map_svg: {
+        // The allocentric map of the frame, drawn from the default layout's description.
+        Run& r = run(route.run);
+        auto d = drawing(r, route.run, route.episode_id, route.scale, route.planner, "default",
+                         route.with);
+        {
+          std::lock_guard<std::mutex> lock(d->mutex);
+          if (route.frame >= d->composer->frame_count())
+            throw HttpError{404, "no frame " + std::to_string(route.frame)};
+          const FrameDescription f = d->composer->describe(route.frame);
+          res.body = panel_svg(f, d->composer->map_panel(),
+                               "episode " + route.episode_id + ", " + r.name + ", frame " +
+                                   std::to_string(route.frame) + ": the allocentric map");
+        }
+        res.content_type = "image/svg+xml";
+        res.extra_headers = "Content-Disposition: attachment; filename=\"episode-" +
+                            route.episode_id + "-frame-" + std::to_string(route.frame) +
+                            "-map.svg\"\r\n";
         return res;
       }
       case Route::Kind::panel: {
@@ -536,7 +579,7 @@ struct WebServer::Impl {
       case Route::Kind::clip: {
         // Encoded on demand into a temporary file, which is read back and removed.
         Run& r = run(route.run);
-        auto d = drawing(r, route.run, route.episode_id, route.scale, route.planner);
+        auto d = drawing(r, route.run, route.episode_id, route.scale, route.planner, route.layout);
         const fs::path temporary =
             fs::temp_directory_path() / ("unscene-clip-" + std::to_string(::getpid()) + "-" +
                                          std::to_string(clip_counter.fetch_add(1)) + ".mp4");
@@ -580,6 +623,7 @@ struct WebServer::Impl {
   static std::string frame_key(const Route& route) {
     return std::to_string(route.run) + "/" + route.episode_id + "/" + std::to_string(route.scale) +
            "/" + std::to_string(route.frame) + (route.planner ? "" : "/no-planner") +
+           (route.layout == "default" ? "" : "/layout-" + route.layout) +
            (route.with ? "/with-" + std::to_string(*route.with) : "");
   }
 
@@ -724,7 +768,7 @@ struct WebServer::Impl {
     }
     c.state = Connection::State::working;
     const bool composes = (route.kind == Route::Kind::frame && !frame_is_quick(route)) ||
-                          route.kind == Route::Kind::clip;
+                          route.kind == Route::Kind::clip || route.kind == Route::Kind::map_svg;
     Lane& lane = composes ? frame_lane : quick_lane;
     {
       std::lock_guard<std::mutex> lock(lane.mutex);

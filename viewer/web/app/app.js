@@ -302,20 +302,46 @@ function stepper(frames, onChange) {
   return state;
 }
 
+// The frame's panels, as `unscene render --layout` names them: [name, what it shows, in the default].
+const PANELS = [
+  ["rgb", "the RGB view", true], ["map", "the allocentric map", true], ["ego", "the egocentric map", true],
+  ["status", "the step's status", true], ["crops", "the ground-truth ego crops", true],
+  ["beliefs", "the predicted belief maps", true], ["depth", "the depth image (metres)", false],
+  ["occupancy", "the depth planner's occupancy grid, plan and waypoint", false]];
+
 async function showEpisode(runIndex, id, start = 0, scale = 1) {
   if (!runs.length) runs = await api("/api/runs");
   const run = runs[runIndex];
   crumbs.replaceChildren(el("a", { href: "#/" }, "runs"), ` / ${run ? run.name : runIndex} / episode ${id}`);
   const e = await api(`/api/runs/${runIndex}/episodes/${id}`);
   let planner = true;  // the planner's layer on the maps, where the record has one
+  // The frame's panels (?layout=, docs/cli.md): the default's, with the planner's on request.
+  const shown = Object.fromEntries(PANELS.map(([name, , on]) => [name, on]));
+  const layoutQuery = () => {
+    const changes = PANELS.filter(([name, , on]) => shown[name] !== on).map(([name]) => `${shown[name] ? "+" : "-"}${name}`);
+    return changes.length ? `layout=${encodeURIComponent(changes.join(","))}` : "";
+  };
   const frameUrl = (t, k = 1) => {
-    const query = [k > 1 ? `scale=${k}` : "", planner ? "" : "planner=0"].filter(Boolean).join("&");
+    const query = [k > 1 ? `scale=${k}` : "", planner ? "" : "planner=0", layoutQuery()].filter(Boolean).join("&");
     return `/api/runs/${runIndex}/episodes/${id}/frames/${t}.png${query ? `?${query}` : ""}`;
   };
+  const mapSvgUrl = (t) => `/api/runs/${runIndex}/episodes/${id}/frames/${t}/map.svg${planner ? "" : "?planner=0"}`;
   const plannerToggle = e.has_planner
     ? el("label", { class: "toggle" }, el("input", { type: "checkbox", id: "planner-layer", checked: "",
         onchange: (event) => { planner = event.target.checked; state.set(state.t); } }), " planner layer (path, waypoint)")
     : "";
+  const panelToggles = el("div", { class: "panel-toggles" }, "panels: ", PANELS.map(([name, title, on]) => {
+    const unavailable = name === "occupancy" && !e.has_occupancy;
+    const box = el("input", { type: "checkbox", id: `panel-${name}`, ...(on ? { checked: "" } : {}),
+      onchange: (event) => {
+        shown[name] = event.target.checked;
+        if (!Object.values(shown).some(Boolean)) { shown[name] = true; event.target.checked = true; return; }
+        state.set(state.t);
+      } });
+    if (unavailable) box.disabled = true;
+    return el("label", { class: "toggle", title: unavailable ? "this run's navigator is not the depth planner" : title }, box, ` ${name}`);
+  }));
+  const mapSvgLink = el("a", { class: "button", id: "export-map-svg", download: `episode-${id}-frame-0-map.svg`, href: mapSvgUrl(0) }, "export map (SVG)");
   const img = el("img", { id: "frame", alt: "composed frame", src: frameUrl(0, scale) });
   // The agent's own image panels (a Recorder's debug images), at each step where it has one.
   const panels = (e.panels || []).map((name) => ({ name, img: el("img", { class: "agent-panel", alt: name }) }));
@@ -336,7 +362,7 @@ async function showEpisode(runIndex, id, start = 0, scale = 1) {
   const showClip = () => {
     if (marks.from === null || marks.to === null) { clipLink.style.display = "none"; return; }
     const [a, b] = [Math.min(marks.from, marks.to), Math.max(marks.from, marks.to)];
-    const query = [`from=${a}`, `to=${b}`, planner ? "" : "planner=0"].filter(Boolean).join("&");
+    const query = [`from=${a}`, `to=${b}`, planner ? "" : "planner=0", layoutQuery()].filter(Boolean).join("&");
     clipLink.href = `/api/runs/${runIndex}/episodes/${id}/clip.mp4?${query}`;
     clipLink.download = `episode-${id}-${a}-${b}.mp4`;
     clipLink.textContent = `export clip ${a}-${b} (MP4)`;
@@ -359,6 +385,9 @@ async function showEpisode(runIndex, id, start = 0, scale = 1) {
     history.replaceState(null, "", stepLink(`#/run/${runIndex}/episode/${id}`, t, scale));
     exportLink.href = frameUrl(t, exportScale);
     exportLink.download = `episode-${id}-frame-${t}-${exportScale}x.png`;
+    mapSvgLink.href = mapSvgUrl(t);
+    mapSvgLink.download = `episode-${id}-frame-${t}-map.svg`;
+    showClip();
     const s = e.steps[Math.min(t, e.steps.length - 1)];
     data.replaceChildren(
       ...[["step", `${s.t} / ${e.steps.length - 1}${t === e.frames - 1 ? " (final)" : ""}`], ["action", s.action || "start"],
@@ -394,7 +423,8 @@ async function showEpisode(runIndex, id, start = 0, scale = 1) {
        el("div", { class: m.success ? "ok" : "bad" }, `${m.outcome} · SPL ${fmt(m.spl)} · ${m.steps} steps · ${m.collisions} collisions`),
        data, ...plots,
        el("div", {}, e.has_video ? el("a", { class: "button", href: `/api/runs/${runIndex}/episodes/${id}/video.mp4`, download: `episode-${id}.mp4` }, "download video") : "",
-          exportLink, exportScaleSelect, copyLinkButton(), plannerToggle),
+          exportLink, exportScaleSelect, mapSvgLink, copyLinkButton(), plannerToggle),
+       panelToggles,
        el("div", {}, ...markButtons, clipLink),
        others.length ? el("div", {}, "compare with: ", others.map((r) => el("a", { class: "button", href: `#/compare/${runIndex}/${r.index}/${id}` }, r.name))) : "")));
   state.set(Math.min(Math.max(0, start), e.frames - 1));
