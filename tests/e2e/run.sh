@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The viewer's browser test: makes a small run with failures, serves it, drives Chromium.
 # Usage: run.sh UNSCENE_BINARY WORK_DIR
+# With UNSCENE_SCREENSHOTS=DIR it also writes docs/viewer.md's screenshots to DIR
+# (viewer_planner.png, viewer_compare.png).
 set -euo pipefail
 unscene=$1
 work=$2
@@ -14,7 +16,9 @@ rm -rf "$work" && mkdir -p "$work"
 "$unscene" run --houses "$work/houses" --episodes "$work/val.json.gz" --agent shortest-path --out "$work/oracle/run" --threads 2 > /dev/null 2>&1
 "$unscene" episodes --houses "$work/houses" --split val --count 6 --seed 9 --out "$work/other.json.gz" > /dev/null
 "$unscene" run --houses "$work/houses" --episodes "$work/other.json.gz" --agent random --out "$work/other/run" --threads 2 > /dev/null 2>&1
-"$unscene" view "$work/run" "$work/oracle/run" "$work/other/run" --port 0 > "$work/view.log" 2>&1 &
+# A run of the depth planner (gtpoint+pointnav) on two of the same episodes: the planner's panels.
+"$unscene" run --houses "$work/houses" --episodes "$work/val.json.gz" --agent gtpoint+pointnav --max-episodes 2 --out "$work/planner/run" --threads 2 > /dev/null 2>&1
+"$unscene" view "$work/run" "$work/oracle/run" "$work/other/run" "$work/planner/run" --port 0 > "$work/view.log" 2>&1 &
 server=$!
 trap 'kill $server 2> /dev/null || true' EXIT
 for _ in $(seq 50); do
@@ -23,6 +27,11 @@ for _ in $(seq 50); do
   sleep 0.1
 done
 [ -n "$url" ] || { echo "viewer e2e: the server did not start"; cat "$work/view.log"; exit 1; }
+if [ -n "${UNSCENE_SCREENSHOTS:-}" ]; then
+  mkdir -p "$UNSCENE_SCREENSHOTS"
+  UNSCENE_SCREENSHOTS=$(cd "$UNSCENE_SCREENSHOTS" && pwd)
+  export UNSCENE_SCREENSHOTS
+fi
 cd "$here"
 [ -d node_modules/playwright-core ] || npm ci --no-audit --no-fund > /dev/null
 node viewer.test.mjs "$url" "$work"

@@ -8,8 +8,13 @@
 //  - clicks a plot and checks that the step under the pointer is shown;
 //  - compares the random run with the oracle (both paths' plots on one axis) and with the
 //    run of other episodes (refused, with the reason);
-//  - opens the episode-by-episode table of two runs.
-// Screenshots go to WORK_DIR (viewer.png, compare.png).
+//  - opens the episode-by-episode table of two runs;
+//  - on a depth planner's run, ticks the depth and occupancy panels: the frame's address
+//    names the layout, the frame grows by the planner's row, the page's address keeps the
+//    layout through a reload; "export map (SVG)" answers SVG with paths.
+// Screenshots go to WORK_DIR (viewer.png, compare.png). With UNSCENE_SCREENSHOTS=DIR set,
+// docs/viewer.md's go to DIR: viewer_planner.png (the planner's panels), viewer_compare.png
+// (two runs on one map).
 // Usage: node viewer.test.mjs URL WORK_DIR
 import { chromium } from "playwright-core";
 
@@ -21,10 +26,12 @@ const browser = await chromium.launch({
   args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync"],
 });
-const frameLoaded = (page, step) => page.waitForFunction((t) => {
+const frameLoaded = (page, step, query = "") => page.waitForFunction(([t, q]) => {
   const img = document.getElementById("frame");
-  return img && img.src.includes(`/frames/${t}.png`) && img.complete && img.naturalWidth > 0;
-}, step);
+  return img && img.src.includes(`/frames/${t}.png${q}`) && img.complete && img.naturalWidth > 0;
+}, [step, query]);
+const frameSize = (page) => page.locator("#frame").evaluate((img) => [img.naturalWidth, img.naturalHeight]);
+const screenshots = process.env.UNSCENE_SCREENSHOTS;
 try {
   const page = await browser.newPage({ viewport: { width: 1500, height: 1000 } });
   page.on("pageerror", (error) => fail(`page error: ${error.message}`));
@@ -106,6 +113,95 @@ try {
   const rows = await page.locator(".compare-row").count();
   if (rows !== all) fail(`the runs table has ${rows} rows, not ${all}`);
   console.log(`runs table: ${rows} episodes side by side`);
+
+  // The planner's panels. A run of another navigator cannot show the occupancy grid.
+  await page.goto(`${url}#/run/0/episode/${id}/step/3`);
+  await frameLoaded(page, 3);
+  if (!(await page.locator("#panel-occupancy").isDisabled())) fail("the random run offers the occupancy panel");
+  const plannerRun = 3;
+  const plannerId = (await (await page.request.get(`${url}api/runs/${plannerRun}/episodes`)).json())[0].episode_id;
+  const plannerBase = `${url}#/run/${plannerRun}/episode/${plannerId}`;
+  await page.goto(`${plannerBase}/step/20`);
+  await frameLoaded(page, 20, "");
+  const [w0, h0] = await frameSize(page);
+  if (await page.locator("#panel-occupancy").isDisabled()) fail("the depth planner's run does not offer the occupancy panel");
+  await page.locator("#panel-depth").check();
+  await frameLoaded(page, 20, `?layout=${encodeURIComponent("+depth")}`);
+  await page.locator("#panel-occupancy").check();
+  const plannerLayout = `?layout=${encodeURIComponent("+depth,+occupancy")}`;
+  await frameLoaded(page, 20, plannerLayout);
+  const [w1, h1] = await frameSize(page);
+  if (w1 !== w0 || h1 !== h0 + 308) fail(`with the planner's row the frame is ${w1}x${h1}, not ${w0}x${h0 + 308}`);
+  if (!page.url().endsWith("/step/20/layout/+depth,+occupancy")) fail(`the address does not name the layout: ${page.url()}`);
+  const exportHref = await page.locator("#export").getAttribute("href");
+  if (!exportHref.includes(plannerLayout.slice(1))) fail(`the exported frame leaves out the layout: ${exportHref}`);
+  console.log(`planner panels: ${w0}x${h0} -> ${w1}x${h1}, address ${page.url().slice(url.length)}`);
+  if (screenshots) {
+    await page.screenshot({ path: `${screenshots}/viewer_planner.png` });
+    console.log(`screenshot ${screenshots}/viewer_planner.png`);
+  }
+
+  await page.reload();
+  await frameLoaded(page, 20, plannerLayout);
+  const ticked = await page.locator(".panel-toggles input:checked").evaluateAll((boxes) => boxes.map((b) => b.id).join(" "));
+  if (ticked !== "panel-rgb panel-map panel-ego panel-status panel-crops panel-beliefs panel-depth panel-occupancy")
+    fail(`after a reload the ticked panels are ${ticked}`);
+  const [w2, h2] = await frameSize(page);
+  if (w2 !== w1 || h2 !== h1) fail(`after a reload the frame is ${w2}x${h2}, not ${w1}x${h1}`);
+  // A layout given in the address that drops a panel; unticking everything added returns
+  // the old address.
+  await page.goto(`${plannerBase}/step/4/layout/-beliefs`);
+  await frameLoaded(page, 4, `?layout=${encodeURIComponent("-beliefs")}`);
+  if (await page.locator("#panel-beliefs").isChecked()) fail("the address's layout -beliefs left the beliefs ticked");
+  await page.locator("#panel-beliefs").check();
+  await frameLoaded(page, 4);
+  if (!page.url().endsWith(`/episode/${plannerId}/step/4`)) fail(`the default layout's address is ${page.url()}`);
+  await page.goto(`${plannerBase}/step/4/layout/all`);
+  await frameLoaded(page, 4, plannerLayout);
+  if (!page.url().endsWith("/step/4/layout/+depth,+occupancy")) fail(`the layout all's address is ${page.url()}`);
+  await page.goto(`${plannerBase}/step/4/layout/+bogus`);
+  await page.waitForSelector(".card.bad");
+  const badLayout = await page.locator(".card.bad").textContent();
+  if (!badLayout.includes("unknown panel 'bogus'")) fail(`a bad layout in the address reads: ${badLayout}`);
+  console.log("reload: the layout is kept; a layout in the address is read, a bad one refused");
+
+  // The step's allocentric map as SVG, from the page's own link.
+  await page.goto(`${plannerBase}/step/20/layout/+depth,+occupancy`);
+  await frameLoaded(page, 20, plannerLayout);
+  const svgHref = await page.locator("#export-map-svg").getAttribute("href");
+  if (!svgHref.includes(`/frames/20/map.svg`)) fail(`the map's SVG link is ${svgHref}`);
+  const svg = await page.request.get(new URL(svgHref, url).href);
+  if (svg.status() !== 200 || !svg.headers()["content-type"].startsWith("image/svg+xml"))
+    fail(`the map's SVG answered ${svg.status()} ${svg.headers()["content-type"]}`);
+  const svgText = await svg.text();
+  const parsed = await page.evaluate((text) => {
+    const doc = new DOMParser().parseFromString(text, "image/svg+xml");
+    return { root: doc.documentElement.localName, errors: doc.getElementsByTagName("parsererror").length,
+             paths: doc.getElementsByTagName("path").length };
+  }, svgText);
+  if (parsed.root !== "svg" || parsed.errors || parsed.paths === 0)
+    fail(`the map's SVG parses to a ${parsed.root} root, ${parsed.errors} errors, ${parsed.paths} paths`);
+  console.log(`map SVG: ${svgText.length} bytes, ${parsed.paths} path elements`);
+
+  if (screenshots) {
+    // Two runs on one map: the oracle (blue) with the depth planner's run (red) overlaid.
+    await page.goto(`${url}#/compare/1/${plannerRun}/${plannerId}/step/90`);
+    await page.waitForFunction((b) => {
+      const overlay = document.getElementById("overlay");
+      return overlay && overlay.src.endsWith(`/frames/90.png?with=${b}`) &&
+        [...document.querySelectorAll(".compare img, #overlay")].every((i) => i.complete && i.naturalWidth > 0);
+    }, plannerRun);
+    // The plots of both runs and the first row of the shared map (a third of the frame).
+    // In the page's coordinates, as a full-page screenshot's clip takes them.
+    const inPage = (selector) => page.locator(selector).evaluate((node) => {
+      const box = node.getBoundingClientRect();
+      return { y: box.top + window.scrollY, height: box.height };
+    });
+    const [plots, map] = [await inPage(".compare-plots"), await inPage("#overlay")];
+    const y = plots.y - 1, height = map.y + 0.345 * map.height - y;  // row 1 of the shared map
+    await page.screenshot({ path: `${screenshots}/viewer_compare.png`, fullPage: true, clip: { x: 0, y, width: 1500, height } });
+    console.log(`screenshot ${screenshots}/viewer_compare.png`);
+  }
 } finally {
   await browser.close();
 }

@@ -260,9 +260,10 @@ function seekablePlot(set) {
   return canvas;
 }
 
-// The step view's address: reloading or sharing it opens the same step.
-function stepLink(base, t, scale) {
-  return `${base}/step/${t}${scale > 1 ? `/scale/${scale}` : ""}`;
+// The step view's address: reloading or sharing it opens the same step, at the same scale
+// and with the same panels (a layout spec, as `?layout=` takes it).
+function stepLink(base, t, scale, layout = "") {
+  return `${base}/step/${t}${scale > 1 ? `/scale/${scale}` : ""}${layout ? `/layout/${layout}` : ""}`;
 }
 
 function copyLinkButton() {
@@ -309,18 +310,42 @@ const PANELS = [
   ["beliefs", "the predicted belief maps", true], ["depth", "the depth image (metres)", false],
   ["occupancy", "the depth planner's occupancy grid, plan and waypoint", false]];
 
-async function showEpisode(runIndex, id, start = 0, scale = 1) {
+// The panels a layout spec shows (docs/cli.md, `--layout`: default, all, +NAME,-NAME or
+// NAME,NAME), as {name: shown}; a spec the server would refuse throws the reason.
+function parseLayout(spec) {
+  const names = PANELS.map(([name]) => name);
+  const defaults = Object.fromEntries(PANELS.map(([name, , on]) => [name, on]));
+  const bad = (why) => new Error(`the address's layout '${spec}': ${why}`);
+  if (spec === "" || spec === "default") return defaults;
+  if (spec === "all") return Object.fromEntries(names.map((name) => [name, true]));
+  const items = spec.split(",").map((item) => item.trim());
+  const signed = items.filter((item) => /^[+-]/.test(item)).length;
+  if (signed && signed < items.length) throw bad("+/- items and bare names are mixed");
+  const shown = signed ? { ...defaults } : Object.fromEntries(names.map((name) => [name, false]));
+  const seen = new Set();
+  for (const item of items) {
+    const name = signed ? item.slice(1) : item;
+    if (!names.includes(name)) throw bad(`unknown panel '${name}' (known: ${names.join(", ")})`);
+    if (seen.has(name)) throw bad(`panel '${name}' is named twice`);
+    seen.add(name);
+    shown[name] = !item.startsWith("-");
+  }
+  if (!Object.values(shown).some(Boolean)) throw bad("it leaves no panel");
+  return shown;
+}
+
+async function showEpisode(runIndex, id, start = 0, scale = 1, layout = "") {
   if (!runs.length) runs = await api("/api/runs");
   const run = runs[runIndex];
   crumbs.replaceChildren(el("a", { href: "#/" }, "runs"), ` / ${run ? run.name : runIndex} / episode ${id}`);
   const e = await api(`/api/runs/${runIndex}/episodes/${id}`);
   let planner = true;  // the planner's layer on the maps, where the record has one
-  // The frame's panels (?layout=, docs/cli.md): the default's, with the planner's on request.
-  const shown = Object.fromEntries(PANELS.map(([name, , on]) => [name, on]));
-  const layoutQuery = () => {
-    const changes = PANELS.filter(([name, , on]) => shown[name] !== on).map(([name]) => `${shown[name] ? "+" : "-"}${name}`);
-    return changes.length ? `layout=${encodeURIComponent(changes.join(","))}` : "";
-  };
+  // The frame's panels (?layout=, docs/cli.md): the address's, else the default's; the
+  // planner's on request. The address and the requests carry them as changes to the default.
+  const shown = parseLayout(layout);
+  const layoutSpec = () =>
+    PANELS.filter(([name, , on]) => shown[name] !== on).map(([name]) => `${shown[name] ? "+" : "-"}${name}`).join(",");
+  const layoutQuery = () => (layoutSpec() ? `layout=${encodeURIComponent(layoutSpec())}` : "");
   const frameUrl = (t, k = 1) => {
     const query = [k > 1 ? `scale=${k}` : "", planner ? "" : "planner=0", layoutQuery()].filter(Boolean).join("&");
     return `/api/runs/${runIndex}/episodes/${id}/frames/${t}.png${query ? `?${query}` : ""}`;
@@ -332,13 +357,14 @@ async function showEpisode(runIndex, id, start = 0, scale = 1) {
     : "";
   const panelToggles = el("div", { class: "panel-toggles" }, "panels: ", PANELS.map(([name, title, on]) => {
     const unavailable = name === "occupancy" && !e.has_occupancy;
-    const box = el("input", { type: "checkbox", id: `panel-${name}`, ...(on ? { checked: "" } : {}),
+    const box = el("input", { type: "checkbox", id: `panel-${name}`, ...(shown[name] ? { checked: "" } : {}),
       onchange: (event) => {
         shown[name] = event.target.checked;
         if (!Object.values(shown).some(Boolean)) { shown[name] = true; event.target.checked = true; return; }
         state.set(state.t);
       } });
-    if (unavailable) box.disabled = true;
+    // A box the address ticked stays usable, so that it can be unticked.
+    if (unavailable && !shown[name]) box.disabled = true;
     return el("label", { class: "toggle", title: unavailable ? "this run's navigator is not the depth planner" : title }, box, ` ${name}`);
   }));
   const mapSvgLink = el("a", { class: "button", id: "export-map-svg", download: `episode-${id}-frame-0-map.svg`, href: mapSvgUrl(0) }, "export map (SVG)");
@@ -382,7 +408,7 @@ async function showEpisode(runIndex, id, start = 0, scale = 1) {
       p.img.onload = () => { p.img.style.visibility = "visible"; };
       p.img.src = panelUrl(p.name, Math.min(t, e.steps.length - 1));
     }
-    history.replaceState(null, "", stepLink(`#/run/${runIndex}/episode/${id}`, t, scale));
+    history.replaceState(null, "", stepLink(`#/run/${runIndex}/episode/${id}`, t, scale, layoutSpec()));
     exportLink.href = frameUrl(t, exportScale);
     exportLink.download = `episode-${id}-frame-${t}-${exportScale}x.png`;
     mapSvgLink.href = mapSvgUrl(t);
@@ -518,9 +544,11 @@ async function route() {
   cleanup = () => {};
   const parts = location.hash.replace(/^#\/?/, "").split("/").filter(Boolean);
   try {
-    // #/run/R/episode/E[/step/T[/scale/S]], #/compare/A/B/E[/step/T], #/compare-runs/A/B
-    const after = (name, from) => { const k = parts.indexOf(name, from); return k > 0 ? Number(parts[k + 1]) || 0 : 0; };
-    if (parts[0] === "run" && parts[2] === "episode") await showEpisode(Number(parts[1]), parts[3], after("step", 4), Math.min(4, Math.max(1, after("scale", 4))));
+    // #/run/R/episode/E[/step/T[/scale/S][/layout/SPEC]], #/compare/A/B/E[/step/T], #/compare-runs/A/B
+    const word = (name, from) => { const k = parts.indexOf(name, from); return k > 0 && k + 1 < parts.length ? parts[k + 1] : ""; };
+    const after = (name, from) => Number(word(name, from)) || 0;
+    if (parts[0] === "run" && parts[2] === "episode")
+      await showEpisode(Number(parts[1]), parts[3], after("step", 4), Math.min(4, Math.max(1, after("scale", 4))), decodeURIComponent(word("layout", 4)));
     else if (parts[0] === "compare") await showCompare(Number(parts[1]), Number(parts[2]), parts[3], after("step", 4));
     else if (parts[0] === "compare-runs") await showCompareRuns(Number(parts[1]), Number(parts[2]));
     else await showRuns();
