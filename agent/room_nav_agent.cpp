@@ -69,6 +69,7 @@ Action RoomNavAgent::act(const Observation& o) {
   const bool due = o.step % schedule_.every == 0 && o.step < schedule_.freeze_after;
   if (!point_ || due) point_ = predict(o);
   const bool checks = check_.enabled && beliefs_;
+  if (checks && target_belief_here(*beliefs_, o.target) >= check_.stop_above) return Action::stop;
   Action action = navigator_->act(o, *point_);
   if (action != Action::stop || !checks ||
       target_belief_here(*beliefs_, o.target) >= check_.refuse_below ||

@@ -31,6 +31,9 @@ struct StopCheck {
   double exclusion_radius = 2.0;
   // After this many refusals a STOP is honoured.
   int max_refusals = 20;
+  // The agent stops on its way, before its navigator arrives, where the maps give the target
+  // type at least this under it (above 1: never).
+  float stop_above = 2.0f;
 };
 
 // The mean belief of `target`'s room class over the four cells around the crop's centre,

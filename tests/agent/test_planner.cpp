@@ -191,6 +191,32 @@ TEST(StopCheck, AStopWhereTheMapsSeeTheTargetIsHonoured) {
   EXPECT_EQ(agent.act(o), Action::stop);
 }
 
+struct WalkingNavigator : Navigator {
+  void reset() override {}
+  Action act(const Observation&, const Eigen::Vector2d&) override { return Action::move_forward; }
+};
+
+TEST(StopCheck, StopsOnTheWayOnlyWhereTheMapsSeeTheTargetAtTheThreshold) {
+  StopCheck check;
+  check.enabled = true;
+  check.stop_above = 0.7f;
+  for (float belief : {0.6f, 0.7f}) {
+    RoomNavAgent agent(std::make_unique<FixedMapper>(uniform_maps(belief)),
+                       std::make_unique<RecordingPredictor>(), std::make_unique<WalkingNavigator>(),
+                       {}, check);
+    Observation o;
+    agent.reset(o);
+    EXPECT_EQ(agent.act(o), belief >= 0.7f ? Action::stop : Action::move_forward) << belief;
+  }
+  // By default the agent walks on to its point, whatever its maps say.
+  RoomNavAgent walking(std::make_unique<FixedMapper>(uniform_maps(1.0f)),
+                       std::make_unique<RecordingPredictor>(), std::make_unique<WalkingNavigator>(),
+                       {}, StopCheck{true});
+  Observation o;
+  walking.reset(o);
+  EXPECT_EQ(walking.act(o), Action::move_forward);
+}
+
 TEST(StopCheck, DisabledTheNavigatorsStopIsTheAgents) {
   RoomNavAgent agent(std::make_unique<FixedMapper>(uniform_maps(0.0f)),
                      std::make_unique<RecordingPredictor>(), std::make_unique<StoppingNavigator>());
