@@ -29,6 +29,10 @@ namespace {
 
 constexpr int kTileW = 4, kTileH = 2;
 
+// std::lround of a value in [0, 255], without the library call: v + 0.5 is exact in double,
+// and truncation is the floor for values at least 0, so the bytes are lround's.
+inline uint8_t to_byte(float v) { return static_cast<uint8_t>(static_cast<double>(v) + 0.5); }
+
 // Fills a packet with the rays of one 4 x 2 tile; pixels outside the image are invalid.
 void fill_packet(const CameraFrame& f, const CameraSettings& c, int x0, int y0, RTCRayHit8& rh,
                  int valid[8]) {
@@ -83,8 +87,7 @@ void EmbreeRenderer::render_rows(const CameraFrame& f, int row0, int row1, Frame
           depth = std::min(rh.ray.tfar[k], max_depth) / max_depth;
         }
         for (int c = 0; c < 3; ++c)
-          frame.rgb[3 * pixel + c] =
-              static_cast<uint8_t>(std::lround(255.0f * std::clamp(color[c], 0.0f, 1.0f)));
+          frame.rgb[3 * pixel + c] = to_byte(255.0f * std::clamp(color[c], 0.0f, 1.0f));
         frame.depth[pixel] = depth;
       }
     }
