@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <initializer_list>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -37,6 +38,18 @@ std::string fmt(const char* format, double v) {
   char text[64];
   std::snprintf(text, sizeof text, format, v);
   return text;
+}
+
+// A grey panel with a line or two on why it shows nothing (no view in the record, no
+// planner to replay).
+void empty_panel(FrameDescription& f, const Box& panel, int s,
+                 std::initializer_list<const char*> lines) {
+  f.rectangles.push_back({panel, Color{236, 236, 236}, 0, 1.0f});
+  double y = panel.y + 10.0 * s;
+  for (const char* line : lines) {
+    f.labels.push_back({Eigen::Vector2d(panel.x + 10 * s, y), line, 13.0 * s, kMuted, false});
+    y += 18.0 * s;
+  }
 }
 
 }  // namespace
@@ -267,9 +280,7 @@ FrameDescription Composer::describe(int frame_index) {
     } else if (auto recorded = recorded_view(k)) {
       f.images.push_back({"rgb", std::move(*recorded), L.rgb, true});
     } else {
-      f.rectangles.push_back({L.rgb, Color{236, 236, 236}, 0, 1.0f});
-      f.labels.push_back({Eigen::Vector2d(L.rgb.x + 10 * s, L.rgb.y + 10 * s),
-                          "no RGB view in this record", 13.0 * s, kMuted, false});
+      empty_panel(f, L.rgb, s, {"no RGB view in this record"});
     }
   }
 
@@ -608,14 +619,6 @@ void Composer::describe_planner_row(FrameDescription& f, int k, bool rendered) {
     f.labels.push_back(
         {Eigen::Vector2d(panel.x + 8.0 * s, panel.y + 6.0 * s), words, 12.0 * s, kText, false});
   };
-  auto placeholder = [&](const Box& panel, const std::string& first, const std::string& second) {
-    f.rectangles.push_back({panel, Color{238, 238, 238}, 0, 1.0f});
-    f.labels.push_back(
-        {Eigen::Vector2d(panel.x + 10 * s, panel.y + 10 * s), first, 13.0 * s, kMuted, false});
-    f.labels.push_back(
-        {Eigen::Vector2d(panel.x + 10 * s, panel.y + 28 * s), second, 13.0 * s, kMuted, false});
-  };
-
   if (L.depth.width > 0) {
     if (rendered) {
       Image depth;
@@ -628,7 +631,7 @@ void Composer::describe_planner_row(FrameDescription& f, int k, bool rendered) {
       f.images.push_back({"depth", std::move(depth), L.depth, true});
       title(L.depth, "depth");
     } else {
-      placeholder(L.depth, "no depth in this record", "(no scene to render it from)");
+      empty_panel(f, L.depth, s, {"no depth in this record", "(no scene to render it from)"});
     }
     f.rectangles.push_back({L.depth, Color{90, 90, 90}, std::max(1, s)});
   }
@@ -708,9 +711,11 @@ void Composer::describe_planner_row(FrameDescription& f, int k, bool rendered) {
       scale_bar(f, panel, L.map_scale / g.metres_per_cell);
       title(panel, "depth planner's occupancy grid");
     } else if (!renderer_) {
-      placeholder(panel, "no occupancy grid: the record has", "no scene to replay the planner in");
+      empty_panel(f, panel, s,
+                  {"no occupancy grid: the record has", "no scene to replay the planner in"});
     } else {
-      placeholder(panel, "no occupancy grid: this run's", "navigator is not the depth planner");
+      empty_panel(f, panel, s,
+                  {"no occupancy grid: this run's", "navigator is not the depth planner"});
     }
     f.rectangles.push_back({panel, Color{90, 90, 90}, std::max(1, s)});
   }

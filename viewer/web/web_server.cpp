@@ -362,11 +362,8 @@ struct WebServer::Impl {
     settings.scale = scale;
     settings.planner = planner;
     settings.layout = parse_frame_layout(layout);
-    if (settings.layout.has(Panel::occupancy)) {
-      // The occupancy panel replays the run's depth planner, where it had one.
-      const fs::path path = r.dir / "run.json";
-      settings.planner_run = planner_run_of(run_info(r), r.where(path));
-    }
+    // The occupancy panel replays the run's depth planner, where it had one.
+    if (settings.layout.has(Panel::occupancy)) settings.planner_run = planner_of(r);
     if (with) {
       Run& other = run(*with);
       d->overlay = load_record(other, episode_dir(other, id));
@@ -422,10 +419,14 @@ struct WebServer::Impl {
     return out;
   }
 
-  // Whether the run's navigator was the depth planner, whose grid the occupancy panel replays.
+  // The run's depth planner, whose grid the occupancy panel replays; none for other
+  // navigators. Throws Error naming run.json for a bad binding.
+  std::optional<PlannerRun> planner_of(Run& r) {
+    return planner_run_of(run_info(r), r.where(r.dir / "run.json"));
+  }
   bool replays_planner(Run& r) {
     try {
-      return planner_run_of(run_info(r), r.where(r.dir / "run.json")).has_value();
+      return planner_of(r).has_value();
     } catch (const Error&) {
       return false;  // the frame itself reports what is wrong with run.json
     }
