@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <map>
 
@@ -11,11 +12,11 @@
 #include "sim/random.h"
 #include "tests/sim/fixtures.h"
 #include "tests/viewer/helpers.h"
+#include "viewer/run/record.h"
+#include "viewer/run/run_driver.h"
 #include "viewer/video/composer.h"
 #include "viewer/video/rasterizer.h"
-#include "viewer/run/record.h"
 #include "viewer/video/render_episode.h"
-#include "viewer/run/run_driver.h"
 #include "viewer/video/video_writer.h"
 
 namespace unscene {
@@ -292,6 +293,80 @@ TEST(VideoWriter, FailuresLeaveNothingUnderTheFinalName) {
   int files = 0;
   for (const auto& entry : fs::directory_iterator(dir)) files += entry.is_regular_file();
   EXPECT_EQ(files, 1);
+}
+
+// Translucent rectangles are blended where they draw only (a box; an outline's four strips),
+// not by blending a copy of the whole canvas: the pixels must be those of the whole-canvas
+// blend, for a filled box, an outline, a frame-wide border and one that leaves the canvas.
+TEST(Rasterizer, TranslucentRectanglesEqualAWholeCanvasBlend) {
+  FrameDescription f;
+  f.width = 320, f.height = 240;
+  f.background = {250, 250, 250};
+  ImageLayer layer;
+  layer.image.width = layer.image.height = 16;
+  Rng rng(5);
+  for (int i = 0; i < 16 * 16 * 3; ++i)
+    layer.image.rgb.push_back(static_cast<uint8_t>(rng.uniform_int(0, 255)));
+  layer.area = {10, 10, 300, 220};
+  f.images.push_back(layer);
+  f.rectangles = {{{40, 30, 90, 50}, {255, 255, 255}, 0, 0.75f},
+                  {{150, 60, 120, 100}, {0, 90, 200}, 3, 0.5f},
+                  {{0, 0, 320, 240}, {220, 0, 0}, 8, 0.6f},
+                  {{290, 200, 80, 80}, {20, 200, 20}, 0, 0.3f},
+                  {{100, 120, 60, 60}, {90, 90, 90}, 2, 1.0f}};
+  Rasterizer rasterizer;
+  const Image drawn = rasterizer.draw(f);
+
+  FrameDescription under = f;
+  under.rectangles.clear();
+  Image expected = rasterizer.draw(under);
+  cv::Mat canvas(f.height, f.width, CV_8UC3, expected.rgb.data());
+  for (const RectangleShape& r : f.rectangles) {
+    const cv::Rect box(r.box.x, r.box.y, r.box.width, r.box.height);
+    const cv::Scalar color(r.color.r, r.color.g, r.color.b);
+    const int thickness = r.line_width > 0 ? r.line_width : cv::FILLED;
+    if (r.alpha >= 1) {
+      cv::rectangle(canvas, box, color, thickness);
+      continue;
+    }
+    cv::Mat overlay = canvas.clone();
+    cv::rectangle(overlay, box, color, thickness);
+    cv::addWeighted(overlay, r.alpha, canvas, 1 - r.alpha, 0, canvas);
+  }
+  ASSERT_EQ(drawn.rgb.size(), expected.rgb.size());
+  EXPECT_TRUE(drawn.rgb == expected.rgb);
+  EXPECT_LT(drawn.rgb[3 * (2 * 320 + 160) + 1], 150) << "the border was not drawn";
+}
+
+// The render loop draws each frame into one the encoder is done with: a spent buffer of
+// another frame's pixels gives the same frame as a fresh one, and the writer hands spent
+// frames back with the video's size, encoding in the background or not.
+TEST_F(VideoTest, AFrameDrawnIntoASpentBufferEqualsAFreshOne) {
+  EpisodeRecord record = load_record(episode_dir());
+  record.steps[2].collided = true;
+  Composer composer(houses_->get(record.episode.scene_id), record);
+  Rasterizer rasterizer;
+  const fs::path dir = testing::scratch_dir("spare");
+  for (bool background : {true, false}) {
+    VideoSettings settings;
+    settings.background = background;
+    VideoWriter video(dir / "video.mp4", composer.width(), composer.height(), settings);
+    int reused = 0;
+    for (int i = 0; i < composer.frame_count(); ++i) {
+      Image frame = video.spare();
+      if (!frame.rgb.empty()) {
+        ++reused;
+        EXPECT_EQ(frame.width, composer.width());
+        EXPECT_EQ(frame.rgb.size(), 3u * composer.width() * composer.height());
+      }
+      rasterizer.draw(composer.describe(i), frame);
+      EXPECT_TRUE(frame.rgb == rasterizer.draw(composer.describe(i)).rgb) << "frame " << i;
+      video.write(std::move(frame));
+    }
+    video.close();
+    EXPECT_GT(reused, 0) << (background ? "background" : "foreground");
+    EXPECT_EQ(probe_video(dir / "video.mp4").frames, composer.frame_count());
+  }
 }
 
 TEST(Beliefs, QuantisedCompressedAndSmallEnough) {

@@ -26,9 +26,10 @@
 #include "sim/navmesh.h"
 #include "sim/random.h"
 #include "sim/scene.h"
+#include "viewer/run/record.h"
+#include "viewer/run/run_driver.h"
 #include "viewer/video/composer.h"
 #include "viewer/video/rasterizer.h"
-#include "viewer/run/run_driver.h"
 #include "viewer/video/video_writer.h"
 
 namespace unscene {
@@ -267,15 +268,18 @@ BENCHMARK(BM_RenderRGBDTwoThreads)
     ->UseManualTime()
     ->Iterations(1);
 
-// The whole loop behind `unscene run --video` at the default canvas, one oracle episode per
-// iteration: sim and agent, then each frame composed (describe, re-render the RGB view,
-// rasterise) while libx264 encodes the previous ones on the second core. Counters: wall-clock
-// frames per second end to end; each stage's cost per frame and share of the work; and, in
-// the same run, libx264 alone re-encoding the same frames.
+// The whole loop behind `unscene run --video`, one oracle episode per iteration: sim and agent,
+// then each frame composed (describe, re-render the RGB view, rasterise into a frame the
+// encoder is done with) while libx264 encodes the previous ones on the second core, as
+// render_episode does. Counters: wall-clock frames per second end to end; each stage's cost
+// per frame and share of the work; and, in the same run, libx264 alone encoding the same
+// frames (drawn again, untimed, and held in memory). Arguments: x264's preset (0: ours,
+// superfast; 1: medium, what a Habitat user gets by default) and the canvas scale.
 void BM_VideoLoop(benchmark::State& state) {
-  // x264's preset: ours (superfast) or what a Habitat user gets by default (medium).
   VideoSettings settings;
   settings.preset = state.range(0) == 1 ? "medium" : "superfast";
+  ComposerSettings composing;
+  composing.scale = static_cast<int>(state.range(1));
   const BenchHouse bench("video");
   const House& house = bench.house();
   const std::filesystem::path dir =
@@ -294,21 +298,29 @@ void BM_VideoLoop(benchmark::State& state) {
     const auto start = std::chrono::steady_clock::now();
     const EpisodeRecord record = run_episode(house, e, {"shortest-path", "oracle"}, 0);
     sim += seconds(start);
-    std::vector<Image> images;
+    int count = 0;
     {
-      Composer composer(house, record);
+      Composer composer(house, record, composing);
       VideoWriter video(dir / "loop.mp4", composer.width(), composer.height(), settings);
       for (int i = 0; i < composer.frame_count(); ++i) {
         const auto t = std::chrono::steady_clock::now();
-        images.push_back(rasterizer.draw(composer.describe(i)));
+        Image frame = video.spare();
+        rasterizer.draw(composer.describe(i), frame);
         compose += seconds(t);
-        video.write(images.back());
+        video.write(std::move(frame));
       }
       video.close();
+      count = composer.frame_count();
     }
     wall += seconds(start);
-    frames += static_cast<long>(images.size());
+    frames += count;
     state.PauseTiming();
+    std::vector<Image> images;
+    {
+      Composer composer(house, record, composing);
+      for (int i = 0; i < composer.frame_count(); ++i)
+        images.push_back(rasterizer.draw(composer.describe(i)));
+    }
     const auto t = std::chrono::steady_clock::now();
     {
       VideoSettings alone = settings;
@@ -333,11 +345,93 @@ void BM_VideoLoop(benchmark::State& state) {
   std::filesystem::remove_all(dir);
 }
 BENCHMARK(BM_VideoLoop)
+    ->ArgNames({"medium", "scale"})
+    ->Args({0, 1})
+    ->Args({1, 1})
+    ->Args({0, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(8);
+
+// The whole `unscene render` command (a process: start-up, the record read, the house built,
+// every frame composed and encoded) of a recorded episode of the paper's model, against
+// libx264 alone on the same frames with the same settings (drawn beforehand, held in memory,
+// encoded on this thread). Argument: x264's preset, 0 superfast (ours), 1 medium (Habitat's
+// default); crf 23 both.
+void BM_RenderCommand(benchmark::State& state) {
+  VideoSettings settings;
+  settings.preset = state.range(0) == 1 ? "medium" : "superfast";
+  settings.background = false;
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                    ("unscene-bench-render-" + std::to_string(::getpid()));
+  const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
+  const std::filesystem::path run = dir / "run";
+  if (!std::filesystem::exists(run / "summary.json")) {
+    make_directories(dir / "houses");
+    const HousePlan plan = generate_house(Split::val, 7, 0);
+    save_house_plan(plan, dir / "houses" / (plan.id + ".house.json"));
+    save_episodes(generate_episodes(HouseSet(dir / "houses"), {plan.id}, 6, 5),
+                  dir / "episodes.json.gz");
+    const std::string command = self + " run --houses " + (dir / "houses").string() +
+                                " --episodes " + (dir / "episodes.json.gz").string() +
+                                " --agent anticipation+pointpred+pointnav --out " + run.string() +
+                                " > /dev/null 2>&1";
+    if (std::system(command.c_str()) != 0) {
+      state.SkipWithError(("failed: " + command).c_str());
+      return;
+    }
+  }
+  // The longest of the run's episodes.
+  std::string id;
+  size_t steps = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(run / "episodes")) {
+    const EpisodeRecord r = load_record(entry.path());
+    if (r.steps.size() > steps) steps = r.steps.size(), id = entry.path().filename().string();
+  }
+  const std::string command = self + " render " + run.string() + " --episode " + id + " --preset " +
+                              settings.preset + " --crf 23 --out " + (dir / "out").string() +
+                              " > /dev/null 2>&1";
+  double seconds = 0;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    if (std::system(command.c_str()) != 0) {
+      state.SkipWithError(("failed: " + command).c_str());
+      return;
+    }
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    state.SetIterationTime(elapsed);
+    seconds += elapsed;
+  }
+  // The limit: the same frames, drawn first, then encoded alone.
+  const HouseSet houses(dir / "houses");
+  const EpisodeRecord record = load_record(run / "episodes" / id);
+  Composer composer(houses.get(record.episode.scene_id), record);
+  Rasterizer rasterizer;
+  std::vector<Image> images;
+  for (int i = 0; i < composer.frame_count(); ++i)
+    images.push_back(rasterizer.draw(composer.describe(i)));
+  const auto start = std::chrono::steady_clock::now();
+  {
+    VideoWriter video(dir / "alone.mp4", images[0].width, images[0].height, settings);
+    for (const Image& image : images) video.write(image);
+    video.close();
+  }
+  const double alone =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double frames = static_cast<double>(images.size());
+  state.counters["frames"] = frames;
+  state.counters["fps"] = frames * static_cast<double>(state.iterations()) / seconds;
+  state.counters["x264_alone_fps"] = frames / alone;
+  state.counters["ratio"] = state.counters["fps"] / state.counters["x264_alone_fps"];
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_RenderCommand)
     ->ArgNames({"medium"})
     ->Arg(0)
     ->Arg(1)
     ->Unit(benchmark::kMillisecond)
-    ->Iterations(8);
+    ->UseManualTime()
+    ->Iterations(3);
 
 // The web viewer's on-demand frame at the default scale: describe, rasterise and PNG-encode
 // one frame of a recorded episode, jumping around its steps as a user scrubbing would.

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <map>
 #include <tuple>
+#include <vector>
 
 #include "sim/error.h"
 
@@ -66,10 +67,21 @@ Rasterizer::~Rasterizer() = default;
 
 Image Rasterizer::draw(const FrameDescription& f) {
   Image out;
+  draw(f, out);
+  return out;
+}
+
+void Rasterizer::draw(const FrameDescription& f, Image& out) {
   out.width = f.width, out.height = f.height;
-  out.rgb.resize(static_cast<size_t>(f.width) * f.height * 3);
+  const size_t bytes = static_cast<size_t>(f.width) * f.height * 3;
+  const Color ground = f.background;
+  if (ground.r == ground.g && ground.g == ground.b) {
+    out.rgb.assign(bytes, ground.r);  // one pass, no zeroing first
+  } else {
+    out.rgb.resize(bytes);
+    cv::Mat(f.height, f.width, CV_8UC3, out.rgb.data()).setTo(scalar(ground));
+  }
   cv::Mat canvas(f.height, f.width, CV_8UC3, out.rgb.data());
-  canvas.setTo(scalar(f.background));
   for (const ImageLayer& layer : f.images) {
     if (layer.image.width == 0 || layer.area.width <= 0 || layer.area.height <= 0) continue;
     const cv::Mat source(layer.image.height, layer.image.width, CV_8UC3,
@@ -89,9 +101,32 @@ Image Rasterizer::draw(const FrameDescription& f) {
       cv::rectangle(canvas, box, scalar(r.color), r.line_width > 0 ? r.line_width : cv::FILLED);
       continue;
     }
-    cv::Mat overlay = canvas.clone();
-    cv::rectangle(overlay, box, scalar(r.color), r.line_width > 0 ? r.line_width : cv::FILLED);
-    cv::addWeighted(overlay, r.alpha, canvas, 1 - r.alpha, 0, canvas);
+    // Blended where the rectangle draws only: a filled one in its box; an outline in four
+    // strips along its edges, as wide as its line reaches (a collision's border spans the
+    // whole frame, whose middle the outline leaves alone).
+    const int reach = r.line_width > 0 ? r.line_width + 1 : 0;
+    const cv::Rect frame(0, 0, canvas.cols, canvas.rows);
+    const cv::Rect outer(box.x - reach, box.y - reach, box.width + 2 * reach,
+                         box.height + 2 * reach);
+    std::vector<cv::Rect> parts;
+    if (r.line_width <= 0 || outer.width <= 4 * reach || outer.height <= 4 * reach) {
+      parts = {outer};
+    } else {
+      const int band = 2 * reach;  // from outside the line to inside it
+      parts = {cv::Rect(outer.x, outer.y, outer.width, band),
+               cv::Rect(outer.x, outer.br().y - band, outer.width, band),
+               cv::Rect(outer.x, outer.y + band, band, outer.height - 2 * band),
+               cv::Rect(outer.br().x - band, outer.y + band, band, outer.height - 2 * band)};
+    }
+    for (const cv::Rect& part : parts) {
+      const cv::Rect roi = part & frame;
+      if (roi.empty()) continue;
+      cv::Mat target = canvas(roi);
+      cv::Mat overlay = target.clone();
+      cv::rectangle(overlay, box - roi.tl(), scalar(r.color),
+                    r.line_width > 0 ? r.line_width : cv::FILLED);
+      cv::addWeighted(overlay, r.alpha, target, 1 - r.alpha, 0, target);
+    }
   }
   for (const Polyline& line : f.lines) {
     const int width = std::max(1, static_cast<int>(std::lround(line.width)));
@@ -160,7 +195,6 @@ Image Rasterizer::draw(const FrameDescription& f) {
       }
     }
   }
-  return out;
 }
 
 }  // namespace unscene

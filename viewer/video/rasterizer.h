@@ -14,6 +14,9 @@ class Rasterizer {
   Rasterizer();
   ~Rasterizer();
   Image draw(const FrameDescription& frame);
+  // The same into `out`, reusing its buffer when it holds one (a video writer's spent frame):
+  // a fresh 3.4 MB buffer a frame costs its page faults.
+  void draw(const FrameDescription& frame, Image& out);
 
  private:
   struct Fonts;

@@ -66,13 +66,14 @@ int render_episode(const std::filesystem::path& run_dir, const std::string& epis
   VideoWriter video(out / "video.mp4", composer.width(), composer.height(),
                     VideoSettings{o.fps, o.crf, o.preset, o.threads});
   for (int i = 0; i < composer.frame_count(); ++i) {
-    const Image frame = rasterizer.draw(composer.describe(i));
-    video.write(frame);
+    Image frame = video.spare();
+    rasterizer.draw(composer.describe(i), frame);
     if (o.frames) {
       char name[32];
       std::snprintf(name, sizeof name, "frame_%04d.png", i);
       write_png(frame, out / name);
     }
+    video.write(std::move(frame));
   }
   video.close();
   return composer.frame_count();

@@ -68,6 +68,7 @@ struct VideoWriter::Queue {
   std::mutex mutex;
   std::condition_variable changed;
   std::deque<Image> frames;
+  std::vector<Image> spares;  // encoded frames, their buffers kept for reuse
   bool closing = false;
   std::exception_ptr failure;
   std::thread worker;
@@ -184,6 +185,8 @@ VideoWriter::VideoWriter(const std::filesystem::path& path, int width, int heigh
         q.changed.notify_all();
         try {
           encode(frame);
+          std::lock_guard<std::mutex> lock(q.mutex);
+          if (q.spares.size() < Queue::kDepth) q.spares.push_back(std::move(frame));
         } catch (...) {
           std::lock_guard<std::mutex> lock(q.mutex);
           q.failure = std::current_exception();
@@ -224,6 +227,7 @@ void VideoWriter::write(Image&& image) {
   ++frames_;
   if (!queue_) {
     encode(image);
+    if (spares_.empty()) spares_.push_back(std::move(image));
     return;
   }
   Queue& q = *queue_;
@@ -232,6 +236,16 @@ void VideoWriter::write(Image&& image) {
   if (q.failure) std::rethrow_exception(q.failure);
   q.frames.push_back(std::move(image));
   q.changed.notify_all();
+}
+
+Image VideoWriter::spare() {
+  std::vector<Image>* spares = &spares_;
+  std::unique_lock<std::mutex> lock;
+  if (queue_) spares = &queue_->spares, lock = std::unique_lock<std::mutex>(queue_->mutex);
+  if (spares->empty()) return {};
+  Image image = std::move(spares->back());
+  spares->pop_back();
+  return image;
 }
 
 void VideoWriter::encode(const Image& image) {

@@ -45,6 +45,9 @@ class VideoWriter {
 
   void write(const Image& frame);
   void write(Image&& frame);
+  // A frame the encoder is done with (stale pixels, the video's size), or an empty image:
+  // drawing the next frame into it reuses its memory (Rasterizer::draw(frame, out)).
+  Image spare();
   // Drains the encoder, writes the trailer and moves the file into place.
   void close();
   int frames() const { return frames_; }
@@ -59,6 +62,7 @@ class VideoWriter {
   std::unique_ptr<Queue> queue_;
   std::filesystem::path path_;
   std::filesystem::path temporary_;
+  std::vector<Image> spares_;  // without a queue: frames written, ready for reuse
   int frames_ = 0;
   bool closed_ = false;
 };
