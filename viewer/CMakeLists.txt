@@ -30,6 +30,7 @@ unscene_module(viewer
     figures/tables.h figures/tables.cpp figures/figures.h figures/figures.cpp
     figures/figure_canvas.h figures/figure_canvas.cpp figures/room_priors.h figures/room_priors.cpp
     web/web_assets.h web/http_request.h web/http_request.cpp web/web_server.h web/web_server.cpp
+    web/live_session.h web/live_session.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp
   MODULES sim render agent
   PUBLIC_LIBS CLI11::CLI11
@@ -52,9 +53,11 @@ add_custom_target(code_hash
 add_dependencies(viewer code_hash)
 target_include_directories(viewer PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
-add_executable(unscene cli/main.cpp)
+# bench_live.cpp holds only benchmark registrations: compiled into the executable, since the
+# linker would leave such a file out of the static viewer library.
+add_executable(unscene cli/main.cpp cli/bench_live.cpp)
 target_compile_options(unscene PRIVATE -Wall -Wextra)
-target_link_libraries(unscene PRIVATE viewer)
+target_link_libraries(unscene PRIVATE viewer benchmark::benchmark)
 
 if(UNSCENE_PYTHON)
   add_subdirectory(python)

@@ -2,9 +2,9 @@
 # The viewer's browser test: makes a small run with failures, serves it, drives Chromium.
 # Usage: run.sh UNSCENE_BINARY WORK_DIR
 # With UNSCENE_SCREENSHOTS=DIR it also writes docs/viewer.md's screenshots to DIR
-# (viewer_planner.png, viewer_compare.png).
+# (viewer_planner.png, viewer_compare.png, viewer_live.png).
 set -euo pipefail
-unscene=$1
+unscene=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
 work=$2
 here=$(cd "$(dirname "$0")" && pwd)
 rm -rf "$work" && mkdir -p "$work"
@@ -18,7 +18,11 @@ rm -rf "$work" && mkdir -p "$work"
 "$unscene" run --houses "$work/houses" --episodes "$work/other.json.gz" --agent random --out "$work/other/run" --threads 2 > /dev/null 2>&1
 # A run of the depth planner (gtpoint+pointnav) on two of the same episodes: the planner's panels.
 "$unscene" run --houses "$work/houses" --episodes "$work/val.json.gz" --agent gtpoint+pointnav --max-episodes 2 --out "$work/planner/run" --threads 2 > /dev/null 2>&1
-"$unscene" view "$work/run" "$work/oracle/run" "$work/other/run" "$work/planner/run" --port 0 > "$work/view.log" 2>&1 &
+# Live episodes too: the paper's model (its mapper, point and navigator can be swapped) first.
+"$unscene" view "$work/run" "$work/oracle/run" "$work/other/run" "$work/planner/run" --port 0 \
+  --live --houses "$work/houses" --episodes "$work/val.json.gz" \
+  --agent mapgen+pointpred+pointnav --agent gtpoint+pointnav --agent random \
+  --out "$work/live" > "$work/view.log" 2>&1 &
 server=$!
 trap 'kill $server 2> /dev/null || true' EXIT
 for _ in $(seq 50); do
@@ -34,4 +38,4 @@ if [ -n "${UNSCENE_SCREENSHOTS:-}" ]; then
 fi
 cd "$here"
 [ -d node_modules/playwright-core ] || npm ci --no-audit --no-fund > /dev/null
-node viewer.test.mjs "$url" "$work"
+node viewer.test.mjs "$url" "$work" "$unscene"

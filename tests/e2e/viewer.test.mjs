@@ -11,14 +11,21 @@
 //  - opens the episode-by-episode table of two runs;
 //  - on a depth planner's run, ticks the depth and occupancy panels: the frame's address
 //    names the layout, the frame grows by the planner's row, the page's address keeps the
-//    layout through a reload; "export map (SVG)" answers SVG with paths.
-// Screenshots go to WORK_DIR (viewer.png, compare.png). With UNSCENE_SCREENSHOTS=DIR set,
-// docs/viewer.md's go to DIR: viewer_planner.png (the planner's panels), viewer_compare.png
-// (two runs on one map).
-// Usage: node viewer.test.mjs URL WORK_DIR
+//    layout through a reload; "export map (SVG)" answers SVG with paths;
+//  - starts a live session (view --live) of the paper's model, steps the agent five times with
+//    the n key, swaps its mapper for the ground-truth maps, drives one step with w, hands back
+//    with n, forks a second session with the oracle navigator (and comes back), runs and
+//    pauses it with space, STOPs with x, opens the saved record on the episode page and
+//    renders it to a video with `unscene render`.
+// Screenshots go to WORK_DIR (viewer.png, compare.png, live.png). With UNSCENE_SCREENSHOTS=DIR
+// set, docs/viewer.md's go to DIR: viewer_planner.png (the planner's panels), viewer_compare.png
+// (two runs on one map), viewer_live.png (the live page after the swap to the GT maps).
+// Usage: node viewer.test.mjs URL WORK_DIR UNSCENE_BINARY
+import { execFileSync } from "node:child_process";
+import { existsSync, statSync } from "node:fs";
 import { chromium } from "playwright-core";
 
-const [url, work] = process.argv.slice(2);
+const [url, work, unscene] = process.argv.slice(2);
 const fail = (message) => { console.error(`viewer e2e: ${message}`); process.exit(1); };
 
 const browser = await chromium.launch({
@@ -202,6 +209,97 @@ try {
     await page.screenshot({ path: `${screenshots}/viewer_compare.png`, fullPage: true, clip: { x: 0, y, width: 1500, height } });
     console.log(`screenshot ${screenshots}/viewer_compare.png`);
   }
+
+  // A live session of the paper's model: five agent steps with the n key, the mapper swapped
+  // for the ground-truth maps, one step by the keyboard (w), the agent again (n), a run and a
+  // pause (space), STOP (x); the saved record is a run.
+  await page.goto(url);
+  await page.locator("#live-link").click();
+  await page.waitForSelector("#live-start");
+  await page.locator("#live-agent").selectOption("mapgen+pointpred+pointnav");
+  await page.locator("#live-nav").selectOption("planner");
+  await page.locator("#live-start").click();
+  await page.waitForSelector("#live-frame");
+  const session = page.url().match(/#\/live\/([^/]+)/)[1];
+  // At step t, its frame loaded: frame t, or t + 1 (the final frame) once the episode ended.
+  const liveAt = async (t, frame = t) => {
+    await page.waitForFunction((step) => document.getElementById("live-step").textContent === String(step), t, { timeout: 30000 });
+    await page.waitForFunction((n) => {
+      const img = document.getElementById("live-frame");
+      return img && img.src.endsWith(`/frames/${n}.png`) && img.complete && img.naturalWidth > 0;
+    }, frame, { timeout: 30000 });
+  };
+  await liveAt(0);
+  const live0 = await page.locator("#live-frame").screenshot();
+  await page.locator("body").click({ position: { x: 5, y: 5 } });
+  for (let i = 0; i < 5; ++i) await page.keyboard.press("n");
+  await liveAt(5);
+  if (live0.equals(await page.locator("#live-frame").screenshot())) fail("five live steps left the frame as it was");
+  const byAgent = await page.locator(".live dd").allTextContents();
+  if (!byAgent.some((text) => text.endsWith("(agent)"))) fail(`the last step is not the agent's: ${byAgent.join(" | ")}`);
+  await page.locator("#live-swap-mapper").selectOption("gtmaps");
+  await page.locator("#live-swap-mapper-go").click();
+  await page.waitForFunction(() => document.getElementById("live-stack").textContent.startsWith("gtmaps+pointpred+pointnav"), null, { timeout: 30000 });
+  const events = await page.locator("#live-events li").allTextContents();
+  if (!events.some((text) => text.startsWith("step 5: mapper: mapgen -> gtmaps"))) fail(`the swap is not listed: ${events.join(" | ")}`);
+  await page.locator("body").click({ position: { x: 5, y: 5 } });
+  await page.keyboard.press("w");
+  await liveAt(6);
+  if (!(await page.locator("#live-mode").textContent()).startsWith("you drive")) fail("the keyboard did not take over");
+  await page.keyboard.press("n");
+  await liveAt(7);
+  if (!(await page.locator("#live-mode").textContent()).startsWith("the agent drives")) fail("n did not hand control back");
+  // A fork: a second session from step 7 with the oracle navigator; this one stays as it is.
+  await page.locator("#live-swap-nav").selectOption("oracle");
+  await page.locator("#live-fork-nav-go").click();
+  await page.waitForFunction((s) => /^#\/live\/[^/]+$/.test(location.hash) && !location.hash.endsWith(`/${s}`), session, { timeout: 30000 });
+  const forked = page.url().match(/#\/live\/([^/]+)/)[1];
+  await page.waitForSelector("#live-forks a");
+  await liveAt(7);
+  const forkedFrom = await page.locator("#live-forks").textContent();
+  if (!forkedFrom.includes(`forked from ${session} at step 7`)) fail(`the fork reads '${forkedFrom}'`);
+  if (!(await page.locator("#live-stack").textContent()).includes("nav oracle")) fail("the fork's navigator is not the oracle");
+  await page.goto(`${url}#/live/${session}`);
+  await liveAt(7);
+  const forks = await page.locator("#live-forks").textContent();
+  if (!forks.includes(`forked into ${forked} at step 7`)) fail(`the parent lists its forks as '${forks}'`);
+  if (!(await page.locator("#live-stack").textContent()).includes("nav planner")) fail("the fork changed its parent's stack");
+  console.log(`live fork: ${forked} from ${session} at step 7 with the oracle navigator`);
+  await page.locator("body").click({ position: { x: 5, y: 5 } });
+  // Run (space) to step 30 or the end, pause (space), and wait for the last answer.
+  await page.keyboard.press(" ");
+  await page.waitForFunction(() => Number(document.getElementById("live-step").textContent) >= 30 ||
+    document.getElementById("live-mode").textContent === "episode ended", null, { timeout: 60000 });
+  await page.keyboard.press(" ");
+  await page.waitForFunction(() => document.getElementById("live-step").dataset.busy === "0" &&
+    !document.getElementById("live-mode").textContent.includes("running"), null, { timeout: 30000 });
+  let state = await (await page.request.get(`${url}api/live/sessions/${session}`)).json();
+  await liveAt(state.t, state.done ? state.t + 1 : state.t);
+  const ran = state.t;
+  await page.screenshot({ path: `${work}/live.png` });
+  if (screenshots) {
+    await page.screenshot({ path: `${screenshots}/viewer_live.png` });
+    console.log(`screenshot ${screenshots}/viewer_live.png`);
+  }
+  if (!state.done) {
+    await page.keyboard.press("x");
+    await liveAt(ran + 1, ran + 2);
+  }
+  const outcome = await page.locator("#live-outcome").textContent();
+  if (!outcome.includes("steps")) fail(`after STOP the outcome reads '${outcome}'`);
+  state = await (await page.request.get(`${url}api/live/sessions/${session}`)).json();
+  if (!state.done || state.t < 8) fail(`after STOP the session is at step ${state.t}, done ${state.done}`);
+  console.log(`live: ${session} stepped 5 by the agent, mapper swapped for GT maps at 5, w, n, ran to ${ran}, ended at ${state.t}: ${outcome}`);
+  // The record on the episode page, at its last step; then rendered to a video.
+  await page.locator("#live-record").click();
+  await frameLoaded(page, state.t);
+  if (!page.url().includes(`/episode/${state.episode_id}/step/${state.t}`)) fail(`the record opens at ${page.url()}`);
+  const recorded = await page.locator(".side dd").allTextContents();
+  if (!recorded.some((text) => text === "STOP")) fail(`the record's last step is not STOP: ${recorded.join(" | ")}`);
+  execFileSync(unscene, ["render", state.dir, "--episode", state.episode_id, "--out", `${work}/live-render`], { stdio: "pipe" });
+  const video = `${work}/live-render/video.mp4`;
+  if (!existsSync(video) || statSync(video).size < 1000) fail("unscene render made no video of the live record");
+  console.log(`live record: opens at step ${state.t} on the episode page; rendered to ${video} (${statSync(video).size} bytes)`);
 } finally {
   await browser.close();
 }

@@ -33,7 +33,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     return 0;
   }
   check(head.length > 0 && head.length <= size && head.length <= kMaxRequestHead);
-  check(request.method == "GET" || request.method == "HEAD");
+  // POST only to the live API (view --live), whose parameters are in the query.
+  check(request.method == "GET" || request.method == "HEAD" ||
+        (request.method == "POST" && request.path.rfind("/api/live/", 0) == 0));
   check(!request.path.empty() && request.path.front() == '/');
   check(request.path.find("/../") == std::string::npos &&
         request.path.find('\0') == std::string::npos);
@@ -53,9 +55,21 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   host_allowed(host, {"viewer.example"});
   try {
     const Route route = route_request(request);
-    if (route.kind != Route::Kind::asset && route.kind != Route::Kind::runs &&
+    const bool live = route.kind >= Route::Kind::live_catalogue;
+    if (!live && route.kind != Route::Kind::asset && route.kind != Route::Kind::runs &&
         route.kind != Route::Kind::episodes)
       check(is_episode_id(route.episode_id));
+    // A live request names a valid session (and episode), and changes one only by POST.
+    if (live && route.kind != Route::Kind::live_catalogue && route.kind != Route::Kind::live_list &&
+        route.kind != Route::Kind::live_create)
+      check(is_episode_id(route.session));
+    if (route.kind == Route::Kind::live_create || route.kind == Route::Kind::live_episode)
+      check(is_episode_id(route.episode_id));
+    const bool changes =
+        route.kind == Route::Kind::live_create || route.kind == Route::Kind::live_step ||
+        route.kind == Route::Kind::live_swap || route.kind == Route::Kind::live_fork ||
+        route.kind == Route::Kind::live_episode || route.kind == Route::Kind::live_close;
+    check(changes == (request.method == "POST"));
     if (route.kind == Route::Kind::asset)
       check(route.asset.find('/') == std::string::npos && route.asset.front() != '.');
     check(route.scale >= 1 && route.scale <= 4 && route.frame >= 0);

@@ -16,3 +16,9 @@ set_tests_properties(ViewerBrowser.FailuresEpisodeTenSteps PROPERTIES TIMEOUT 18
 add_executable(walker_agent ${PROJECT_SOURCE_DIR}/tests/data/agents/walker.cpp)
 add_dependencies(test_viewer walker_agent)
 target_compile_definitions(test_viewer PRIVATE UNSCENE_WALKER_AGENT="$<TARGET_FILE:walker_agent>")
+
+# Live episodes (viewer/web/live_session.h): the sessions and the /api/live/ endpoints.
+unscene_test(test_viewer_live
+  SOURCES test_live.cpp helpers.cpp ../sim/fixtures.cpp
+  LIBS viewer sim nlohmann_json::nlohmann_json PkgConfig::HTTPLIB)
+add_dependencies(test_viewer_live unscene)

@@ -34,6 +34,9 @@ class EpisodeRecorder {
   // The record with the Env's metrics, the mean point error and the maps' confusion; an
   // agent error turns the outcome into agent_error. Records the start if nothing was.
   EpisodeRecord finish(const std::optional<std::string>& agent_error = std::nullopt);
+  // The steps recorded so far, without the metrics (the live viewer composes its frames from
+  // it as it grows, without a copy).
+  const EpisodeRecord& so_far() const { return record_; }
 
  private:
   const House& house_;
@@ -91,6 +94,9 @@ class RunRecorder {
 
   const std::filesystem::path& out() const { return options_.out; }
   int episodes() const { return static_cast<int>(episodes_.size()); }
+  // The open episode's recorder (its record so far), or null between episodes; it lives
+  // until end_episode() or close().
+  const EpisodeRecorder* open_episode() const { return open_ ? &*open_ : nullptr; }
 
  private:
   void write_run_json(const std::string& status, const std::string& error = {});

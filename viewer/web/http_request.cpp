@@ -82,7 +82,9 @@ std::optional<HeadResult> parse_request_line(std::string_view line, HttpRequest&
   request.minor_version = version[7] - '0';
   if (request.minor_version > 1) return bad(505, "only HTTP/1.0 and HTTP/1.1 are served");
   request.method = std::string(method);
-  if (method != "GET" && method != "HEAD")
+  // POST only where it changes something: a live session (no body; parameters in the query).
+  const bool live_post = method == "POST" && target.substr(0, 10) == "/api/live/";
+  if (method != "GET" && method != "HEAD" && !live_post)
     return bad(405, "method " + request.method + " is not allowed (GET and HEAD only)");
   if (target.size() > kMaxRequestTarget)
     return bad(414,
@@ -192,6 +194,100 @@ std::string host_name(std::string_view host) {
   for (unsigned char c : name)
     if (!std::isalnum(c) && c != '-' && c != '.' && c != ':' && c != '_') return {};
   return lower(name);
+}
+
+// /api/live/...: which methods go where, the session id, the query's parameters.
+Route route_live(const HttpRequest& request, const std::vector<std::string_view>& parts) {
+  const HttpError not_found{404, "not found"};
+  const bool post = request.method == "POST";
+  if (post) {
+    const std::string* mark = request.header("x-unscene");
+    if (!mark || *mark != "live")
+      throw HttpError{403,
+                      "live requests must carry the header X-Unscene: live (a cross-site "
+                      "form cannot send it)"};
+  }
+  Route route;
+  auto param = [&](const char* name, bool required) -> std::string {
+    const std::string* value = request.param(name);
+    if (!value && required) throw HttpError{400, std::string("missing ?") + name + "="};
+    if (value && value->size() > 64) throw HttpError{400, std::string(name) + " is too long"};
+    return value ? *value : std::string();
+  };
+  auto method = [&](bool wants_post) {
+    if (post != wants_post)
+      throw HttpError{405, std::string("this live request takes ") + (wants_post ? "POST" : "GET")};
+  };
+  auto step_number = [&](const char* name) -> std::optional<int> {
+    const std::string* value = request.param(name);
+    if (!value) return std::nullopt;
+    const auto n = number(*value, 6);
+    if (!n) throw HttpError{400, std::string(name) + " must be a step number"};
+    return static_cast<int>(*n);
+  };
+  if (parts.size() == 2) {
+    method(false);
+    route.kind = Route::Kind::live_catalogue;
+    return route;
+  }
+  if (parts[2] != "sessions") throw not_found;
+  if (parts.size() == 3) {
+    if (post) {
+      route.kind = Route::Kind::live_create;
+      route.episode_id = param("episode", true);
+      if (!is_episode_id(route.episode_id)) throw HttpError{400, "bad episode id"};
+      route.agent = param("agent", false);
+      route.nav = param("nav", false);
+    } else {
+      route.kind = Route::Kind::live_list;
+    }
+    return route;
+  }
+  if (!is_episode_id(parts[3])) throw HttpError{400, "bad session id"};
+  route.session = std::string(parts[3]);
+  route.expect = step_number("expect");
+  if (parts.size() == 4) {
+    method(false);
+    route.kind = Route::Kind::live_state;
+    return route;
+  }
+  if (parts.size() == 5 && parts[4] == "frame.png") {
+    method(false);
+    route.kind = Route::Kind::live_frame;
+    return route;
+  }
+  if (parts.size() == 6 && parts[4] == "frames") {
+    method(false);
+    const std::string_view file = parts[5];
+    if (file.size() < 5 || file.substr(file.size() - 4) != ".png") throw not_found;
+    const auto frame = number(file.substr(0, file.size() - 4), 6);
+    if (!frame) throw HttpError{404, "no frame '" + std::string(file.substr(0, 32)) + "'"};
+    route.kind = Route::Kind::live_frame;
+    route.live_frame = static_cast<int>(*frame);
+    return route;
+  }
+  if (parts.size() != 5) throw not_found;
+  if (parts[4] == "step") {
+    method(true);
+    route.kind = Route::Kind::live_step;
+    route.action = param("action", true);
+  } else if (parts[4] == "swap" || parts[4] == "fork") {
+    method(true);
+    route.kind = parts[4] == "swap" ? Route::Kind::live_swap : Route::Kind::live_fork;
+    route.component = param("component", true);
+    route.value = param("to", true);
+  } else if (parts[4] == "episode") {
+    method(true);
+    route.kind = Route::Kind::live_episode;
+    route.episode_id = param("episode", true);
+    if (!is_episode_id(route.episode_id)) throw HttpError{400, "bad episode id"};
+  } else if (parts[4] == "close") {
+    method(true);
+    route.kind = Route::Kind::live_close;
+  } else {
+    throw not_found;
+  }
+  return route;
 }
 
 }  // namespace
@@ -326,6 +422,10 @@ Route route_request(const HttpRequest& request) {
       throw not_found;
     return route;
   }
+  if (parts.size() >= 2 && parts[0] == "api" && parts[1] == "live")
+    return route_live(request, parts);
+  if (request.method == "POST")
+    throw HttpError{405, "method POST is not allowed here (GET and HEAD only)"};
   if (parts.size() < 2 || parts[0] != "api" || parts[1] != "runs") throw not_found;
   if (parts.size() == 2) {
     route.kind = Route::Kind::runs;

@@ -2,7 +2,8 @@
 // its Host header checked, its path and query mapped onto the viewer's routes. Pure functions
 // of their arguments, so they are fuzzed directly (tests/fuzz/fuzz_http_request.cpp) and the
 // server (viewer/web/web_server.cpp) only moves bytes and reads the runs. Anything outside the
-// limits below, or not a GET or HEAD without a body, is refused with a status and one line.
+// limits below, or not a GET or HEAD without a body, is refused with a status and one line;
+// the live API (/api/live/...) also takes POST without a body, its parameters in the query.
 #pragma once
 
 #include <cstddef>
@@ -22,7 +23,7 @@ constexpr size_t kMaxHeaders = 64;
 constexpr size_t kMaxQueryParameters = 32;
 
 struct HttpRequest {
-  std::string method;                                        // GET or HEAD
+  std::string method;                                        // GET, HEAD, or POST (live)
   std::string target;                                        // as sent: path and query
   std::string path;                                          // percent-decoded
   std::vector<std::pair<std::string, std::string>> query;    // decoded, in order
@@ -51,9 +52,10 @@ struct HeadResult {
 
 // Parses the request head at the start of `bytes` into `request`. Incomplete until its blank
 // line has arrived (lines end in CRLF or LF); bad as soon as the bytes cannot become a GET or
-// HEAD request within the limits: an origin-form target of visible ASCII, valid percent
-// escapes, no control characters or dot segments in the decoded path, header names that are
-// tokens, exactly one Host header, no body (Content-Length other than 0, Transfer-Encoding).
+// HEAD request (or a POST to /api/live/) within the limits: an origin-form target of visible
+// ASCII, valid percent escapes, no control characters or dot segments in the decoded path,
+// header names that are tokens, exactly one Host header, no body (Content-Length other than 0,
+// Transfer-Encoding).
 HeadResult parse_request_head(std::string_view bytes, HttpRequest& request);
 
 // Whether a Host header value names this server, whatever its port: a loopback name or address
@@ -66,7 +68,34 @@ bool host_allowed(std::string_view host, const std::vector<std::string>& names);
 inline constexpr int kMaxClipFrames = 600;
 
 struct Route {
-  enum class Kind { asset, runs, episodes, episode, frame, map_svg, video, panel, clip };
+  // The live_ kinds are the live API (viewer/web/live_session.h): GET /api/live (the
+  // catalogue), GET /api/live/sessions, POST /api/live/sessions?episode=E[&agent=P][&nav=N],
+  // GET /api/live/sessions/S, POST .../S/step?action=A[&expect=T], POST
+  // .../S/swap?component=C&to=V[&expect=T] (and .../S/fork, the same parameters), POST
+  // .../S/episode?episode=E, POST .../S/close,
+  // GET .../S/frames/N.png and .../S/frame.png (the latest). POST needs the header
+  // X-Unscene: live, which a cross-site form cannot send (403 without it).
+  enum class Kind {
+    asset,
+    runs,
+    episodes,
+    episode,
+    frame,
+    map_svg,
+    video,
+    panel,
+    clip,
+    live_catalogue,
+    live_list,
+    live_create,
+    live_state,
+    live_step,
+    live_swap,
+    live_fork,
+    live_episode,
+    live_close,
+    live_frame
+  };
   Kind kind = Kind::asset;
   std::string asset;       // asset: a file name of the compiled-in app (index.html for /)
   size_t run = 0;          // the run's index, not yet checked against the runs served
@@ -82,6 +111,11 @@ struct Route {
   // episodes: the optional filters ?success=0|1&target=T&outcome=O&scene=S
   std::optional<bool> success;
   std::optional<std::string> target, outcome, scene;
+  // live: the session ([A-Za-z0-9_-]{1,64}); step's action; swap's and fork's component and value;
+  // create's agent and navigator; the step a request expects the session to be at; live_frame's
+  // frame (none: the latest). create and episode name their episode in episode_id.
+  std::string session, action, component, value, agent, nav;
+  std::optional<int> expect, live_frame;
 };
 
 // Maps a parsed request onto a route. Throws HttpError: 404 for a path that is no route, 400

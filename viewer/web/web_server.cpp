@@ -70,6 +70,8 @@ const char* reason(int status) {
     case 404: return "Not Found";
     case 405: return "Method Not Allowed";
     case 408: return "Request Timeout";
+    case 409: return "Conflict";
+    case 410: return "Gone";
     case 414: return "URI Too Long";
     case 431: return "Request Header Fields Too Large";
     case 503: return "Service Unavailable";
@@ -240,7 +242,11 @@ struct Done {
 }  // namespace
 
 struct WebServer::Impl {
+  // Live sessions add their runs while workers read them: the list is guarded, each Run is
+  // never moved or removed.
+  std::mutex runs_mutex;
   std::vector<std::unique_ptr<Run>> runs;
+  std::unique_ptr<LiveSessions> live;
   WebServerLimits limits;
   std::vector<std::string> host_names;  // besides loopback ones
   int listen_fd = -1;
@@ -273,8 +279,71 @@ struct WebServer::Impl {
   // ---- Answers (worker threads) ----
 
   Run& run(size_t index) {
+    std::lock_guard<std::mutex> lock(runs_mutex);
     if (index >= runs.size()) throw HttpError{404, "no run " + std::to_string(index)};
     return *runs[index];
+  }
+
+  std::vector<Run*> all_runs() {
+    std::lock_guard<std::mutex> lock(runs_mutex);
+    std::vector<Run*> out;
+    for (const auto& r : runs) out.push_back(r.get());
+    return out;
+  }
+
+  // A live session's run directory, served from now on; returns its index.
+  size_t add_live_run(const fs::path& dir, const fs::path& live_root) {
+    auto r = std::make_unique<Run>();
+    r->dir = fs::canonical(dir);
+    r->name = r->dir.lexically_relative(fs::canonical(live_root).parent_path()).string();
+    std::lock_guard<std::mutex> lock(runs_mutex);
+    runs.push_back(std::move(r));
+    return runs.size() - 1;
+  }
+
+  LiveSessions& live_sessions() {
+    if (!live) throw HttpError{404, "live episodes are off; serve with `unscene view --live`"};
+    return *live;
+  }
+
+  Response live_answer(const Route& route) {
+    try {
+      return live_answer_route(route);
+    } catch (const UsageError& e) {
+      throw LiveError(400, e.what());  // a preset or navigator the request named
+    }
+  }
+
+  Response live_answer_route(const Route& route) {
+    LiveSessions& l = live_sessions();
+    Response res;
+    switch (route.kind) {
+      case Route::Kind::live_catalogue: res.body = l.catalogue(); break;
+      case Route::Kind::live_list: res.body = l.list(); break;
+      case Route::Kind::live_create:
+        res.body = l.create(route.episode_id, route.agent, route.nav);
+        break;
+      case Route::Kind::live_state: res.body = l.state(route.session); break;
+      case Route::Kind::live_step:
+        res.body = l.step(route.session, route.action, route.expect);
+        break;
+      case Route::Kind::live_swap:
+        res.body = l.swap(route.session, route.component, route.value, route.expect);
+        break;
+      case Route::Kind::live_fork:
+        res.body = l.fork(route.session, route.component, route.value, route.expect);
+        break;
+      case Route::Kind::live_episode:
+        res.body = l.next_episode(route.session, route.episode_id);
+        break;
+      case Route::Kind::live_close: res.body = l.close(route.session); break;
+      case Route::Kind::live_frame:
+        res.body = l.frame_png(route.session, route.live_frame);
+        res.content_type = "image/png";
+        break;
+      default: throw HttpError{404, "not found"};
+    }
+    return res;
   }
 
   RunFile run_info(const Run& r) {
@@ -488,8 +557,11 @@ struct WebServer::Impl {
       }
       case Route::Kind::runs: {
         json out = json::array();
-        for (size_t i = 0; i < runs.size(); ++i) {
-          Run& r = *runs[i];
+        const std::vector<Run*> served = all_runs();
+        // The runs of open live sessions say so: the episode being played, at its step.
+        const json sessions = live ? json::parse(live->list()) : json::array();
+        for (size_t i = 0; i < served.size(); ++i) {
+          Run& r = *served[i];
           json summary = nullptr;
           const fs::path summary_path = r.dir / "summary.json";
           if (const auto text = r.read_if_present(summary_path)) {
@@ -504,7 +576,12 @@ struct WebServer::Impl {
                {"agent", info.agent.value_or("")},
                {"episodes_done", episodes(r).size()},
                {"episodes_total", info.episodes_total ? json(*info.episodes_total) : json(nullptr)},
-               {"summary", summary}});
+               {"summary", summary},
+               {"live", nullptr}});
+          for (const json& s : sessions)
+            if (s["run"] == i)
+              out.back()["live"] = {
+                  {"session", s["session"]}, {"episode_id", s["episode_id"]}, {"t", s["t"]}};
         }
         res.body = dump(out);
         return res;
@@ -617,6 +694,16 @@ struct WebServer::Impl {
         res.extra_headers = "Content-Disposition: attachment; filename=\"video.mp4\"\r\n";
         return res;
       }
+      case Route::Kind::live_catalogue:
+      case Route::Kind::live_list:
+      case Route::Kind::live_create:
+      case Route::Kind::live_state:
+      case Route::Kind::live_step:
+      case Route::Kind::live_swap:
+      case Route::Kind::live_fork:
+      case Route::Kind::live_episode:
+      case Route::Kind::live_close:
+      case Route::Kind::live_frame: return live_answer(route);
     }
     throw HttpError{404, "not found"};
   }
@@ -673,6 +760,8 @@ struct WebServer::Impl {
       return answer_route(route);
     } catch (const HttpError& e) {
       return error_response(e.status, e.message);
+    } catch (const LiveError& e) {
+      return error_response(e.status(), e.what());
     } catch (const Error& e) {
       return error_response(500, e.what());
     } catch (const std::exception& e) {
@@ -768,8 +857,13 @@ struct WebServer::Impl {
       return;
     }
     c.state = Connection::State::working;
-    const bool composes = (route.kind == Route::Kind::frame && !frame_is_quick(route)) ||
-                          route.kind == Route::Kind::clip || route.kind == Route::Kind::map_svg;
+    // Live steps, swaps and new sessions run an agent and a renderer: frame work too.
+    const bool composes =
+        (route.kind == Route::Kind::frame && !frame_is_quick(route)) ||
+        route.kind == Route::Kind::clip || route.kind == Route::Kind::map_svg ||
+        route.kind == Route::Kind::live_create || route.kind == Route::Kind::live_step ||
+        route.kind == Route::Kind::live_swap || route.kind == Route::Kind::live_fork ||
+        route.kind == Route::Kind::live_episode || route.kind == Route::Kind::live_frame;
     Lane& lane = composes ? frame_lane : quick_lane;
     {
       std::lock_guard<std::mutex> lock(lane.mutex);
@@ -945,8 +1039,10 @@ struct WebServer::Impl {
   }
 };
 
-WebServer::WebServer(std::vector<fs::path> runs, WebServerLimits limits) : impl_(new Impl) {
-  if (runs.empty()) throw UsageError("give at least one run directory");
+WebServer::WebServer(std::vector<fs::path> runs, WebServerLimits limits,
+                     std::optional<LiveOptions> live)
+    : impl_(new Impl) {
+  if (runs.empty() && !live) throw UsageError("give at least one run directory");
   if (limits.frame_workers == 0)
     limits.frame_workers = std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 2, 8);
   if (limits.workers < 1 || limits.frame_workers < 1 || limits.max_connections < 1 ||
@@ -963,7 +1059,7 @@ WebServer::WebServer(std::vector<fs::path> runs, WebServerLimits limits) : impl_
   }
   // Each run is named by its path below the directory that holds them all, so that two
   // runs/random of different experiments never look alike.
-  fs::path root = impl_->runs.front()->dir.parent_path();
+  fs::path root = runs.empty() ? fs::path() : impl_->runs.front()->dir.parent_path();
   for (const auto& r : impl_->runs)
     while (!root.empty() && root != root.root_path() &&
            std::mismatch(root.begin(), root.end(), r->dir.begin(), r->dir.end()).first !=
@@ -975,6 +1071,14 @@ WebServer::WebServer(std::vector<fs::path> runs, WebServerLimits limits) : impl_
   }
   impl_->wake_fd = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
   if (impl_->wake_fd < 0) throw Error(std::string("eventfd: ") + std::strerror(errno));
+  if (live) {
+    const fs::path live_root = live->out;
+    impl_->live = std::make_unique<LiveSessions>(std::move(*live));
+    Impl* m = impl_.get();
+    impl_->live->on_new_run = [m, live_root](const fs::path& dir) -> std::optional<size_t> {
+      return m->add_live_run(dir, live_root);
+    };
+  }
 }
 
 WebServer::~WebServer() = default;

@@ -12,12 +12,19 @@
 // so that JSON and files never wait behind them; encoded frames are cached (64 MiB). A request head
 // must arrive within head_timeout_s of its first byte (idle_timeout_s between kept-alive requests),
 // an answer be taken within write_timeout_s, or the connection is closed.
+//
+// With live options (`view --live`) it also serves /api/live/ (viewer/web/live_session.h):
+// sessions stepping an agent from the browser, each recorded as a run directory that the
+// server adds to its runs as it is made.
 #pragma once
 
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "viewer/web/live_session.h"
 
 namespace unscene {
 
@@ -33,8 +40,10 @@ struct WebServerLimits {
 
 class WebServer {
  public:
-  // Throws Error when a directory is not a run (no run.json).
-  explicit WebServer(std::vector<std::filesystem::path> runs, WebServerLimits limits = {});
+  // Throws Error when a directory is not a run (no run.json), or the live options are not
+  // usable. Without live options at least one run is needed.
+  explicit WebServer(std::vector<std::filesystem::path> runs, WebServerLimits limits = {},
+                     std::optional<LiveOptions> live = std::nullopt);
   ~WebServer();
   WebServer(const WebServer&) = delete;
   WebServer& operator=(const WebServer&) = delete;

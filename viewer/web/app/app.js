@@ -1,7 +1,10 @@
 // The unscene viewer: a runs page (summaries, failure categories, a sortable and filterable
 // episode table), an episode page (frame by frame, with the step's data and plots) and a
 // compare page (two runs on one episode with one step cursor). Plain ES modules, no build
-// step, nothing fetched from outside this server.
+// step, nothing fetched from outside this server. With `unscene view --live`, the live page
+// (live.js, #/live) steps an agent from here; its sessions are runs like the others.
+
+import { showLive } from "./live.js";
 
 const TYPES = ["bathroom", "bedroom", "dining_room", "kitchen", "living_room"];
 const OUTCOMES = ["success", "near_target", "wrong_room", "elsewhere", "stuck", "timeout", "agent_error"];
@@ -52,6 +55,10 @@ async function showRuns() {
   app.replaceChildren("Loading…");
   runs = await api("/api/runs");
   const cards = [];
+  // A server with live episodes offers them first.
+  const live = await fetch("/api/live").then((r) => r.ok, () => false);
+  if (live) cards.push(el("section", { class: "card" }, el("a", { class: "button", id: "live-link", href: "#/live" }, "live episode"),
+    " step an agent from here, drive it with the keyboard, swap a component of its stack"));
   for (const run of runs) cards.push(await runCard(run));
   app.replaceChildren(...cards);
   // A run still being written refreshes itself until it is complete.
@@ -114,8 +121,11 @@ async function runCard(run) {
     ? ` (running: ${run.episodes_done}${run.episodes_total ? ` of ${run.episodes_total}` : ""} episodes; this page refreshes itself)`
     : run.status === "failed" ? " (failed)" : "";
   const others = runs.filter((r) => r.index !== run.index);
+  // A live session's run: the episode it is playing, to be watched step by step.
+  const live = run.live ? el("div", { class: "live-run" }, `live session ${run.live.session}: episode ${run.live.episode_id} at step ${run.live.t} `,
+    el("a", { class: "button", href: `#/live/${run.live.session}` }, "watch")) : "";
   return el("section", { class: "card run" },
-    el("h2", {}, `${run.name}`, el("span", { class: "muted run-status" }, `  ${run.agent}${progress}`)),
+    el("h2", {}, `${run.name}`, el("span", { class: "muted run-status" }, `  ${run.agent}${progress}`)), live,
     el("div", { class: "stats" },
        el("div", { class: "stat" }, el("b", {}, s.n), "episodes"),
        el("div", { class: "stat" }, el("b", {}, fmt(s.success)), "success"),
@@ -551,6 +561,10 @@ async function route() {
       await showEpisode(Number(parts[1]), parts[3], after("step", 4), Math.min(4, Math.max(1, after("scale", 4))), decodeURIComponent(word("layout", 4)));
     else if (parts[0] === "compare") await showCompare(Number(parts[1]), Number(parts[2]), parts[3], after("step", 4));
     else if (parts[0] === "compare-runs") await showCompareRuns(Number(parts[1]), Number(parts[2]));
+    else if (parts[0] === "live") {
+      runs = [];  // a session adds a run: the other pages read the list again
+      await showLive({ el, api, fmt, app, crumbs, setCleanup: (f) => { cleanup = f; } }, parts[1]);
+    }
     else await showRuns();
   } catch (error) {
     app.replaceChildren(el("div", { class: "card bad" }, `error: ${error.message}`));
