@@ -9,5 +9,7 @@ unscene_module(sim
     distance_field.h distance_field.cpp house.h house.cpp gzip.h gzip.cpp episode.h episode.cpp
     episode_generator.h episode_generator.cpp observation.h ground_truth.h ground_truth.cpp
     metrics.h metrics.cpp env.h env.cpp topdown.h topdown.cpp episode_frame.h
+    habitat_navmesh.h habitat_navmesh.cpp mp3d_house.h mp3d_house.cpp mp3d_scene.h mp3d_scene.cpp
+    roomnav_dataset.h roomnav_dataset.cpp
   PUBLIC_LIBS Eigen3::Eigen spdlog::spdlog
   PRIVATE_LIBS nlohmann_json::nlohmann_json TinyGLTF::TinyGLTF recastnavigation ZLIB::ZLIB)

@@ -9,6 +9,7 @@
 #include "sim/house.h"
 #include "sim/io.h"
 #include "sim/motion.h"
+#include "sim/roomnav_dataset.h"
 #include "sim/rounding.h"
 
 namespace unscene {
@@ -90,6 +91,8 @@ std::string episodes_to_json(const std::vector<Episode>& episodes) {
 }
 
 std::vector<Episode> episodes_from_json(const std::string& text, const std::string& source) {
+  // The RoomNav-v1 layout of the paper's first author (sim/roomnav_dataset.h), by content.
+  if (is_roomnav_v1_text(text)) return roomnav_episodes_from_json(text, source);
   json j;
   try {
     j = json::parse(text);
@@ -173,9 +176,15 @@ void check_episodes_against_houses(const std::vector<Episode>& episodes, const H
     for (size_t g = 0; g < e.goals.size(); ++g) {
       const std::string path = "goals[" + std::to_string(g) + "]";
       const RoomGoal& goal = e.goals[g];
-      if (goal.room_id < 0 || goal.room_id >= static_cast<int>(house.plan().rooms.size()) ||
-          house.plan().rooms[goal.room_id].type != goal.room_type)
+      if (goal.room_id == -1) {
+        // A RoomNav-v1 goal from the fork names no room: its point must lie in one.
+        if (!house.scene.in_room_of_type(goal.position, goal.room_type, 0))
+          f.fail(path + ".position",
+                 "is not in a room of type " + std::string(name_of(goal.room_type)));
+      } else if (goal.room_id < 0 || goal.room_id >= static_cast<int>(house.plan().rooms.size()) ||
+                 house.plan().rooms[goal.room_id].type != goal.room_type) {
         f.fail(path + ".room_id", "is not a room of type " + std::string(name_of(goal.room_type)));
+      }
       if (!house.navmesh.is_navigable(goal.position, 0.1))
         f.fail(path + ".position", "is off the navmesh");
     }

@@ -20,7 +20,7 @@ constexpr double kSuccessMargin = 0.2;  // metres inside the target room's bound
 struct RoomGoal {
   Vec3 position;                   // the nearest navigable point of this room's shrunk region
   double radius = kSuccessMargin;  // the inward margin success requires
-  int room_id = 0;
+  int room_id = 0;                 // -1: not named (RoomNav-v1 files of the paper's fork)
   RoomType room_type = RoomType::bathroom;
 };
 
@@ -39,7 +39,8 @@ struct Episode {
 };
 
 std::string episodes_to_json(const std::vector<Episode>& episodes);
-// Parses and checks every field; errors name the source, the episode and the field.
+// Parses and checks every field; errors name the source, the episode and the field. Text in
+// the RoomNav-v1 layout (sim/roomnav_dataset.h) is recognised and read as such.
 std::vector<Episode> episodes_from_json(const std::string& text, const std::string& source);
 
 void save_episodes(const std::vector<Episode>& episodes, const std::filesystem::path& path);

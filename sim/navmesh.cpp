@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <mutex>
 
 #include "sim/error.h"
@@ -63,6 +64,7 @@ struct NavMesh::Impl {
   std::vector<dtPolyRef> poly_ref;
   std::vector<double> island_radius;
   std::vector<double> island_area;
+  int tile_index = 0;  // where Detour keeps the single tile
 
   mutable std::mutex pool_mutex;
   mutable std::vector<QueryPtr> pool;
@@ -93,7 +95,9 @@ struct NavMesh::Impl {
     QueryPtr query_;
   };
 
-  const dtMeshTile* tile() const { return static_cast<const dtNavMesh*>(mesh.get())->getTile(0); }
+  const dtMeshTile* tile() const {
+    return static_cast<const dtNavMesh*>(mesh.get())->getTile(tile_index);
+  }
 
   int poly_index(dtPolyRef ref) const {
     unsigned int salt, it, ip;
@@ -108,6 +112,11 @@ struct NavMesh::Impl {
     float out[3] = {0, 0, 0};
     query->findNearestPoly(pf.data(), kSearchExtents, &filter, &ref, out);
     return {ref, to_vec(out)};
+  }
+
+  // Ground polygons the filter lets through (keep_heights clears the others' flag).
+  static bool walkable(const dtPoly& poly) {
+    return poly.getType() == DT_POLYTYPE_GROUND && (poly.flags & kWalkableFlag);
   }
 
   void compute_islands() {
@@ -129,7 +138,7 @@ struct NavMesh::Impl {
     }
     int islands = 0;
     for (int seed = 0; seed < n; ++seed) {
-      if (poly_island[seed] >= 0 || t->polys[seed].getType() != DT_POLYTYPE_GROUND) continue;
+      if (poly_island[seed] >= 0 || !walkable(t->polys[seed])) continue;
       std::vector<int> stack = {seed};
       poly_island[seed] = islands;
       while (!stack.empty()) {
@@ -137,7 +146,8 @@ struct NavMesh::Impl {
         stack.pop_back();
         for (unsigned int l = t->polys[i].firstLink; l != DT_NULL_LINK; l = t->links[l].next) {
           const int j = poly_index(t->links[l].ref);
-          if (poly_island[j] < 0) poly_island[j] = islands, stack.push_back(j);
+          if (poly_island[j] < 0 && walkable(t->polys[j]))
+            poly_island[j] = islands, stack.push_back(j);
         }
       }
       ++islands;
@@ -307,6 +317,81 @@ NavMesh NavMesh::build(const Scene& scene, const NavMeshSettings& s) {
   return NavMesh(std::move(impl));
 }
 
+NavMesh NavMesh::from_detour_tiles(const DetourTiles& tiles, const std::string& source) {
+  if (tiles.tiles.size() != 1)
+    throw Error(source + ": " + std::to_string(tiles.tiles.size()) +
+                " navmesh tiles; only single-tile navmeshes (as habitat-sim builds) are supported");
+  const DetourTiles::Tile& tile = tiles.tiles.front();
+  if (tile.data.size() < sizeof(dtMeshHeader))
+    throw Error(source + ": navmesh tile of " + std::to_string(tile.data.size()) +
+                " bytes is shorter than a Detour tile header");
+  dtMeshHeader header;
+  std::memcpy(&header, tile.data.data(), sizeof(header));
+  if (header.magic != DT_NAVMESH_MAGIC) throw Error(source + ": navmesh tile is not Detour data");
+  if (header.version != DT_NAVMESH_VERSION)
+    throw Error(source + ": Detour tile version " + std::to_string(header.version) + ", expected " +
+                std::to_string(DT_NAVMESH_VERSION));
+  dtNavMeshParams params{};
+  std::copy(tiles.origin.begin(), tiles.origin.end(), params.orig);
+  params.tileWidth = tiles.tile_width;
+  params.tileHeight = tiles.tile_height;
+  params.maxTiles = tiles.max_tiles;
+  params.maxPolys = tiles.max_polys;
+
+  auto impl = std::make_unique<Impl>();
+  impl->mesh.reset(dtAllocNavMesh());
+  if (!impl->mesh || dtStatusFailed(impl->mesh->init(&params)))
+    throw Error(source + ": Detour refuses the navmesh parameters");
+  auto* data =
+      static_cast<unsigned char*>(dtAlloc(static_cast<int>(tile.data.size()), DT_ALLOC_PERM));
+  if (!data) throw Error(source + ": cannot allocate the navmesh tile");
+  std::memcpy(data, tile.data.data(), tile.data.size());
+  dtTileRef ref = 0;
+  if (dtStatusFailed(impl->mesh->addTile(data, static_cast<int>(tile.data.size()),
+                                         DT_TILE_FREE_DATA, tile.ref, &ref))) {
+    dtFree(data);
+    throw Error(source + ": Detour refuses the navmesh tile");
+  }
+  impl->tile_index = static_cast<int>(impl->mesh->decodePolyIdTile(ref));
+  if (impl->tile()->header->polyCount == 0) throw Error(source + ": the navmesh has no polygons");
+  impl->filter.setIncludeFlags(kWalkableFlag);
+  impl->filter.setExcludeFlags(0);
+  impl->compute_islands();
+  return NavMesh(std::move(impl));
+}
+
+void NavMesh::keep_heights(double y_min, double y_max) {
+  const dtMeshTile* t = impl_->tile();
+  for (int i = 0; i < t->header->polyCount; ++i) {
+    const dtPoly& poly = t->polys[i];
+    bool inside = true;
+    for (int k = 0; k < poly.vertCount; ++k) {
+      const double y = t->verts[poly.verts[k] * 3 + 1];
+      inside = inside && y >= y_min && y <= y_max;
+    }
+    if (!inside) impl_->mesh->setPolyFlags(impl_->poly_ref[i], poly.flags & ~kWalkableFlag);
+  }
+  impl_->compute_islands();
+}
+
+DetourTiles NavMesh::detour_tiles() const {
+  const dtNavMesh& mesh = *impl_->mesh;
+  const dtNavMeshParams* params = mesh.getParams();
+  DetourTiles out;
+  std::copy(params->orig, params->orig + 3, out.origin.begin());
+  out.tile_width = params->tileWidth;
+  out.tile_height = params->tileHeight;
+  out.max_tiles = params->maxTiles;
+  out.max_polys = params->maxPolys;
+  for (int i = 0; i < mesh.getMaxTiles(); ++i) {
+    const dtMeshTile* tile = mesh.getTile(i);
+    if (!tile || !tile->header || tile->dataSize == 0) continue;
+    out.tiles.push_back({static_cast<uint32_t>(mesh.getTileRef(tile)),
+                         std::vector<unsigned char>(tile->data, tile->data + tile->dataSize)});
+  }
+  return out;
+}
+
 std::optional<Vec3> NavMesh::snap(const Vec3& p) const {
   Impl::Borrowed query(*impl_);
   const auto [ref, point] = impl_->nearest(query, p);
@@ -455,7 +540,7 @@ std::vector<std::array<Vec3, 3>> NavMesh::triangles() const {
   const dtMeshTile* t = impl_->tile();
   for (int i = 0; i < t->header->polyCount; ++i) {
     const dtPoly& poly = t->polys[i];
-    if (poly.getType() != DT_POLYTYPE_GROUND) continue;
+    if (!Impl::walkable(poly)) continue;
     for (int k = 2; k < poly.vertCount; ++k)
       out.push_back({to_vec(&t->verts[poly.verts[0] * 3]), to_vec(&t->verts[poly.verts[k - 1] * 3]),
                      to_vec(&t->verts[poly.verts[k] * 3])});

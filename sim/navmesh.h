@@ -7,9 +7,11 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "sim/geometry.h"
@@ -48,6 +50,21 @@ struct ShortestPath {
   double geodesic_distance = kUnreachable;
 };
 
+// A Detour navmesh as raw data: dtNavMeshParams and each tile's reference and bytes (standard
+// Detour tile data). sim/habitat_navmesh.h reads and writes it as Habitat's .navmesh files.
+struct DetourTiles {
+  std::array<float, 3> origin{};
+  float tile_width = 0;
+  float tile_height = 0;
+  int max_tiles = 0;
+  int max_polys = 0;
+  struct Tile {
+    uint32_t ref = 0;
+    std::vector<unsigned char> data;
+  };
+  std::vector<Tile> tiles;
+};
+
 struct StepResult {
   Vec3 position;  // where the agent ends up, after sliding along walls
   bool collided = false;
@@ -57,6 +74,17 @@ class NavMesh {
  public:
   // Throws Error when Recast or Detour fail (the scene has no walkable floor, ...).
   static NavMesh build(const Scene& scene, const NavMeshSettings& settings = {});
+  // A navmesh from Detour data (a loaded .navmesh file). It must hold exactly one tile, as
+  // habitat-sim builds them; throws Error naming `source` when Detour refuses the data.
+  static NavMesh from_detour_tiles(const DetourTiles& tiles, const std::string& source);
+
+  // This navmesh's Detour data, for saving.
+  DetourTiles detour_tiles() const;
+
+  // Keeps only the polygons whose every vertex lies at a height in [y_min, y_max], as one
+  // floor of a scan whose navmesh joins its floors by stairs; the others are left out of
+  // every query, of the islands and of triangles().
+  void keep_heights(double y_min, double y_max);
 
   NavMesh(NavMesh&&) noexcept;
   NavMesh& operator=(NavMesh&&) noexcept;

@@ -46,8 +46,13 @@ int add_accessor(tinygltf::Model& model, int view, int component, size_t count, 
 
 }  // namespace
 
-void write_glb(const Scene& scene, const std::filesystem::path& path) {
-  const Mesh& mesh = scene.mesh;
+void write_glb(const Scene& scene, const std::filesystem::path& path, GlbFrame frame) {
+  Mesh mesh = scene.mesh;
+  if (frame == GlbFrame::z_up) {
+    // Habitat (x, y, z) is MP3D (x, z, -y): a rotation, so the winding is kept.
+    for (auto* points : {&mesh.positions, &mesh.normals})
+      for (Eigen::Vector3f& p : *points) p = Eigen::Vector3f(p.x(), -p.z(), p.y());
+  }
   tinygltf::Model model;
   model.asset.version = "2.0";
   model.asset.generator = "unscene";

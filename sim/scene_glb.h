@@ -1,5 +1,7 @@
-// Writes a Scene's mesh as glTF binary (.glb), one primitive per material, for inspection
-// in any 3D viewer. Positions are in Habitat's world frame (+Y up), which glTF shares.
+// Writes a Scene's mesh as glTF binary (.glb), one primitive per material named by its
+// texture kind, for inspection in any 3D viewer. Positions are in Habitat's world frame
+// (+Y up), which glTF shares, or in Matterport3D's Z-up frame, (x, -z, y) of Habitat's, as
+// MP3D's scene meshes are stored (sim/mp3d_scene.h).
 #pragma once
 
 #include <filesystem>
@@ -8,6 +10,9 @@
 
 namespace unscene {
 
-void write_glb(const Scene& scene, const std::filesystem::path& path);
+enum class GlbFrame { y_up, z_up };
+
+void write_glb(const Scene& scene, const std::filesystem::path& path,
+               GlbFrame frame = GlbFrame::y_up);
 
 }  // namespace unscene

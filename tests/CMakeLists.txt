@@ -12,6 +12,7 @@ function(unscene_test name)
 endfunction()
 
 add_subdirectory(sim)
+add_subdirectory(scenes)
 add_subdirectory(render)
 add_subdirectory(agent)
 add_subdirectory(viewer)

@@ -10,6 +10,7 @@
 #include "sim/house_generator.h"
 #include "sim/house_stats.h"
 #include "sim/io.h"
+#include "sim/mp3d_scene.h"
 #include "sim/plan_import.h"
 #include "sim/scene.h"
 #include "sim/scene_glb.h"
@@ -30,6 +31,7 @@ struct HousesOptions {
   std::string import_plans;
   std::string format = "r2v";
   double scale = 0;
+  std::string export_format;
 };
 
 // --import-plans DIR: every *.txt annotation in DIR (sorted) made into a plan of the split,
@@ -89,6 +91,27 @@ void import_plans(const HousesOptions& o) {
   if (imported == 0) throw Error(o.import_plans + ": no plan could be imported");
 }
 
+// --export mp3d: each generated house as a Habitat scene folder in Matterport3D's layout.
+void export_scenes(const HousesOptions& o) {
+  if (o.export_format != "mp3d")
+    throw UsageError("--export must be mp3d, not '" + o.export_format + "'");
+  const auto split = parse_split(o.split);
+  if (!split) throw UsageError("--split must be train, val or test, not '" + o.split + "'");
+  if (o.count < 1) throw UsageError("--count must be at least 1");
+  if (o.out.empty()) throw UsageError("--out is required when exporting scenes");
+  make_directories(o.out);
+  Progress progress("scenes", o.count);
+  for (int i = 0; i < o.count; ++i) {
+    const HousePlan plan = generate_house(*split, o.seed, i);
+    export_mp3d_scene(*House::build(plan), o.out);
+    progress.advance();
+  }
+  progress.finish();
+  std::cout << "wrote " << o.count << " " << o.split
+            << " houses as Habitat MP3D scene folders (<scene>/<scene>.glb, .house, .navmesh) to "
+            << o.out << "\n";
+}
+
 void generate(const HousesOptions& o) {
   const auto split = parse_split(o.split);
   if (!split) throw UsageError("--split must be train, val or test, not '" + o.split + "'");
@@ -136,7 +159,16 @@ void add_houses_command(CLI::App& app) {
   cmd->add_option("--scale", options->scale,
                   "pixels a metre of the imported plans; 0 takes it from each plan's doors")
       ->capture_default_str();
+  cmd->add_option("--export", options->export_format,
+                  "write the generated houses as Habitat scene folders instead: mp3d "
+                  "(docs/scenes.md)");
   cmd->callback([options] {
+    if (!options->export_format.empty()) {
+      if (!options->import_plans.empty() || !options->stats.empty())
+        throw UsageError("--export does not go with --import-plans or --stats");
+      export_scenes(*options);
+      return;
+    }
     if (!options->import_plans.empty()) {
       import_plans(*options);
       return;

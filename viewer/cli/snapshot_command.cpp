@@ -8,6 +8,7 @@
 #include "sim/error.h"
 #include "sim/house.h"
 #include "sim/io.h"
+#include "sim/mp3d_scene.h"
 #include "sim/topdown.h"
 #include "viewer/cli/cli_options.h"
 #include "viewer/cli/pose_option.h"
@@ -32,7 +33,9 @@ void snapshot(const SnapshotOptions& o) {
   camera.width = camera.height = o.resolution;
   check_camera(camera);
   check_pose_options(o.position, o.yaw_deg);
-  const auto house = House::build(load_house_plan(o.house));
+  // A plan file, or a Habitat scene folder or glb (docs/scenes.md).
+  const auto scene = find_habitat_scene(o.house);
+  const auto house = scene ? load_habitat_house(*scene) : House::build(load_house_plan(o.house));
   const Pose pose = chosen_pose(*house, o.house, o.position, o.yaw_deg, o.seed);
   auto renderer = make_renderer(o.renderer, house->scene, camera);
   Frame frame;
@@ -60,7 +63,9 @@ void add_snapshot_command(CLI::App& app) {
   auto o = std::make_shared<SnapshotOptions>();
   CLI::App* cmd =
       app.add_subcommand("snapshot", "One pose's RGB, depth, top-down map and ego crops as PNGs");
-  cmd->add_option("--house", o->house, "house plan, FILE.house.json")->required();
+  cmd->add_option("--house", o->house,
+                  "house plan, FILE.house.json, or a Habitat scene folder or glb")
+      ->required();
   cmd->add_option("--position", o->position,
                   "X,Y,Z on the navmesh (default: a seeded random navigable point)");
   cmd->add_option("--yaw", o->yaw_deg, "heading in degrees (0 faces -Z, 90 faces -X)")

@@ -8,6 +8,7 @@
 #include "sim/episode_generator.h"
 #include "sim/error.h"
 #include "sim/house.h"
+#include "sim/roomnav_dataset.h"
 #include "viewer/cli/cli_options.h"
 #include "viewer/run/mpi_world.h"
 #include "viewer/run/record.h"
@@ -25,19 +26,33 @@ std::string preset_list() {
 
 struct EpisodesOptions {
   std::string houses;
+  std::string scene_dataset;
   std::string split;
   int count = 100;
   uint64_t seed = 0;
   std::string out;
+  std::string format = "unscene";
 };
+
+// --houses DIR or --scene-dataset FILE, exactly one; both resolve through HouseSet.
+std::string houses_source(const std::string& houses, const std::string& scene_dataset) {
+  if (houses.empty() == scene_dataset.empty())
+    throw UsageError("give one of --houses DIR and --scene-dataset FILE");
+  return houses.empty() ? scene_dataset : houses;
+}
 
 void make_episodes(const EpisodesOptions& o) {
   const auto split = parse_split(o.split);
   if (!split) throw UsageError("--split must be train, val or test, not '" + o.split + "'");
   if (o.count < 1) throw UsageError("--count must be at least 1");
-  const HouseSet houses(o.houses);
-  if (houses.ids().empty()) throw Error(o.houses + ": no *.house.json plans");
+  if (o.format != "unscene" && o.format != "roomnav-v1")
+    throw UsageError("--format must be unscene or roomnav-v1, not '" + o.format + "'");
+  const std::string source = houses_source(o.houses, o.scene_dataset);
+  const HouseSet houses(source);
+  if (houses.ids().empty()) throw Error(source + ": no *.house.json plans or Habitat scenes");
   for (const std::string& id : houses.ids()) {
+    // Habitat scenes are split by the dataset's scene lists, not by a field of their own.
+    if (houses.is_habitat_scene(id)) continue;
     const std::filesystem::path path = houses.dir() / (id + ".house.json");
     const HousePlan plan = load_house_plan(path);
     if (plan.split != *split)
@@ -45,7 +60,10 @@ void make_episodes(const EpisodesOptions& o) {
                   "', not '" + o.split + "'");
   }
   const auto episodes = generate_episodes(houses, houses.ids(), o.count, o.seed);
-  save_episodes(episodes, o.out);
+  if (o.format == "roomnav-v1")
+    save_roomnav_episodes(episodes, houses, o.out);
+  else
+    save_episodes(episodes, o.out);
   int per_type[kNumTargetTypes] = {};
   double mean_l = 0;
   for (const Episode& e : episodes) ++per_type[index_of(e.target)], mean_l += e.geodesic_distance;
@@ -62,13 +80,20 @@ void add_episodes_command(CLI::App& app) {
   auto o = std::make_shared<EpisodesOptions>();
   CLI::App* cmd =
       app.add_subcommand("episodes", "Generate RoomNav episodes for a directory of houses");
-  cmd->add_option("--houses", o->houses, "directory of *.house.json plans")->required();
+  cmd->add_option("--houses", o->houses,
+                  "directory of *.house.json plans and/or Habitat scene folders (docs/scenes.md)");
+  cmd->add_option("--scene-dataset", o->scene_dataset,
+                  "instead of --houses: a file listing Habitat scene folders or glbs, one a line");
   cmd->add_option("--split", o->split, "train, val or test; must match the plans")->required();
   cmd->add_option("--count", o->count, "number of episodes")
       ->capture_default_str()
       ->check(at_least(1));
   cmd->add_option("--seed", o->seed, "seed")->capture_default_str()->check(seed_check());
   cmd->add_option("--out", o->out, "output file, FILE.json.gz")->required();
+  cmd->add_option("--format", o->format,
+                  "unscene (docs/formats.md) or roomnav-v1 (the paper's RoomNav fork of "
+                  "habitat-api, docs/scenes.md); either is read back by its content")
+      ->capture_default_str();
   cmd->callback([o] { make_episodes(*o); });
 }
 
@@ -100,8 +125,14 @@ void add_run_command(CLI::App& app, const std::string& command_line) {
        out = std::make_shared<std::string>();
   CLI::App* cmd =
       app.add_subcommand("run", "Run an agent preset on episodes: records, metrics, summary");
-  cmd->add_option("--houses", *houses, "directory of *.house.json plans")->required();
-  cmd->add_option("--episodes", *episodes, "episode file, FILE.json.gz")->required();
+  auto scene_dataset = std::make_shared<std::string>();
+  cmd->add_option("--houses", *houses,
+                  "directory of *.house.json plans and/or Habitat scene folders (docs/scenes.md)");
+  cmd->add_option("--scene-dataset", *scene_dataset,
+                  "instead of --houses: a file listing Habitat scene folders or glbs, one a line");
+  cmd->add_option("--episodes", *episodes,
+                  "episode file, FILE.json.gz (ours or RoomNav-v1, told apart by content)")
+      ->required();
   cmd->add_option("--agent", c->agent.preset,
                   "agent preset (docs/paper.md): " + preset_list() +
                       "; or exec:COMMAND, an agent in any language (docs/agents.md)")
@@ -144,8 +175,8 @@ void add_run_command(CLI::App& app, const std::string& command_line) {
   cmd->add_option("--shard", *shard,
                   "I/N: run shard I of N (1/N of the episodes, grouped by house); "
                   "`unscene merge` joins the shards (Slurm arrays; mpirun needs none)");
-  cmd->callback([c, houses, episodes, out, shard, command_line] {
-    c->houses = *houses;
+  cmd->callback([c, houses, scene_dataset, episodes, out, shard, command_line] {
+    c->houses = houses_source(*houses, *scene_dataset);
     c->episodes = *episodes;
     c->out = *out;
     c->command = command_line;

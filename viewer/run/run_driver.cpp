@@ -65,8 +65,13 @@ RunBinding make_binding(const RunConfig& c, const std::string& renderer,
   std::set<std::string> scenes;
   for (const Episode& e : episodes) scenes.insert(e.scene_id);
   std::string plans;
-  for (const std::string& id : scenes)
-    plans += id + " " + sha256_hex(read_file(houses.dir() / (id + ".house.json"))) + "\n";
+  for (const std::string& id : scenes) {
+    plans += id;
+    const auto files = houses.has(id) ? houses.source_files(id)
+                                      : std::vector<fs::path>{houses.dir() / (id + ".house.json")};
+    for (const fs::path& file : files) plans += " " + sha256_hex(read_file(file));
+    plans += "\n";
+  }
   RunBinding b;
   b.fields = {{"agent", c.agent.preset},
               {"nav", uses_navigator(c.agent.preset) ? c.agent.nav : "none"},
