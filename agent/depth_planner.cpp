@@ -13,7 +13,7 @@ namespace {
 constexpr uint8_t kUnknown = 0, kFree = 1, kOccupied = 2;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kFloorHeight = 0.1;  // points lower than this above the floor are floor
-constexpr int kPatience = 100;  // steps without a shorter route before giving up
+constexpr int kPatience = 100;        // steps without a shorter route before giving up
 
 }  // namespace
 
@@ -125,7 +125,8 @@ std::vector<Cell> DepthPlanner::plan(const Cell& from, const Cell& goal) const {
         if (!grid_.in_bounds(m)) continue;
         const int j = grid_.index(m);
         // The agent may leave an inflated cell it stands in, never enter a new one.
-        const bool near_start = std::max(std::abs(m.row - from.row), std::abs(m.col - from.col)) <= 1;
+        const bool near_start =
+            std::max(std::abs(m.row - from.row), std::abs(m.col - from.col)) <= 1;
         if (closed[j] || (blocked_[j] && !near_start)) continue;
         const float step = (dr && dc ? std::sqrt(2.0f) : 1.0f) * (1 + near_wall_[j]);
         if (g[i] + step < g[j]) {
@@ -189,7 +190,7 @@ Action DepthPlanner::act(const Observation& o, const Eigen::Vector2d& goal) {
   // stopped getting shorter; a new goal starts afresh.
   double remaining = (path_.back() - goal).norm();
   for (size_t i = 1; i < path_.size(); ++i) remaining += (path_[i] - path_[i - 1]).norm();
-  if (!goal_ || (*goal_ - goal).norm() > 2 * s_.cell) {
+  if (!goal_ || (*goal_ - goal).norm() > s_.same_goal) {
     goal_ = goal;
     best_distance_ = remaining;
     no_progress_ = 0;
@@ -201,9 +202,8 @@ Action DepthPlanner::act(const Observation& o, const Eigen::Vector2d& goal) {
   }
   // The waypoint: the first plan point waypoint_distance along it; at the end of a plan
   // that reaches the goal's cell, the goal itself.
-  Eigen::Vector2d waypoint = cells.back() == to && to == grid_.world_to_cell(to_map(goal))
-                                 ? goal
-                                 : path_.back();
+  Eigen::Vector2d waypoint =
+      cells.back() == to && to == grid_.world_to_cell(to_map(goal)) ? goal : path_.back();
   double along = 0;
   for (size_t i = 1; i < path_.size(); ++i) {
     along += (path_[i] - path_[i - 1]).norm();

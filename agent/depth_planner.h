@@ -21,19 +21,25 @@ struct DepthPlannerSettings {
   double hfov_deg = 90;
   double sensor_height = 1.25;
   double max_depth = 10;
-  double range = 5;                      // depth beyond this is not mapped, metres
-  int pixel_stride = 2;                  // every n-th row and column is projected
-  double obstacle_min_height = 0.2;      // above the floor the agent stands on, metres
-  double obstacle_max_height = 1.6;      // the agent is 1.5 m tall
-  double cell = 0.1;                     // occupancy cell, metres
-  double extent = 48;                    // the grid's side, centred on the start, metres
+  double range = 5;                  // depth beyond this is not mapped, metres
+  int pixel_stride = 2;              // every n-th row and column is projected
+  double obstacle_min_height = 0.2;  // above the floor the agent stands on, metres
+  double obstacle_max_height = 1.6;  // the agent is 1.5 m tall
+  double cell = 0.1;                 // occupancy cell, metres
+  double extent = 48;                // the grid's side, centred on the start, metres
   double agent_radius = 0.1;
-  double clearance = 0.3;                // cells nearer an obstacle than this cost more
-  double goal_radius = 0.2;              // Habitat PointNav's success distance
-  double waypoint_distance = 0.75;       // along the plan, metres
+  double clearance = 0.3;           // cells nearer an obstacle than this cost more
+  double goal_radius = 0.2;         // Habitat PointNav's success distance
+  double waypoint_distance = 0.75;  // along the plan, metres
   double turn_tolerance_deg = 7.5;
   double forward_step = 0.25;
   double turn_deg = 10;
+  // A goal no farther than this from where the current goal was set is the same goal: its
+  // progress (and the patience with a route that got no shorter) carries over. An agent that
+  // predicts its point again every few steps moves it by a few cells each time; were each
+  // move a new goal, two points a turn apart could keep it turning on the spot between them
+  // to the end of the episode.
+  double same_goal = 0.2;
 };
 
 class DepthPlanner : public Navigator {
@@ -58,8 +64,8 @@ class DepthPlanner : public Navigator {
   DepthPlannerSettings s_;
   MapGrid grid_;
   std::vector<uint8_t> cells_;
-  std::vector<uint8_t> blocked_;    // occupied, dilated by the agent's radius
-  std::vector<float> near_wall_;    // extra cost near obstacles
+  std::vector<uint8_t> blocked_;  // occupied, dilated by the agent's radius
+  std::vector<float> near_wall_;  // extra cost near obstacles
   std::optional<Eigen::Vector2d> last_gps_;
   std::optional<Action> last_action_;
   std::vector<Eigen::Vector2d> path_;

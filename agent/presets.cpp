@@ -47,6 +47,7 @@ struct PresetParts {
   std::string point;   // "gt" or a model file name
   PointSchedule schedule = {};
   StopCheck stop_check = {};
+  DepthPlannerSettings planner = {};
 };
 
 // The anticipation agent keeps predicting its point to the end: its maps of rooms it has not
@@ -59,6 +60,13 @@ StopCheck checked_stops() {
   check.enabled = true;
   return check;
 }
+// Its planner takes a point moved by less than a metre for the same goal (the jitter of
+// predicting again every 6 steps; depth_planner.h).
+DepthPlannerSettings steady_goal() {
+  DepthPlannerSettings s;
+  s.same_goal = 1.0;
+  return s;
+}
 
 // The parts of the RoomNav presets; model names are files in the models directory.
 const std::vector<std::pair<std::string, PresetParts>>& room_nav_presets() {
@@ -70,7 +78,8 @@ const std::vector<std::pair<std::string, PresetParts>>& room_nav_presets() {
       {"mapgen-cnn+pointpred+pointnav", {"mapper-cnn.pt", "point-predmaps.pt"}},
       {"mapgen-nomaps+pointpred+pointnav", {"mapper-lstm-nomaps.pt", "point-predmaps.pt"}},
       {"anticipation+pointpred+pointnav",
-       {"mapper-anticipation.pt", "point-anticipation.pt", kReplanToTheEnd, checked_stops()}},
+       {"mapper-anticipation.pt", "point-anticipation.pt", kReplanToTheEnd, checked_stops(),
+        steady_goal()}},
   };
   return presets;
 }
@@ -183,7 +192,7 @@ std::unique_ptr<Agent> make_agent(const AgentOptions& o, const GroundTruth& trut
   if (o.nav == "oracle")
     nav = std::make_unique<OracleNavigator>(truth);
   else
-    nav = std::make_unique<DepthPlanner>();
+    nav = std::make_unique<DepthPlanner>(parts.planner);
   return std::make_unique<RoomNavAgent>(std::move(mapper), std::move(point), std::move(nav),
                                         parts.schedule, parts.stop_check);
 }

@@ -66,6 +66,29 @@ TEST(DepthPlanner, StopsAtOnceWithinItsGoalRadius) {
   EXPECT_EQ(planner.act(o, {1.1, 2.05}), Action::stop);
 }
 
+// A goal that jitters (two places 0.5 m apart, six steps at each in turn, as a point predicted
+// again every six steps does) is one goal to a planner whose same_goal is 1 m: an agent that
+// gets no nearer gives up once its patience (100 steps) runs out. Taken for a new goal at
+// each move, it would never give up.
+TEST(DepthPlanner, AGoalMovedLessThanSameGoalKeepsItsPatience) {
+  auto steps_until_stop = [](double same_goal) {
+    DepthPlannerSettings s;
+    s.same_goal = same_goal;
+    DepthPlanner planner(s);
+    Observation o;
+    o.gps = {0.0, 0.0};
+    for (int t = 0; t < 500; ++t) {
+      const Eigen::Vector2d goal(5.0, (t / 6) % 2 ? 0.5 : 0.0);
+      if (planner.act(o, goal) == Action::stop) return t;
+    }
+    return -1;
+  };
+  EXPECT_EQ(steps_until_stop(0.2), -1);
+  const int t = steps_until_stop(1.0);
+  EXPECT_GE(t, 100);
+  EXPECT_LE(t, 110);
+}
+
 // A predictor that counts its calls, and a navigator that always steps forward.
 struct CountingPredictor : PointPredictor {
   int calls = 0;
