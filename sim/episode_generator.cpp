@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <set>
 
@@ -58,6 +59,86 @@ Vec3 cell_point(const House& house, int cell) {
 }
 
 }  // namespace
+
+Episode make_episode(const House& house, const Vec3& start, double yaw, RoomType target,
+                     const std::string& episode_id, const EpisodeSettings& s) {
+  const auto& rooms = house.plan().rooms;
+  auto refuse = [&](const std::string& rule, const std::string& why) {
+    throw Error(rule + ": " + why);
+  };
+  char where[64];
+  std::snprintf(where, sizeof where, "(%.2f, %.2f)", start.x(), start.z());
+  if (!is_target(target))
+    refuse("target type", std::string(name_of(target)) +
+                              " is never a target (bathroom, bedroom, dining_room, kitchen, "
+                              "living_room)");
+  std::vector<std::string> present;
+  for (const Room& room : rooms)
+    if (is_target(room.type) &&
+        std::find(present.begin(), present.end(), std::string(name_of(room.type))) == present.end())
+      present.push_back(std::string(name_of(room.type)));
+  std::sort(present.begin(), present.end());
+  if (std::find(present.begin(), present.end(), std::string(name_of(target))) == present.end()) {
+    std::string has;
+    for (const std::string& p : present) has += (has.empty() ? "" : ", ") + p;
+    refuse("target type present", "house " + house.plan().id + " has no " +
+                                      std::string(name_of(target)) + " (it has " +
+                                      (has.empty() ? "no target rooms" : has) + ")");
+  }
+  const std::optional<Vec3> snapped = house.navmesh.snap(start);
+  const double off =
+      snapped ? std::hypot(snapped->x() - start.x(), snapped->z() - start.z()) : kUnreachable;
+  if (!snapped || off > 0.05) {
+    char far[64];
+    std::snprintf(far, sizeof far, "%.2f m", off);
+    refuse("start on the navmesh",
+           std::string(where) + " is not navigable" +
+               (snapped ? std::string(" (the nearest navigable point is ") + far + " away)"
+                        : std::string(" (no navigable point near it)")));
+  }
+  const Vec3 from = *snapped;
+  if (house.scene.in_room_of_type(from, target, 0))
+    refuse("start outside the target type",
+           std::string(where) + " is in a " + std::string(name_of(target)) + " already");
+
+  const std::vector<RoomCells> cells = room_cells(house);
+  const DistanceField field = DistanceField::from_point(house.grid, from);
+  std::vector<std::pair<double, RoomGoal>> goals;
+  int nearest_room = -1;
+  Nearest best;
+  for (size_t r = 0; r < rooms.size(); ++r) {
+    if (rooms[r].type != target) continue;
+    const Nearest n = nearest_cell(cells[r], field, s.success_margin);
+    if (n.cell < 0 || n.distance == kUnreachable) continue;  // as generate_episodes
+    goals.push_back(
+        {n.distance, {cell_point(house, n.cell), s.success_margin, static_cast<int>(r), target}});
+    if (n.distance < best.distance) best = n, nearest_room = static_cast<int>(r);
+  }
+  auto unreachable = [&] {
+    refuse("target reachable",
+           "no " + std::string(name_of(target)) + " is reachable from " + where);
+  };
+  if (nearest_room < 0) unreachable();
+  std::sort(goals.begin(), goals.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  const double l = house.navmesh.geodesic_distance(from, goals.front().second.position);
+  if (!std::isfinite(l)) unreachable();
+  float deepest = 0;
+  for (float m : cells[nearest_room].margin) deepest = std::max(deepest, m);
+  const Nearest aim =
+      nearest_cell(cells[nearest_room], field, std::min<double>(s.aim_margin, deepest));
+
+  Episode e;
+  e.episode_id = episode_id;
+  e.scene_id = house.plan().id;
+  e.start_position = from;
+  e.start_yaw = yaw;
+  e.target = target;
+  for (const auto& g : goals) e.goals.push_back(g.second);
+  e.geodesic_distance = l;
+  e.aim_position = cell_point(house, aim.cell);
+  return e;
+}
 
 std::vector<Episode> generate_episodes(const HouseSet& houses,
                                        const std::vector<std::string>& house_ids, int count,

@@ -37,6 +37,17 @@ struct RoomCells {
 };
 std::vector<RoomCells> room_cells(const House& house);
 
+// One episode from a chosen start pose and target type (the web viewer's live episodes, made
+// by a click on the map), under the generator's rules: the start on the navmesh (within 5 cm
+// of it; it is snapped there), the target a target type that the house has, the start
+// outside every room of that type, a room of it reachable; then P_GT, the goals, l and the aim
+// point as generate_episodes makes them. l is not held to [min_geodesic, max_geodesic]: a
+// chosen episode may be short or long. Its scene_id is the plan's id (a caller that knows the
+// house by another id sets its own). Throws Error with one line naming the rule that fails
+// ("start on the navmesh: ...").
+Episode make_episode(const House& house, const Vec3& start, double yaw, RoomType target,
+                     const std::string& episode_id, const EpisodeSettings& settings = {});
+
 // Throws Error when a house cannot yield episodes after many attempts.
 std::vector<Episode> generate_episodes(const HouseSet& houses,
                                        const std::vector<std::string>& house_ids, int count,

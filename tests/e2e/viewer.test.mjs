@@ -165,12 +165,46 @@ try {
   if (!page.url().endsWith(`/episode/${plannerId}/step/4`)) fail(`the default layout's address is ${page.url()}`);
   await page.goto(`${plannerBase}/step/4/layout/all`);
   await frameLoaded(page, 4, plannerLayout);
-  if (!page.url().endsWith("/step/4/layout/+depth,+occupancy")) fail(`the layout all's address is ${page.url()}`);
+  if (!page.url().endsWith("/step/4/layout/+depth,+occupancy,+points")) fail(`the layout all's address is ${page.url()}`);
+  // The points panel ends row 1 beside the status panel: the frame widens by 248 pixels.
+  await page.goto(`${plannerBase}/step/4`);
+  await page.waitForFunction(() => {
+    const img = document.getElementById("frame");  // the default layout's, not the one before
+    return img && img.src.endsWith("/frames/4.png") && img.complete && img.naturalWidth > 0;
+  });
+  const [wp0, hp0] = await frameSize(page);
+  await page.locator("#panel-points").check();
+  await frameLoaded(page, 4, `?layout=${encodeURIComponent("+points")}`);
+  const [wp1, hp1] = await frameSize(page);
+  if (wp1 !== wp0 + 248 || hp1 <= hp0) fail(`with the points panel the frame is ${wp1}x${hp1}, from ${wp0}x${hp0}`);
+  if (!page.url().endsWith("/step/4/layout/+points")) fail(`the points panel's address is ${page.url()}`);
   await page.goto(`${plannerBase}/step/4/layout/+bogus`);
   await page.waitForSelector(".card.bad");
   const badLayout = await page.locator(".card.bad").textContent();
   if (!badLayout.includes("unknown panel 'bogus'")) fail(`a bad layout in the address reads: ${badLayout}`);
   console.log("reload: the layout is kept; a layout in the address is read, a bad one refused");
+
+  // The planner-layer box is kept in the address too (`/planner/0`, after the layout), and a
+  // reload keeps it off.
+  await page.goto(`${plannerBase}/step/20/layout/+depth`);
+  await frameLoaded(page, 20, `?layout=${encodeURIComponent("+depth")}`);
+  if (!(await page.locator("#planner-layer").isChecked())) fail("the planner layer is off by default");
+  await page.locator("#planner-layer").uncheck();
+  const noPlanner = `?planner=0&layout=${encodeURIComponent("+depth")}`;
+  await frameLoaded(page, 20, noPlanner);
+  if (!page.url().endsWith("/step/20/layout/+depth/planner/0")) fail(`the address without the planner layer is ${page.url()}`);
+  await page.reload();
+  await frameLoaded(page, 20, noPlanner);
+  if (await page.locator("#planner-layer").isChecked()) fail("after a reload the planner layer is on again");
+  if (!(await page.locator("#export-map-svg").getAttribute("href")).endsWith("/frames/20/map.svg?planner=0"))
+    fail("after a reload the map's SVG link has the planner layer");
+  const withLayer = await page.request.get(`${url}api/runs/${plannerRun}/episodes/${plannerId}/frames/20.png`);
+  const withoutLayer = await page.request.get(`${url}api/runs/${plannerRun}/episodes/${plannerId}/frames/20.png?planner=0`);
+  if ((await withLayer.body()).equals(await withoutLayer.body())) fail("the frame without the planner layer is the frame with it");
+  await page.locator("#planner-layer").check();
+  await frameLoaded(page, 20, `?layout=${encodeURIComponent("+depth")}`);
+  if (!page.url().endsWith("/step/20/layout/+depth")) fail(`the address with the planner layer again is ${page.url()}`);
+  console.log("reload: the planner layer's box is kept in the address");
 
   // The step's allocentric map as SVG, from the page's own link.
   await page.goto(`${plannerBase}/step/20/layout/+depth,+occupancy`);
@@ -300,6 +334,51 @@ try {
   const video = `${work}/live-render/video.mp4`;
   if (!existsSync(video) || statSync(video).size < 1000) fail("unscene render made no video of the live record");
   console.log(`live record: opens at step ${state.t} on the episode page; rendered to ${video} (${statSync(video).size} bytes)`);
+
+  // An episode made by a click on the map: a corner outside the house is refused with the rule;
+  // the random run's first episode's start, with a drag to the east, makes that episode again.
+  const firstEpisode = (await (await page.request.get(`${url}api/runs/0/episodes`)).json())[0].episode_id;
+  const original = await (await page.request.get(`${url}api/runs/0/episodes/${firstEpisode}`)).json();
+  const houseInfo = await (await page.request.get(`${url}api/live/houses/${original.scene_id}`)).json();
+  await page.goto(`${url}#/live`);
+  await page.waitForSelector("#live-house");
+  await page.locator("#live-house").selectOption(original.scene_id);
+  await page.waitForFunction(([cols, target]) => {
+    const canvas = document.getElementById("live-map");
+    return canvas.width > 0 && canvas.width % cols === 0 &&
+      [...document.querySelectorAll("#live-target option")].some((o) => o.value === target);
+  }, [houseInfo.grid.cols, original.target_room_type]);
+  await page.locator("#live-target").selectOption(original.target_room_type);
+  const onMap = async ([x, z]) => {
+    const box = await page.locator("#live-map").boundingBox();
+    const cells = await page.locator("#live-map").evaluate((c) => [c.width, c.height]);
+    const g = houseInfo.grid;
+    return [box.x + (x - g.origin_x) / g.metres_per_cell * (box.width / g.cols),
+            box.y + (z - g.origin_z) / g.metres_per_cell * (box.height / g.rows), cells];
+  };
+  const corner = await page.locator("#live-map").boundingBox();
+  await page.mouse.click(corner.x + 1, corner.y + 1);
+  await page.locator("#live-start-click").click();
+  await page.waitForFunction(() => document.getElementById("live-click-error").textContent.includes("start on the navmesh"), null, { timeout: 30000 });
+  const [sx, sy] = await onMap([original.steps[0].position[0], original.steps[0].position[2]]);
+  await page.mouse.move(sx, sy);
+  await page.mouse.down();
+  await page.mouse.move(sx + 40, sy, { steps: 4 });
+  await page.mouse.up();
+  const pose = await page.locator("#live-pose").textContent();
+  if (!pose.includes("heading 270°")) fail(`a drag to the east reads '${pose}'`);
+  await page.locator("#live-start-click").click();
+  await page.waitForFunction(() => /^#\/live\/[^/]+$/.test(location.hash), null, { timeout: 30000 });
+  await page.waitForSelector("#live-frame");
+  const clickSession = page.url().match(/#\/live\/([^/]+)/)[1];
+  const made = await (await page.request.get(`${url}api/live/sessions/${clickSession}`)).json();
+  if (made.episode_id !== "click-1" || made.scene_id !== original.scene_id || made.target_room_type !== original.target_room_type ||
+      Math.abs(made.geodesic_distance - original.geodesic_distance) > 0.25 || Math.abs(made.yaw_deg + 90) > 1)
+    fail(`the click made ${JSON.stringify({ id: made.episode_id, l: made.geodesic_distance, yaw: made.yaw_deg })}, from ${original.episode_id} (l ${original.geodesic_distance})`);
+  await page.locator("body").click({ position: { x: 5, y: 5 } });
+  await page.keyboard.press("n");
+  await liveAt(1);
+  console.log(`click episode: ${made.episode_id} in ${made.scene_id} (l ${made.geodesic_distance.toFixed(2)} m, the file's ${original.geodesic_distance.toFixed(2)} m), one step`);
 } finally {
   await browser.close();
 }

@@ -2,6 +2,7 @@
 // Bytes as a client would send them: the request line, headers, path and query parsed, the
 // Host header checked, the route resolved. Anything but a clean result or an HttpError is a
 // finding; so is a parse that breaks the invariants the server relies on.
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -59,11 +60,18 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (!live && route.kind != Route::Kind::asset && route.kind != Route::Kind::runs &&
         route.kind != Route::Kind::episodes)
       check(is_episode_id(route.episode_id));
-    // A live request names a valid session (and episode), and changes one only by POST.
+    // A live request names a valid session (and episode, or the house and finite start of a
+    // click's episode), and changes one only by POST.
+    const bool house =
+        route.kind == Route::Kind::live_house || route.kind == Route::Kind::live_house_map;
     if (live && route.kind != Route::Kind::live_catalogue && route.kind != Route::Kind::live_list &&
-        route.kind != Route::Kind::live_create)
+        route.kind != Route::Kind::live_create && !house)
       check(is_episode_id(route.session));
-    if (route.kind == Route::Kind::live_create || route.kind == Route::Kind::live_episode)
+    if (house) check(is_episode_id(route.house));
+    if (route.kind == Route::Kind::live_create && !route.house.empty())
+      check(is_episode_id(route.house) && route.x && route.z && route.yaw_deg &&
+            std::isfinite(*route.x + *route.z + *route.yaw_deg));
+    else if (route.kind == Route::Kind::live_create || route.kind == Route::Kind::live_episode)
       check(is_episode_id(route.episode_id));
     const bool changes =
         route.kind == Route::Kind::live_create || route.kind == Route::Kind::live_step ||

@@ -343,6 +343,135 @@ TEST_F(LiveTest, TheEndpointsStepSwapAndRefuseOverHttp) {
   EXPECT_TRUE(closed[0]["live"].is_null());
 }
 
+// Episodes made by a click on a house's map (make_episode): a valid one is the file's episode
+// made again from its start, and steps; a start off the navmesh, a target type the house has
+// not, and a start in a room of the target type are refused with the rule they break.
+TEST_F(LiveTest, AnEpisodeMadeByAClickStepsAndBadClicksAreRefused) {
+  LiveSessions live(options("click"));
+  const Episode file = load_episodes(*root_ / "episodes.json.gz").front();
+  const HouseSet houses(*houses_);
+  const House& house = houses.get(file.scene_id);
+  const std::string target(name_of(file.target));
+  const json made = json::parse(
+      live.create_at(file.scene_id, file.start_position.x(), file.start_position.z(), 30, target));
+  EXPECT_EQ(made["episode_id"], "click-1");
+  EXPECT_EQ(made["scene_id"], file.scene_id);
+  EXPECT_EQ(made["target_room_type"], target);
+  // The generator's P_GT and l, from the same start.
+  EXPECT_NEAR(made["geodesic_distance"].get<double>(), file.geodesic_distance, 1e-3);
+  EXPECT_NEAR(made["yaw_deg"].get<double>(), 30, 1e-6);
+  const std::string id = made["session"];
+  for (int t = 0; t < 3; ++t) EXPECT_EQ(json::parse(live.step(id, "agent"))["t"], t + 1);
+  const json stopped = json::parse(live.step(id, "stop"));
+  EXPECT_TRUE(stopped["done"]);
+  const EpisodeRecord record =
+      load_record(fs::path(stopped["dir"].get<std::string>()) / "episodes" / "click-1");
+  EXPECT_EQ(record.steps.size(), 5u);
+  EXPECT_NEAR((record.episode.goal_position() - file.goal_position()).norm(), 0, 1e-3);
+  EXPECT_NEAR(record.episode.start_yaw, 30 * M_PI / 180, 1e-9);
+
+  std::string what;
+  // Off the navmesh: outside the house, and on an obstacle well inside a room.
+  const MapGrid& g = house.topdown.grid;
+  EXPECT_EQ(
+      refusal([&] { live.create_at(file.scene_id, g.origin_x - 3, g.origin_z - 3, 0, target); },
+              &what),
+      400);
+  EXPECT_NE(what.find("no episode from this click: start on the navmesh: "), std::string::npos)
+      << what;
+  std::optional<Vec2> obstacle;
+  for (int i = 0; i < g.size() && !obstacle; ++i) {
+    const Cell c{i / g.cols, i % g.cols};
+    bool clear = house.topdown.room[i] >= 0;
+    for (int dr = -6; dr <= 6 && clear; ++dr)
+      for (int dc = -6; dc <= 6 && clear; ++dc) {
+        const Cell n{c.row + dr, c.col + dc};
+        clear = g.in_bounds(n) && !house.topdown.navigable[g.index(n)];
+      }
+    if (clear) obstacle = g.cell_to_world(c);
+  }
+  ASSERT_TRUE(obstacle) << "no obstacle 30 cm across in the golden house";
+  EXPECT_EQ(refusal([&] { live.create_at(file.scene_id, obstacle->x(), obstacle->y(), 0, target); },
+                    &what),
+            400);
+  EXPECT_NE(what.find("start on the navmesh: "), std::string::npos) << what;
+  EXPECT_NE(what.find("is not navigable"), std::string::npos) << what;
+  // A target type the house has not: the golden house has them all, the two-room house (its
+  // living room and bedroom) served beside it has no kitchen.
+  const HousePlan two_rooms = testing::two_room_plan();
+  LiveOptions with_two = options("click-two");
+  with_two.houses = testing::write_plans("live-click", {two_rooms});
+  fs::copy_file(*houses_ / (file.scene_id + ".house.json"),
+                with_two.houses / (file.scene_id + ".house.json"));
+  LiveSessions two(with_two);
+  EXPECT_EQ(refusal([&] { two.create_at(two_rooms.id, 2, 2, 0, "kitchen"); }, &what), 400);
+  EXPECT_NE(what.find("target type present: house " + two_rooms.id +
+                      " has no kitchen (it has bedroom, living_room)"),
+            std::string::npos)
+      << what;
+  // There a click in the living room makes an episode to the bedroom next door.
+  const json next_door = json::parse(two.create_at(two_rooms.id, 2, 2, 90, "bedroom"));
+  EXPECT_GT(next_door["geodesic_distance"].get<double>(), 2);
+  EXPECT_EQ(json::parse(two.step(next_door["session"], "agent"))["t"], 1);
+  // A start in a room of the target type already, an unknown type and an unknown house.
+  EXPECT_EQ(refusal(
+                [&] {
+                  live.create_at(file.scene_id, file.goal_position().x(), file.goal_position().z(),
+                                 0, target);
+                },
+                &what),
+            400);
+  EXPECT_NE(what.find("start outside the target type: "), std::string::npos) << what;
+  EXPECT_EQ(refusal([&] { live.create_at(file.scene_id, 0, 0, 0, "attic"); }, &what), 400);
+  EXPECT_NE(what.find("unknown target type 'attic'"), std::string::npos) << what;
+  EXPECT_EQ(refusal([&] { live.create_at("no-such-house", 0, 0, 0, target); }, &what), 404);
+  // Nothing refused opened a session.
+  EXPECT_EQ(live.open_sessions(), 1);
+}
+
+TEST_F(LiveTest, AClickEpisodeOverHttp) {
+  LiveServer server(options("click-http"));
+  httplib::Client client("127.0.0.1", server.port());
+  client.set_read_timeout(30, 0);
+  const Episode file = load_episodes(*root_ / "episodes.json.gz").front();
+  const json catalogue = json::parse(client.Get("/api/live")->body);
+  EXPECT_NE(std::find(catalogue["houses"].begin(), catalogue["houses"].end(), file.scene_id),
+            catalogue["houses"].end());
+  const json house = json::parse(client.Get("/api/live/houses/" + file.scene_id)->body);
+  const HouseSet houses(*houses_);
+  const MapGrid& g = houses.get(file.scene_id).topdown.grid;
+  EXPECT_EQ(house["grid"]["cols"], g.cols);
+  EXPECT_EQ(house["grid"]["rows"], g.rows);
+  EXPECT_NE(std::find(house["targets"].begin(), house["targets"].end(),
+                      std::string(name_of(file.target))),
+            house["targets"].end());
+  const auto map = client.Get("/api/live/houses/" + file.scene_id + "/map.png");
+  ASSERT_EQ(map->status, 200);
+  EXPECT_EQ(map->get_header_value("Content-Type"), "image/png");
+  EXPECT_EQ(map->body.substr(1, 3), "PNG");
+  expect_error(client.Get("/api/live/houses/nowhere"), 404, "no house 'nowhere'");
+  char query[256];
+  std::snprintf(query, sizeof query,
+                "/api/live/sessions?house=%s&x=%.3f&z=%.3f&yaw_deg=-90&target=%s",
+                file.scene_id.c_str(), file.start_position.x(), file.start_position.z(),
+                std::string(name_of(file.target)).c_str());
+  const auto made = post(client, query);
+  ASSERT_EQ(made->status, 200) << made->body;
+  const json s = json::parse(made->body);
+  EXPECT_EQ(s["episode_id"], "click-1");
+  const std::string base = "/api/live/sessions/" + s["session"].get<std::string>();
+  EXPECT_EQ(json::parse(post(client, base + "/step?action=agent&expect=0")->body)["t"], 1);
+  expect_error(
+      post(client, "/api/live/sessions?house=" + file.scene_id +
+                       "&x=-999&z=-999&yaw_deg=0&target=" + std::string(name_of(file.target))),
+      400, "start on the navmesh");
+  expect_error(post(client, "/api/live/sessions?house=" + file.scene_id +
+                                "&x=abc&z=0&yaw_deg=0&target=kitchen"),
+               400, "x must be a number");
+  expect_error(post(client, "/api/live/sessions?house=" + file.scene_id + "&x=0&z=0&yaw_deg=0"),
+               400, "missing ?target=");
+}
+
 TEST_F(LiveTest, AForkAndItsParentAreComparedOnOneMap) {
   LiveServer server(options("forkmap"));
   httplib::Client client("127.0.0.1", server.port());

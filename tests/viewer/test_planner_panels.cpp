@@ -221,8 +221,81 @@ TEST_F(PlannerPanelsTest, PanelsFormARowUnderRowOneAndKeepTheRest) {
     Composer any(house(r), r, planner_settings(spec));
     const Image frame = rasterizer.draw(any.describe(any.frame_count() - 1));
     EXPECT_EQ(frame.height % 2, 0) << spec;
-    EXPECT_EQ(frame.width, 1280) << spec;
+    EXPECT_EQ(frame.width, std::string(spec) == "all" ? 1528 : 1280) << spec;  // all has points
   }
+}
+
+// The points panel (the paper's last panel of row 1): P_GT, the predicted point and the start
+// on the whole house's map, where the allocentric map has them; only when asked for.
+TEST_F(PlannerPanelsTest, ThePointsPanelEndsRowOneWhenAsked) {
+  const EpisodeRecord r = record();
+  ASSERT_TRUE(r.steps[12].predicted_point);
+  Composer plain(house(r), r);
+  const FrameDescription a = plain.describe(12);
+  EXPECT_FALSE(layer(a, "points_map"));
+  for (const Marker& m : a.markers) EXPECT_EQ(m.name.rfind("points_", 0), std::string::npos);
+  for (const Polyline& l : a.lines) EXPECT_NE(l.name, "points_error");
+
+  ComposerSettings settings;
+  settings.layout = parse_frame_layout("+points");
+  Composer points(house(r), r, settings);
+  EXPECT_EQ(points.width(), plain.width() + 248);  // beside the status panel, which keeps its size
+  const FrameDescription b = points.describe(12);
+  const ImageLayer* map = layer(b, "map");
+  const ImageLayer* panel = layer(b, "points_map");
+  ASSERT_TRUE(map && panel);
+  EXPECT_EQ(layer(b, "map")->area.x, layer(a, "map")->area.x);
+  // The last panel of row 1: right of the status panel, at row 1's height, inside the canvas.
+  EXPECT_GE(panel->area.x, 1280 - 8);
+  EXPECT_LE(panel->area.x + panel->area.width, points.width() - 8);
+  EXPECT_NEAR(panel->area.y + panel->area.height / 2.0, map->area.y + map->area.height / 2.0, 1);
+  EXPECT_EQ(panel->image.rgb.size(), map->image.rgb.size());
+  // Each marker at the place on the house that the map's marker of the same kind has, in the
+  // same shape and colour.
+  auto where = [](const Marker& m, const ImageLayer& on) {
+    return Eigen::Vector2d((m.at.x() - on.area.x) / on.area.width,
+                           (m.at.y() - on.area.y) / on.area.height);
+  };
+  for (const auto& [on_map, on_points] :
+       {std::pair<const char*, const char*>{"start", "points_start"},
+        {"goal", "points_goal"},
+        {"predicted", "points_predicted"},
+        {"agent", "points_agent"}}) {
+    const Marker* m = b.marker(on_map);
+    const Marker* p = b.marker(on_points);
+    ASSERT_TRUE(m && p) << on_points;
+    EXPECT_LT((where(*m, *map) - where(*p, *panel)).norm(), 0.01) << on_points;
+    EXPECT_EQ(static_cast<int>(p->shape), static_cast<int>(m->shape)) << on_points;
+    EXPECT_EQ(std::tie(p->color.r, p->color.g, p->color.b),
+              std::tie(m->color.r, m->color.g, m->color.b))
+        << on_points;
+    EXPECT_EQ(p->clip.x, b.marker("points_goal")->clip.x) << on_points;
+  }
+  EXPECT_EQ(b.marker("points_goal")->color.r, 200);       // P_GT red
+  EXPECT_EQ(b.marker("points_predicted")->color.g, 200);  // green
+  EXPECT_EQ(b.marker("points_start")->shape, MarkerShape::square);
+  // This run's points are the oracle's aim point, and the panel says so.
+  auto has_label = [](const FrameDescription& f, const std::string& text) {
+    return std::any_of(f.labels.begin(), f.labels.end(),
+                       [&](const Label& l) { return l.text == text; });
+  };
+  EXPECT_TRUE(has_label(b, "P_GT, aim point (oracle)"));
+  EXPECT_FALSE(has_label(b, "P_GT, predicted point"));
+  const Vec3 d = *r.steps[12].predicted_point - r.episode.goal_position();
+  char error[64];
+  std::snprintf(error, sizeof error, "point error %.2f m", std::hypot(d.x(), d.z()));
+  EXPECT_TRUE(has_label(b, error));
+  // In the status panel's place (-status, the paper's row 1) the canvas keeps its width.
+  settings.layout = parse_frame_layout("-status,+points");
+  Composer paper(house(r), r, settings);
+  EXPECT_EQ(paper.width(), plain.width());
+  const FrameDescription c = paper.describe(12);
+  ASSERT_TRUE(layer(c, "points_map"));
+  EXPECT_GE(layer(c, "points_map")->area.x, 1024);
+  EXPECT_FALSE(std::any_of(c.labels.begin(), c.labels.end(),
+                           [](const Label& l) { return l.text.rfind("to target:", 0) == 0; }));
+  Rasterizer rasterizer;
+  EXPECT_EQ(rasterizer.draw(paper.describe(12)).width, 1280);
 }
 
 // The depth panel is the depth of the recorded pose, coloured by depth_color: it changes with
@@ -377,24 +450,94 @@ std::string hex_of(Rgb8 c) {
   return text;
 }
 
+// Per room path of an SVG (class "room ...", data-room): its area (the subpaths' signed areas
+// summed: holes count against it) and its number of subpaths.
+json room_paths(const fs::path& file) {
+  const testing::CommandOutcome out = testing::run_shell(
+      "python3 -c 'import json, sys, xml.etree.ElementTree as ET\n"
+      "rooms = {}\n"
+      "for e in ET.parse(sys.argv[1]).getroot().iter(\"{http://www.w3.org/2000/svg}path\"):\n"
+      "    if \"room\" not in e.get(\"class\", \"\").split(): continue\n"
+      "    area, loops, loop = 0.0, 0, []\n"
+      "    for t in e.get(\"d\").split():\n"
+      "        if t == \"Z\":\n"
+      "            area += sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(loop, loop[1:] + "
+      "loop[:1])) / 2\n"
+      "            loops, loop = loops + 1, []\n"
+      "        else: loop.append([float(v) for v in t.lstrip(\"ML\").split(\",\")])\n"
+      "    rooms[e.get(\"data-room\")] = {\"area\": area, \"loops\": loops}\n"
+      "print(json.dumps(rooms))' " +
+      file.string() + " 2>&1");
+  EXPECT_EQ(out.status, 0) << out.output;
+  return out.status == 0 ? json::parse(out.output) : json::object();
+}
+
+TEST(CellBoundaries, TraceOuterBoundariesHolesAndCornerTouchingCells) {
+  auto area = [](const std::vector<Eigen::Vector2i>& loop) {
+    int twice = 0;
+    for (size_t i = 0; i < loop.size(); ++i) {
+      const Eigen::Vector2i& a = loop[i];
+      const Eigen::Vector2i& b = loop[(i + 1) % loop.size()];
+      twice += a.x() * b.y() - b.x() * a.y();
+    }
+    return twice / 2.0;
+  };
+  // A 3 x 3 ring around a hole, in a 5 x 5 grid: the outside clockwise, the hole against it.
+  std::vector<int> ring;
+  for (int r = 1; r <= 3; ++r)
+    for (int c = 1; c <= 3; ++c)
+      if (r != 2 || c != 2) ring.push_back(r * 5 + c);
+  const auto loops = cell_boundaries(ring, 5, 5);
+  ASSERT_EQ(loops.size(), 2u);
+  EXPECT_EQ(loops[0].size(), 4u);  // corners only
+  EXPECT_EQ(area(loops[0]), 9);
+  EXPECT_EQ(area(loops[1]), -1);
+  // Cells that share only a corner are two polygons; an L is one of six corners.
+  const auto corner = cell_boundaries({0, 4}, 3, 3);  // (0,0) and (1,1) of a 3 x 3 grid
+  ASSERT_EQ(corner.size(), 2u);
+  EXPECT_EQ(area(corner[0]) + area(corner[1]), 2);
+  const auto l_shape = cell_boundaries({0, 3, 4}, 2, 3);
+  ASSERT_EQ(l_shape.size(), 1u);
+  EXPECT_EQ(l_shape[0].size(), 6u);
+  EXPECT_EQ(area(l_shape[0]), 3);
+  EXPECT_TRUE(cell_boundaries({}, 4, 4).empty());
+}
+
 TEST_F(PlannerPanelsTest, TheMapAsSvgHasTheMapsShapes) {
   const EpisodeRecord r = record();
   Composer composer(house(r), r);
   const FrameDescription f = composer.describe(30);
-  const std::string svg = panel_svg(f, composer.map_panel(), "episode 0 & <map>");
+  const MapCells cells = composer.map_cells(30);
+  const std::string svg = panel_svg(f, composer.map_panel(), "episode 0 & <map>", &cells);
   EXPECT_EQ(svg.find("<image"), std::string::npos) << "a raster in the SVG";
   const fs::path file = *root_ / "map.svg";
   write_file_atomic(file, svg);
-  const json parsed = parse_svg(file);
+  const json parsed = parse_svg(file);  // well-formed XML, or it fails here
   ASSERT_FALSE(parsed.empty());
   EXPECT_EQ(parsed["root"], "{http://www.w3.org/2000/svg}svg");
   EXPECT_EQ(parsed["width"], std::to_string(composer.map_panel().width));
   EXPECT_EQ(parsed["tags"]["title"], 1);
-  // The cells, merged: far fewer rectangles than cells.
-  const int rects = parsed["tags"]["rect"];
-  const MapGrid& g = house(r).topdown.grid;
-  EXPECT_GT(rects, 50);
-  EXPECT_LT(rects, g.size() / 20);
+  // Each room is one path of polygons whose area is its cells' (holes left out), in the map's
+  // scale; no cells are drawn as rectangles.
+  const TopDownMaps& maps = house(r).topdown;
+  const MapGrid& g = maps.grid;
+  const ImageLayer* map = layer(f, "map");
+  ASSERT_TRUE(map);
+  const double cell_area =
+      static_cast<double>(map->area.width) / g.cols * map->area.height / g.rows;
+  std::map<int, int> count;
+  for (int i = 0; i < g.size(); ++i)
+    if (maps.room[i] >= 0) ++count[maps.room[i]];
+  const json rooms = room_paths(file);
+  EXPECT_EQ(rooms.size(), count.size());
+  for (const auto& [room, cells_in_room] : count) {
+    const std::string id = std::to_string(room);
+    ASSERT_TRUE(rooms.contains(id)) << "no path for room " << room;
+    const double expected = cells_in_room * cell_area;
+    EXPECT_NEAR(rooms[id]["area"].get<double>(), expected, 0.01 * expected) << "room " << room;
+    EXPECT_GE(rooms[id]["loops"].get<int>(), 1);
+  }
+  EXPECT_LT(parsed["tags"]["rect"].get<int>(), 10);
   for (const char* cls : {"path", "plan", "point_error", "scale_bar", "agent", "start", "goal",
                           "predicted", "waypoint"})
     EXPECT_TRUE(parsed["classes"].contains(cls)) << cls;
@@ -422,7 +565,7 @@ TEST_F(PlannerPanelsTest, RenderTakesALayout) {
   EXPECT_EQ(bad.status, 2) << bad.output;
   EXPECT_EQ(bad.output,
             "unscene: usage: layout '+depth,+bogus': unknown panel 'bogus' (known: rgb, map, ego, "
-            "status, crops, beliefs, depth, occupancy)\nRun 'unscene <command> --help' for "
+            "status, crops, beliefs, depth, occupancy, points)\nRun 'unscene <command> --help' for "
             "usage.\n");
   EXPECT_FALSE(fs::exists(out));
   const testing::CommandOutcome good =
@@ -481,6 +624,8 @@ TEST_F(PlannerPanelsTest, TheViewerServesLayoutsAndTheMapAsSvg) {
   EXPECT_EQ(parsed["root"], "{http://www.w3.org/2000/svg}svg");
   EXPECT_TRUE(parsed["classes"].contains("plan"));
   EXPECT_TRUE(parsed["classes"].contains("agent"));
+  EXPECT_GE(parsed["classes"]["room"].get<int>(), 2);  // the rooms as polygons
+  EXPECT_EQ(parsed["tags"].value("rect", 0) > 10, false);
   const auto without = client.Get((episode + "/frames/8/map.svg?planner=0").c_str());
   ASSERT_EQ(without->status, 200);
   EXPECT_EQ(without->body.find("class=\"plan\""), std::string::npos);

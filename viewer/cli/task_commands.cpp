@@ -250,7 +250,7 @@ void add_render_command(CLI::App& app) {
       "leave out the planner's layer (its planned path and waypoint)");
   cmd->add_option("--layout", o->layout,
                   "panels: default, all, +NAME,-NAME (changes to the default) or NAME,NAME "
-                  "(exactly these); NAME: rgb map ego status crops beliefs depth occupancy")
+                  "(exactly these); NAME: rgb map ego status points crops beliefs depth occupancy")
       ->capture_default_str();
   cmd->callback([o] {
     try {

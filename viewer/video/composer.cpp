@@ -34,6 +34,12 @@ Color floor_tint(const Rgb8& c) {
           static_cast<uint8_t>((c.b + 2 * 255) / 3)};
 }
 
+// ... and where it is not (furniture, walls): its type's, darkened.
+Color obstacle_tint(const Rgb8& c) {
+  return {static_cast<uint8_t>(c.r / 3 + 30), static_cast<uint8_t>(c.g / 3 + 30),
+          static_cast<uint8_t>(c.b / 3 + 30)};
+}
+
 std::string fmt(const char* format, double v) {
   char text[64];
   std::snprintf(text, sizeof text, format, v);
@@ -53,6 +59,21 @@ void empty_panel(FrameDescription& f, const Box& panel, int s,
 }
 
 }  // namespace
+
+Image house_map_image(const TopDownMaps& maps) {
+  const MapGrid& g = maps.grid;
+  Image image;
+  image.width = g.cols, image.height = g.rows;
+  image.rgb.assign(static_cast<size_t>(g.size()) * 3, 255);
+  for (int i = 0; i < g.size(); ++i) {
+    if (maps.room[i] < 0) continue;
+    const Rgb8 c = room_color(maps.room_types[maps.room[i]]);
+    const Color tint = maps.navigable[i] ? floor_tint(c) : obstacle_tint(c);
+    uint8_t* p = &image.rgb[3 * static_cast<size_t>(i)];
+    p[0] = tint.r, p[1] = tint.g, p[2] = tint.b;
+  }
+  return image;
+}
 
 Color jet(double t) {
   t = std::clamp(t, 0.0, 1.0);
@@ -80,6 +101,7 @@ Color depth_color(double normalised) {
 struct Composer::Layout {
   int s, margin, gap;
   Box rgb, map, ego, status;
+  Box points;  // the points panel, the last of row 1 where the layout has it
   Box depth, occupancy, planner_legend;  // the planner's row, where the layout has it
   std::array<Box, kNumTargetTypes> truth, belief;
   int header_y, legend_y;
@@ -87,6 +109,8 @@ struct Composer::Layout {
   double map_scale;                    // panel pixels per map cell
   Eigen::Vector2d map_inset;           // the map's top-left inside a map-sized panel
   Eigen::Vector2d map_offset;          // ... on the canvas, in the map panel
+  double points_scale = 0;             // the points panel's pixels per map cell
+  Eigen::Vector2d points_offset;       // the map's top-left on the canvas, in the points panel
   FrameLayout panels;
 };
 
@@ -110,7 +134,11 @@ Composer::Composer(const Scene* scene, const TopDownMaps& maps, const EpisodeRec
   const FrameLayout& panels = L.panels = settings.layout;
   const int s = std::max(1, settings.scale);
   L.s = s, L.margin = 8 * s, L.gap = 8 * s;
-  width_ = 1280 * s;
+  // The points panel ends row 1, as in the paper's video. Beside the status panel the canvas
+  // widens by a status panel's width (248 px with its gap at scale 1), so that both keep the
+  // status panel's size; in its place (-status) the canvas keeps its width.
+  const bool points_widen = panels.has(Panel::points) && panels.has(Panel::status);
+  width_ = (1280 + (points_widen ? 248 : 0)) * s;
   // Rows of panels, each panel after the one before it; a row's last panel takes what width is
   // left. With the default layout this is the paper's layout (docs/video.md).
   int y = L.margin, row = 0, x = L.margin;
@@ -127,7 +155,8 @@ Composer::Composer(const Scene* scene, const TopDownMaps& maps, const EpisodeRec
   put(Panel::rgb, L.rgb, 300 * s);
   put(Panel::map, L.map, 400 * s);
   put(Panel::ego, L.ego, 300 * s);
-  put(Panel::status, L.status, width_ - L.margin - x);
+  put(Panel::status, L.status, panels.has(Panel::points) ? 240 * s : width_ - L.margin - x);
+  put(Panel::points, L.points, width_ - L.margin - x);
   next_row();
   // The planner's row: the depth image under the RGB view, the grid at the map's size (and
   // scale) under the map, their legend in what is left.
@@ -156,22 +185,8 @@ Composer::Composer(const Scene* scene, const TopDownMaps& maps, const EpisodeRec
         step.predicted_point && (*step.predicted_point - record.episode.aim_position).norm() < 1e-3;
   height_ += height_ % 2;
 
-  // The base map: rooms tinted by type where navigable, darker where not, white outside.
   const MapGrid& g = maps_.grid;
-  base_map_.width = g.cols, base_map_.height = g.rows;
-  base_map_.rgb.assign(static_cast<size_t>(g.size()) * 3, 255);
-  for (int i = 0; i < g.size(); ++i) {
-    if (maps_.room[i] < 0) continue;
-    const Rgb8 c = room_color(maps_.room_types[maps_.room[i]]);
-    uint8_t* p = &base_map_.rgb[3 * static_cast<size_t>(i)];
-    if (maps_.navigable[i]) {
-      const Color tint = floor_tint(c);
-      p[0] = tint.r, p[1] = tint.g, p[2] = tint.b;
-    } else {
-      p[0] = static_cast<uint8_t>(c.r / 3 + 30), p[1] = static_cast<uint8_t>(c.g / 3 + 30),
-      p[2] = static_cast<uint8_t>(c.b / 3 + 30);
-    }
-  }
+  base_map_ = house_map_image(maps_);
   // The map keeps its scale in any panel of the map's size (the occupancy grid's too).
   const Box map_size{0, 0, 400 * s, 300 * s};
   L.map_scale = std::min(static_cast<double>(map_size.width) / g.cols,
@@ -179,6 +194,12 @@ Composer::Composer(const Scene* scene, const TopDownMaps& maps, const EpisodeRec
   L.map_inset = Eigen::Vector2d((map_size.width - g.cols * L.map_scale) / 2,
                                 (map_size.height - g.rows * L.map_scale) / 2);
   L.map_offset = Eigen::Vector2d(L.map.x, L.map.y) + L.map_inset;
+  if (panels.has(Panel::points)) {
+    L.points_scale = std::min(static_cast<double>(L.points.width) / g.cols,
+                              static_cast<double>(L.points.height) / g.rows);
+    L.points_offset = Eigen::Vector2d(L.points.x + (L.points.width - g.cols * L.points_scale) / 2,
+                                      L.points.y + (L.points.height - g.rows * L.points_scale) / 2);
+  }
 
   CameraSettings camera;
   // The sensor's own resolution (Habitat's 256), scaled smoothly into the panel.
@@ -190,6 +211,43 @@ Composer::Composer(const Scene* scene, const TopDownMaps& maps, const EpisodeRec
 }
 
 Box Composer::map_panel() const { return layout_->map; }
+
+MapCells Composer::map_cells(int frame) {
+  advance_fog(std::min(frame, static_cast<int>(record_.steps.size()) - 1));
+  const MapGrid& g = maps_.grid;
+  MapCells out;
+  out.layer = "map";
+  out.rows = g.rows, out.cols = g.cols;
+  const int rooms = static_cast<int>(maps_.room_types.size());
+  // Per room: all its cells, its seen obstacles, its unseen floor, its unseen obstacles.
+  std::vector<std::array<CellRegion, 4>> parts(rooms);
+  auto halved = [](Color c) {
+    return Color{static_cast<uint8_t>(c.r / 2), static_cast<uint8_t>(c.g / 2),
+                 static_cast<uint8_t>(c.b / 2)};
+  };
+  for (int r = 0; r < rooms; ++r) {
+    const RoomType type = maps_.room_types[r];
+    const Rgb8 c = room_color(type);
+    const Color floor = floor_tint(c);
+    const Color obstacle = obstacle_tint(c);
+    parts[r][0] = {"room " + std::string(name_of(type)), r, floor, {}};
+    parts[r][1] = {"obstacle", r, obstacle, {}};
+    parts[r][2] = {"unseen", r, halved(floor), {}};
+    parts[r][3] = {"unseen obstacle", r, halved(obstacle), {}};
+  }
+  for (int i = 0; i < g.size(); ++i) {
+    const int r = maps_.room[i];
+    if (r < 0 || r >= rooms) continue;
+    parts[r][0].cells.push_back(i);
+    const int shade = (maps_.navigable[i] ? 0 : 1) + (seen_[i] ? 0 : 2);
+    if (shade > 0) parts[r][shade].cells.push_back(i);
+  }
+  // Every room first, then what is drawn over them.
+  for (int layer = 0; layer < 4; ++layer)
+    for (auto& room : parts)
+      if (!room[layer].cells.empty()) out.regions.push_back(std::move(room[layer]));
+  return out;
+}
 
 Composer::~Composer() = default;
 
@@ -417,7 +475,8 @@ FrameDescription Composer::describe(int frame_index) {
              Eigen::Vector2d(L.ego.x + L.ego.width / 2.0, L.ego.y + L.ego.height / 2.0),
              MarkerShape::arrow, kAgent, 7.0 * s, L.ego, -M_PI / 2);
 
-  for (const Box& b : {L.rgb, L.map, L.ego, L.status})
+  if (panels.has(Panel::points)) describe_points(f, step);
+  for (const Box& b : {L.rgb, L.map, L.ego, L.status, L.points})
     if (b.width > 0) f.rectangles.push_back({b, Color{90, 90, 90}, std::max(1, s)});
 
   // The status panel.
@@ -605,6 +664,66 @@ FrameDescription Composer::describe(int frame_index) {
   if (step.collided)
     f.rectangles.push_back({Box{0, 0, width_, height_}, Color{220, 0, 0}, 8 * s, 0.6f});
   return f;
+}
+
+void Composer::describe_points(FrameDescription& f, const StepRecord& step) const {
+  // The whole house without the fog of war (the points are ground truth and prediction, not
+  // what the agent has seen), at the scale that fits the panel, with the map's markers.
+  const Layout& L = *layout_;
+  const int s = L.s;
+  const MapGrid& g = maps_.grid;
+  const Box& panel = L.points;
+  const Episode& e = record_.episode;
+  auto at = [&](const Vec3& w) -> Eigen::Vector2d {
+    return L.points_offset +
+           L.points_scale * Eigen::Vector2d((w.x() - g.origin_x) / g.metres_per_cell,
+                                            (w.z() - g.origin_z) / g.metres_per_cell);
+  };
+  f.images.push_back({"points_map", base_map_,
+                      Box{static_cast<int>(std::lround(L.points_offset.x())),
+                          static_cast<int>(std::lround(L.points_offset.y())),
+                          static_cast<int>(std::lround(g.cols * L.points_scale)),
+                          static_cast<int>(std::lround(g.rows * L.points_scale))},
+                      false});
+  if (step.predicted_point) {
+    Polyline error_line;
+    error_line.name = "points_error";
+    error_line.points = {at(*step.predicted_point), at(e.goal_position())};
+    error_line.colors = {kPredicted};
+    error_line.width = 1.5 * s;
+    error_line.clip = panel;
+    f.lines.push_back(error_line);
+  }
+  const double marker = 5.0 * s;
+  auto mark = [&](const std::string& name, const Vec3& w, MarkerShape shape, Color color,
+                  double size, double heading = 0) {
+    f.markers.push_back({name, at(w), shape, color, size, heading, panel});
+  };
+  mark("points_start", record_.steps.front().pose.position, MarkerShape::square, kStart, marker);
+  mark("points_goal", e.goal_position(), MarkerShape::circle, kGoal, marker);
+  if (step.predicted_point)
+    mark("points_predicted", *step.predicted_point, MarkerShape::circle, kPredicted, marker);
+  mark("points_agent", step.pose.position, MarkerShape::arrow, kAgent, 6.0 * s,
+       std::atan2(step.pose.forward().z(), step.pose.forward().x()));
+  scale_bar(f, panel, L.points_scale / g.metres_per_cell);
+
+  // What the two points are, and how far apart, on a pale ground in the top-left corner.
+  const std::string title = oracle_point_ ? "P_GT, aim point (oracle)" : "P_GT, predicted point";
+  std::string error = "no point at this step";
+  if (step.predicted_point) {
+    const Vec3 d = *step.predicted_point - e.goal_position();
+    error = "point error " + fmt("%.2f m", std::hypot(d.x(), d.z()));
+  }
+  const size_t longest = std::max(title.size(), error.size());
+  f.rectangles.push_back(
+      {Box{panel.x + 3 * s, panel.y + 3 * s,
+           std::min(panel.width - 6 * s, static_cast<int>(std::lround((12 + 7.0 * longest) * s))),
+           36 * s},
+       Color{255, 255, 255}, 0, 0.8f});
+  f.labels.push_back(
+      {Eigen::Vector2d(panel.x + 8.0 * s, panel.y + 6.0 * s), title, 12.0 * s, kText, false});
+  f.labels.push_back({Eigen::Vector2d(panel.x + 8.0 * s, panel.y + 22.0 * s), error, 12.0 * s,
+                      step.predicted_point ? kText : kMuted, false});
 }
 
 void Composer::describe_planner_row(FrameDescription& f, int k, bool rendered) {

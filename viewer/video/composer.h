@@ -9,7 +9,8 @@
 // Optional panels (FrameLayout, viewer/video/frame_layout.h) form a row under row 1: the depth
 // image of the step, re-rendered as the RGB view is, and the depth planner's occupancy grid as
 // the planner held it at the step, replayed from the record (PlannerReplay), with the plan and
-// waypoint it made there; a legend beside them.
+// waypoint it made there; a legend beside them. The points panel (the paper's last panel of
+// row 1) ends row 1: P_GT and the predicted point on the whole house's top-down map.
 #pragma once
 
 #include <cstdint>
@@ -27,6 +28,7 @@
 #include "viewer/run/record.h"
 #include "viewer/video/frame.h"
 #include "viewer/video/frame_layout.h"
+#include "viewer/video/map_svg.h"
 #include "viewer/video/planner_replay.h"
 
 namespace unscene {
@@ -64,6 +66,10 @@ class Composer {
   // The allocentric map's panel (the SVG export draws what lies in it); empty when the layout
   // has no map.
   Box map_panel() const;
+  // Frame N's allocentric map (its "map" layer) as regions of cells, for the SVG export: each
+  // room's cells in its floor colour, then the room's obstacles and its unseen cells in theirs,
+  // the colours of the raster.
+  MapCells map_cells(int frame);
 
  private:
   struct Layout;
@@ -76,6 +82,8 @@ class Composer {
   // The planner's row: the depth image and the occupancy grid, and their legend.
   // `rendered`: frame_ holds this step's view.
   void describe_planner_row(FrameDescription& f, int k, bool rendered);
+  // The points panel: P_GT and the step's predicted point on the top-down map.
+  void describe_points(FrameDescription& f, const StepRecord& step) const;
   // The record's own RGB view of a step, when it has one.
   std::optional<Image> recorded_view(int step) const;
 
@@ -99,6 +107,10 @@ class Composer {
   bool oracle_point_ = true;  // every step's point is the aim point (an oracle's, not predicted)
 };
 
+// The whole house's map, a pixel a cell, as the allocentric map draws it before the fog of war:
+// rooms tinted by type where navigable, darker where not, white outside (the live page's map
+// to click on too).
+Image house_map_image(const TopDownMaps& maps);
 // The trajectory colour ramp (JET, as Habitat's) at t in [0, 1].
 Color jet(double t);
 // The depth panel's colour of a normalised depth (metres / max depth, clipped to [0, 1]): the

@@ -1,6 +1,8 @@
 // Which panels a frame shows (`unscene render --layout SPEC`, the web viewer's `?layout=`).
 // The default is the paper's trajectory-video layout (docs/video.md); the planner's panels,
-// the depth image and the depth planner's occupancy grid, are added on request.
+// the depth image and the depth planner's occupancy grid, and the points panel (P_GT and the
+// predicted point on the top-down map, the last panel of row 1 in the paper's video) are added
+// on request.
 //
 // A spec is one of:
 //   default                      the paper's panels: rgb, map, ego, status, crops, beliefs
@@ -20,14 +22,14 @@
 
 namespace unscene {
 
-enum class Panel { rgb, map, ego, status, crops, beliefs, depth, occupancy };
-inline constexpr int kNumPanels = 8;
+enum class Panel { rgb, map, ego, status, crops, beliefs, depth, occupancy, points };
+inline constexpr int kNumPanels = 9;
 
-// The panel's name in specs: rgb, map, ego, status, crops, beliefs, depth, occupancy.
+// The panel's name in specs: rgb, map, ego, status, crops, beliefs, depth, occupancy, points.
 inline std::string_view name_of(Panel panel);
 
 struct FrameLayout {
-  std::array<bool, kNumPanels> shown{true, true, true, true, true, true, false, false};
+  std::array<bool, kNumPanels> shown{true, true, true, true, true, true, false, false, false};
 
   bool has(Panel p) const { return shown[static_cast<size_t>(p)]; }
   void set(Panel p, bool on) { shown[static_cast<size_t>(p)] = on; }
@@ -48,7 +50,7 @@ inline FrameLayout parse_frame_layout(std::string_view spec);
 namespace layout_detail {
 
 inline constexpr std::array<std::string_view, kNumPanels> kNames = {
-    "rgb", "map", "ego", "status", "crops", "beliefs", "depth", "occupancy"};
+    "rgb", "map", "ego", "status", "crops", "beliefs", "depth", "occupancy", "points"};
 
 inline std::optional<Panel> panel_named(std::string_view name) {
   for (int i = 0; i < kNumPanels; ++i)

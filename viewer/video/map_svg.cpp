@@ -1,9 +1,11 @@
 #include "viewer/video/map_svg.h"
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <map>
 #include <tuple>
+#include <unordered_map>
 #include <vector>
 
 namespace unscene {
@@ -87,9 +89,89 @@ void image_rectangles(const ImageLayer& layer, const Box& panel, std::string& ou
   }
 }
 
+// A region of cells as one path: its boundaries as closed subpaths, filled even-odd so that
+// holes stay open whatever their orientation.
+void region_path(const CellRegion& region, const MapCells& map, const ImageLayer& layer,
+                 const Box& panel, std::string& out) {
+  const double sx = static_cast<double>(layer.area.width) / map.cols;
+  const double sy = static_cast<double>(layer.area.height) / map.rows;
+  std::string d;
+  for (const auto& loop : cell_boundaries(region.cells, map.rows, map.cols)) {
+    for (size_t i = 0; i < loop.size(); ++i)
+      d += (i == 0 ? (d.empty() ? "M" : " M") : " L") +
+           num(layer.area.x - panel.x + loop[i].x() * sx) + "," +
+           num(layer.area.y - panel.y + loop[i].y() * sy);
+    d += " Z";
+  }
+  if (d.empty()) return;
+  out += "<path class=\"" + escaped(region.name) + "\"" +
+         (region.room >= 0 ? " data-room=\"" + std::to_string(region.room) + "\"" : "") +
+         " fill=\"" + hex(region.color) + "\" fill-rule=\"evenodd\" d=\"" + d + "\"/>\n";
+}
+
 }  // namespace
 
-std::string panel_svg(const FrameDescription& f, const Box& panel, const std::string& title) {
+std::vector<std::vector<Eigen::Vector2i>> cell_boundaries(const std::vector<int>& cells, int rows,
+                                                          int cols) {
+  std::vector<uint8_t> in(static_cast<size_t>(rows) * cols, 0);
+  for (int c : cells)
+    if (c >= 0 && c < rows * cols) in[c] = 1;
+  auto inside = [&](int r, int c) {
+    return r >= 0 && c >= 0 && r < rows && c < cols && in[static_cast<size_t>(r) * cols + c];
+  };
+  // The edges between a cell of the region and one outside it, directed clockwise around the
+  // region (the region on their right), each corner with its outgoing edges (two where cells
+  // touch only at that corner).
+  struct Edge {
+    Eigen::Vector2i from, to;
+    bool used = false;
+  };
+  std::vector<Edge> edges;
+  std::unordered_map<int64_t, std::array<int, 2>> outgoing;
+  auto key = [&](const Eigen::Vector2i& v) { return int64_t{v.y()} * (cols + 1) + v.x(); };
+  auto add = [&](Eigen::Vector2i a, Eigen::Vector2i b) {
+    auto& out = outgoing.try_emplace(key(a), std::array<int, 2>{-1, -1}).first->second;
+    out[out[0] < 0 ? 0 : 1] = static_cast<int>(edges.size());
+    edges.push_back({a, b});
+  };
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      if (!inside(r, c)) continue;
+      if (!inside(r - 1, c)) add({c, r}, {c + 1, r});
+      if (!inside(r, c + 1)) add({c + 1, r}, {c + 1, r + 1});
+      if (!inside(r + 1, c)) add({c + 1, r + 1}, {c, r + 1});
+      if (!inside(r, c - 1)) add({c, r + 1}, {c, r});
+    }
+  std::vector<std::vector<Eigen::Vector2i>> loops;
+  for (size_t first = 0; first < edges.size(); ++first) {
+    if (edges[first].used) continue;
+    std::vector<Eigen::Vector2i> corners;
+    for (int e = static_cast<int>(first); !edges[e].used;) {
+      edges[e].used = true;
+      corners.push_back(edges[e].from);
+      // At a corner that two cells share only diagonally, turn right: that keeps to the cell the
+      // edge came along, so such cells are separate polygons.
+      const Eigen::Vector2i d = edges[e].to - edges[e].from;
+      const Eigen::Vector2i right(-d.y(), d.x());
+      const std::array<int, 2>& next = outgoing.at(key(edges[e].to));
+      // Each incoming edge has its own outgoing one, so the walk comes back to `first`.
+      e = next[1] >= 0 && edges[next[1]].to - edges[next[1]].from == right ? next[1] : next[0];
+    }
+    // Leave out corners where the boundary goes straight on.
+    std::vector<Eigen::Vector2i> loop;
+    const size_t n = corners.size();
+    for (size_t i = 0; i < n; ++i) {
+      const Eigen::Vector2i in_dir = corners[i] - corners[(i + n - 1) % n];
+      const Eigen::Vector2i out_dir = corners[(i + 1) % n] - corners[i];
+      if (in_dir != out_dir) loop.push_back(corners[i]);
+    }
+    loops.push_back(std::move(loop));
+  }
+  return loops;
+}
+
+std::string panel_svg(const FrameDescription& f, const Box& panel, const std::string& title,
+                      const MapCells* map) {
   std::string out = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
   out += "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + std::to_string(panel.width) +
          "\" height=\"" + std::to_string(panel.height) + "\" viewBox=\"0 0 " +
@@ -105,7 +187,12 @@ std::string panel_svg(const FrameDescription& f, const Box& panel, const std::st
         !inside(panel, layer.area.x + layer.area.width, layer.area.y + layer.area.height))
       continue;
     out += "<g class=\"" + escaped(layer.name) + "\" shape-rendering=\"crispEdges\">\n";
-    image_rectangles(layer, panel, out);
+    if (map && layer.name == map->layer && map->rows == layer.image.height &&
+        map->cols == layer.image.width) {
+      for (const CellRegion& region : map->regions) region_path(region, *map, layer, panel, out);
+    } else {
+      image_rectangles(layer, panel, out);
+    }
     out += "</g>\n";
   }
   for (const RectangleShape& r : f.rectangles) {

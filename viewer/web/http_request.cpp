@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cctype>
 #include <charconv>
+#include <cmath>
+#include <cstdlib>
 #include <cstring>
 
 #include "sim/error.h"
@@ -225,14 +227,40 @@ Route route_live(const HttpRequest& request, const std::vector<std::string_view>
     if (!n) throw HttpError{400, std::string(name) + " must be a step number"};
     return static_cast<int>(*n);
   };
+  auto decimal = [&](const char* name) -> double {
+    const std::string text = param(name, true);
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v) || std::abs(v) > 1e5)
+      throw HttpError{400, std::string(name) + " must be a number"};
+    return v;
+  };
   if (parts.size() == 2) {
     method(false);
     route.kind = Route::Kind::live_catalogue;
     return route;
   }
+  if (parts[2] == "houses" && (parts.size() == 4 || (parts.size() == 5 && parts[4] == "map.png"))) {
+    method(false);
+    if (!is_episode_id(parts[3])) throw HttpError{400, "bad house id"};
+    route.kind = parts.size() == 4 ? Route::Kind::live_house : Route::Kind::live_house_map;
+    route.house = std::string(parts[3]);
+    return route;
+  }
   if (parts[2] != "sessions") throw not_found;
   if (parts.size() == 3) {
-    if (post) {
+    if (post && request.param("house")) {
+      // An episode made from a click on a house's map.
+      route.kind = Route::Kind::live_create;
+      route.house = param("house", true);
+      if (!is_episode_id(route.house)) throw HttpError{400, "bad house id"};
+      route.x = decimal("x");
+      route.z = decimal("z");
+      route.yaw_deg = decimal("yaw_deg");
+      route.target_type = param("target", true);
+      route.agent = param("agent", false);
+      route.nav = param("nav", false);
+    } else if (post) {
       route.kind = Route::Kind::live_create;
       route.episode_id = param("episode", true);
       if (!is_episode_id(route.episode_id)) throw HttpError{400, "bad episode id"};

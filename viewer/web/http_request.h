@@ -69,7 +69,9 @@ inline constexpr int kMaxClipFrames = 600;
 
 struct Route {
   // The live_ kinds are the live API (viewer/web/live_session.h): GET /api/live (the
-  // catalogue), GET /api/live/sessions, POST /api/live/sessions?episode=E[&agent=P][&nav=N],
+  // catalogue), GET /api/live/sessions, POST /api/live/sessions?episode=E[&agent=P][&nav=N]
+  // (or ?house=H&x=X&z=Z&yaw_deg=D&target=T instead of episode: a click-made episode),
+  // GET /api/live/houses/H and /api/live/houses/H/map.png,
   // GET /api/live/sessions/S, POST .../S/step?action=A[&expect=T], POST
   // .../S/swap?component=C&to=V[&expect=T] (and .../S/fork, the same parameters), POST
   // .../S/episode?episode=E, POST .../S/close,
@@ -94,7 +96,9 @@ struct Route {
     live_fork,
     live_episode,
     live_close,
-    live_frame
+    live_frame,
+    live_house,
+    live_house_map
   };
   Kind kind = Kind::asset;
   std::string asset;       // asset: a file name of the compiled-in app (index.html for /)
@@ -116,6 +120,10 @@ struct Route {
   // frame (none: the latest). create and episode name their episode in episode_id.
   std::string session, action, component, value, agent, nav;
   std::optional<int> expect, live_frame;
+  // live_create from a click, live_house, live_house_map: the house; the click's start (x, z,
+  // metres), heading (degrees) and target type
+  std::string house, target_type;
+  std::optional<double> x, z, yaw_deg;
 };
 
 // Maps a parsed request onto a route. Throws HttpError: 404 for a path that is no route, 400

@@ -12,6 +12,7 @@
 #include "render/map_image.h"
 #include "render/renderer.h"
 #include "sim/env.h"
+#include "sim/episode_generator.h"
 #include "sim/io.h"
 #include "sim/random.h"
 #include "viewer/run/record.h"
@@ -289,6 +290,7 @@ std::string LiveSessions::catalogue() const {
         {{"preset", preset}, {"label", paper_label(preset)}, {"components", components}});
   }
   return dump({{"episodes", episodes},
+               {"houses", houses_.ids()},
                {"agents", agents},
                {"nav", options_.nav},
                {"out", options_.out.string()},
@@ -365,6 +367,68 @@ std::string LiveSessions::create(const std::string& episode_id, const std::strin
   if (e == episodes_.end())
     throw LiveError(404, "no episode '" + episode_id.substr(0, 64) + "' in " +
                              options_.episodes.filename().string());
+  return open_session(*e, preset, nav);
+}
+
+const House& LiveSessions::house_of(const std::string& house_id) {
+  if (!houses_.has(house_id))
+    throw LiveError(404,
+                    "no house '" + house_id.substr(0, 64) + "' in " + options_.houses.string());
+  return houses_.get(house_id);
+}
+
+std::string LiveSessions::house(const std::string& house_id) {
+  const House& h = house_of(house_id);
+  json targets = json::array();
+  for (int t = 0; t < kNumTargetTypes; ++t)
+    for (const Room& room : h.plan().rooms)
+      if (index_of(room.type) == t) {
+        targets.push_back(std::string(name_of(room.type)));
+        break;
+      }
+  const MapGrid& g = h.topdown.grid;
+  return dump({{"scene_id", house_id},
+               {"targets", targets},
+               {"grid",
+                {{"origin_x", g.origin_x},
+                 {"origin_z", g.origin_z},
+                 {"metres_per_cell", g.metres_per_cell},
+                 {"rows", g.rows},
+                 {"cols", g.cols}}}});
+}
+
+std::string LiveSessions::house_map_png(const std::string& house_id) {
+  // The frame's allocentric map without the fog of war.
+  return encode_png(house_map_image(house_of(house_id).topdown));
+}
+
+std::string LiveSessions::create_at(const std::string& house_id, double x, double z, double yaw_deg,
+                                    const std::string& target, const std::string& preset,
+                                    const std::string& nav) {
+  const House& h = house_of(house_id);
+  const std::optional<RoomType> type = parse_room_type(target);
+  if (!type)
+    throw LiveError(400, "unknown target type '" + target.substr(0, 32) +
+                             "' (bathroom, bedroom, dining_room, kitchen or living_room)");
+  if (!std::isfinite(x) || !std::isfinite(z) || !std::isfinite(yaw_deg))
+    throw LiveError(400, "the start and heading must be numbers");
+  Episode e;
+  try {
+    e = make_episode(h, Vec3(x, h.grid.height(), z), yaw_deg * M_PI / 180, *type, "click");
+  } catch (const Error& error) {
+    throw LiveError(400, "no episode from this click: " + std::string(error.what()));
+  }
+  {
+    // Numbered once made, so that refused clicks leave no gaps.
+    std::lock_guard<std::mutex> lock(mutex_);
+    e.episode_id = "click-" + std::to_string(next_click_++);
+  }
+  e.scene_id = house_id;  // the id the house set knows it by
+  return open_session(e, preset, nav);
+}
+
+std::string LiveSessions::open_session(const Episode& episode, const std::string& preset,
+                                       const std::string& nav) {
   AgentOptions stack(preset.empty() ? options_.agents.front() : preset,
                      nav.empty() ? options_.nav : nav);
   stack.models_dir = options_.models_dir;
@@ -379,7 +443,7 @@ std::string LiveSessions::create(const std::string& episode_id, const std::strin
   {
     std::lock_guard<std::mutex> lock(s->mutex);
     try {
-      start_session(*s, *e, stack);
+      start_session(*s, episode, stack);
       s->events.push_back({{"t", 0}, {"text", stack.preset + ", nav " + stack.nav}});
     } catch (...) {
       unregister(*s);

@@ -100,14 +100,28 @@ class LiveSessions {
   // nav}, components, last {action, by}, events [{t, text}], metrics (once done),
   // episodes_recorded, idle_timeout_s.
 
-  // The episodes of the file, the presets offered and the limits.
+  // The episodes of the file, the houses (`houses`: their ids), the presets offered and the
+  // limits.
   std::string catalogue() const;
+  // A house of --houses to make an episode in by a click: scene_id, the target types it has
+  // (`targets`), and the grid of its map (`grid {origin_x, origin_z, metres_per_cell, rows,
+  // cols}`, one pixel of house_map_png a cell, rows along +z). 404 for another id.
+  std::string house(const std::string& house_id);
+  // The house's top-down map as PNG: rooms in their floor colours, obstacles darker.
+  std::string house_map_png(const std::string& house_id);
   // The open sessions: session, run (on_new_run's index), episode_id, t, idle_s.
   std::string list();
   // A new session on an episode of the file, with a preset (empty: the first offered) and a
   // navigator (empty: the options').
   std::string create(const std::string& episode_id, const std::string& preset = {},
                      const std::string& nav = {});
+  // A new session on an episode made from a click on a house's map (make_episode,
+  // sim/episode_generator.h): the start at (x, z), heading yaw_deg (0 faces -z, 90 faces -x),
+  // and the target type. Refused with 400 naming the rule when the episode breaks one (the
+  // start off the navmesh, a target type the house lacks, ...). Its episode id is click-N.
+  std::string create_at(const std::string& house_id, double x, double z, double yaw_deg,
+                        const std::string& target, const std::string& preset = {},
+                        const std::string& nav = {});
   std::string state(const std::string& session);
   // One step: `action` is agent (the agent's own choice) or forward, left, right, stop (or
   // their MOVE_FORWARD, TURN_LEFT, TURN_RIGHT, STOP names). `expect`: the step the client
@@ -139,6 +153,9 @@ class LiveSessions {
 
  private:
   std::shared_ptr<Session> find(const std::string& session);
+  // A new session on an episode: the stack checked, the session registered and started.
+  std::string open_session(const Episode& e, const std::string& preset, const std::string& nav);
+  const House& house_of(const std::string& house_id);
   // A new session in the map (the bound checked), busy until its maker clears it.
   std::shared_ptr<Session> register_session();
   void unregister(Session& s);
@@ -157,6 +174,7 @@ class LiveSessions {
   std::map<std::string, std::shared_ptr<Session>> sessions_;
   std::map<std::string, std::string> closed_;  // session -> why, for the clear error afterwards
   int next_number_ = 1;
+  int next_click_ = 1;  // click-N, the episodes made by a click
   bool stopping_ = false;
   std::condition_variable wake_;
   std::thread reaper_;

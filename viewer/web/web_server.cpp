@@ -321,7 +321,15 @@ struct WebServer::Impl {
       case Route::Kind::live_catalogue: res.body = l.catalogue(); break;
       case Route::Kind::live_list: res.body = l.list(); break;
       case Route::Kind::live_create:
-        res.body = l.create(route.episode_id, route.agent, route.nav);
+        res.body = route.house.empty()
+                       ? l.create(route.episode_id, route.agent, route.nav)
+                       : l.create_at(route.house, *route.x, *route.z, *route.yaw_deg,
+                                     route.target_type, route.agent, route.nav);
+        break;
+      case Route::Kind::live_house: res.body = l.house(route.house); break;
+      case Route::Kind::live_house_map:
+        res.body = l.house_map_png(route.house);
+        res.content_type = "image/png";
         break;
       case Route::Kind::live_state: res.body = l.state(route.session); break;
       case Route::Kind::live_step:
@@ -632,9 +640,12 @@ struct WebServer::Impl {
           if (route.frame >= d->composer->frame_count())
             throw HttpError{404, "no frame " + std::to_string(route.frame)};
           const FrameDescription f = d->composer->describe(route.frame);
+          // The rooms as polygons rather than the map's cells.
+          const MapCells cells = d->composer->map_cells(route.frame);
           res.body = panel_svg(f, d->composer->map_panel(),
                                "episode " + route.episode_id + ", " + r.name + ", frame " +
-                                   std::to_string(route.frame) + ": the allocentric map");
+                                   std::to_string(route.frame) + ": the allocentric map",
+                               &cells);
         }
         res.content_type = "image/svg+xml";
         res.extra_headers = "Content-Disposition: attachment; filename=\"episode-" +
@@ -703,7 +714,9 @@ struct WebServer::Impl {
       case Route::Kind::live_fork:
       case Route::Kind::live_episode:
       case Route::Kind::live_close:
-      case Route::Kind::live_frame: return live_answer(route);
+      case Route::Kind::live_frame:
+      case Route::Kind::live_house:
+      case Route::Kind::live_house_map: return live_answer(route);
     }
     throw HttpError{404, "not found"};
   }
@@ -863,7 +876,9 @@ struct WebServer::Impl {
         route.kind == Route::Kind::clip || route.kind == Route::Kind::map_svg ||
         route.kind == Route::Kind::live_create || route.kind == Route::Kind::live_step ||
         route.kind == Route::Kind::live_swap || route.kind == Route::Kind::live_fork ||
-        route.kind == Route::Kind::live_episode || route.kind == Route::Kind::live_frame;
+        route.kind == Route::Kind::live_episode || route.kind == Route::Kind::live_frame ||
+        route.kind == Route::Kind::live_house ||  // builds the house on first use
+        route.kind == Route::Kind::live_house_map;
     Lane& lane = composes ? frame_lane : quick_lane;
     {
       std::lock_guard<std::mutex> lock(lane.mutex);

@@ -270,10 +270,11 @@ function seekablePlot(set) {
   return canvas;
 }
 
-// The step view's address: reloading or sharing it opens the same step, at the same scale
-// and with the same panels (a layout spec, as `?layout=` takes it).
-function stepLink(base, t, scale, layout = "") {
-  return `${base}/step/${t}${scale > 1 ? `/scale/${scale}` : ""}${layout ? `/layout/${layout}` : ""}`;
+// The step view's address: reloading or sharing it opens the same step, at the same scale,
+// with the same panels (a layout spec, as `?layout=` takes it) and the planner's layer on or
+// off (`/planner/0`, as `?planner=0`).
+function stepLink(base, t, scale, layout = "", planner = true) {
+  return `${base}/step/${t}${scale > 1 ? `/scale/${scale}` : ""}${layout ? `/layout/${layout}` : ""}${planner ? "" : "/planner/0"}`;
 }
 
 function copyLinkButton() {
@@ -318,7 +319,8 @@ const PANELS = [
   ["rgb", "the RGB view", true], ["map", "the allocentric map", true], ["ego", "the egocentric map", true],
   ["status", "the step's status", true], ["crops", "the ground-truth ego crops", true],
   ["beliefs", "the predicted belief maps", true], ["depth", "the depth image (metres)", false],
-  ["occupancy", "the depth planner's occupancy grid, plan and waypoint", false]];
+  ["occupancy", "the depth planner's occupancy grid, plan and waypoint", false],
+  ["points", "P_GT and the predicted point on the top-down map (the paper's last panel of row 1)", false]];
 
 // The panels a layout spec shows (docs/cli.md, `--layout`: default, all, +NAME,-NAME or
 // NAME,NAME), as {name: shown}; a spec the server would refuse throws the reason.
@@ -344,12 +346,12 @@ function parseLayout(spec) {
   return shown;
 }
 
-async function showEpisode(runIndex, id, start = 0, scale = 1, layout = "") {
+async function showEpisode(runIndex, id, start = 0, scale = 1, layout = "", plannerLayer = true) {
   if (!runs.length) runs = await api("/api/runs");
   const run = runs[runIndex];
   crumbs.replaceChildren(el("a", { href: "#/" }, "runs"), ` / ${run ? run.name : runIndex} / episode ${id}`);
   const e = await api(`/api/runs/${runIndex}/episodes/${id}`);
-  let planner = true;  // the planner's layer on the maps, where the record has one
+  let planner = plannerLayer;  // the planner's layer on the maps, where the record has one
   // The frame's panels (?layout=, docs/cli.md): the address's, else the default's; the
   // planner's on request. The address and the requests carry them as changes to the default.
   const shown = parseLayout(layout);
@@ -362,7 +364,7 @@ async function showEpisode(runIndex, id, start = 0, scale = 1, layout = "") {
   };
   const mapSvgUrl = (t) => `/api/runs/${runIndex}/episodes/${id}/frames/${t}/map.svg${planner ? "" : "?planner=0"}`;
   const plannerToggle = e.has_planner
-    ? el("label", { class: "toggle" }, el("input", { type: "checkbox", id: "planner-layer", checked: "",
+    ? el("label", { class: "toggle" }, el("input", { type: "checkbox", id: "planner-layer", ...(planner ? { checked: "" } : {}),
         onchange: (event) => { planner = event.target.checked; state.set(state.t); } }), " planner layer (path, waypoint)")
     : "";
   const panelToggles = el("div", { class: "panel-toggles" }, "panels: ", PANELS.map(([name, title, on]) => {
@@ -418,7 +420,7 @@ async function showEpisode(runIndex, id, start = 0, scale = 1, layout = "") {
       p.img.onload = () => { p.img.style.visibility = "visible"; };
       p.img.src = panelUrl(p.name, Math.min(t, e.steps.length - 1));
     }
-    history.replaceState(null, "", stepLink(`#/run/${runIndex}/episode/${id}`, t, scale, layoutSpec()));
+    history.replaceState(null, "", stepLink(`#/run/${runIndex}/episode/${id}`, t, scale, layoutSpec(), planner));
     exportLink.href = frameUrl(t, exportScale);
     exportLink.download = `episode-${id}-frame-${t}-${exportScale}x.png`;
     mapSvgLink.href = mapSvgUrl(t);
@@ -554,11 +556,13 @@ async function route() {
   cleanup = () => {};
   const parts = location.hash.replace(/^#\/?/, "").split("/").filter(Boolean);
   try {
-    // #/run/R/episode/E[/step/T[/scale/S][/layout/SPEC]], #/compare/A/B/E[/step/T], #/compare-runs/A/B
+    // #/run/R/episode/E[/step/T[/scale/S][/layout/SPEC][/planner/0]], #/compare/A/B/E[/step/T],
+    // #/compare-runs/A/B
     const word = (name, from) => { const k = parts.indexOf(name, from); return k > 0 && k + 1 < parts.length ? parts[k + 1] : ""; };
     const after = (name, from) => Number(word(name, from)) || 0;
     if (parts[0] === "run" && parts[2] === "episode")
-      await showEpisode(Number(parts[1]), parts[3], after("step", 4), Math.min(4, Math.max(1, after("scale", 4))), decodeURIComponent(word("layout", 4)));
+      await showEpisode(Number(parts[1]), parts[3], after("step", 4), Math.min(4, Math.max(1, after("scale", 4))), decodeURIComponent(word("layout", 4)),
+        word("planner", 4) !== "0");
     else if (parts[0] === "compare") await showCompare(Number(parts[1]), Number(parts[2]), parts[3], after("step", 4));
     else if (parts[0] === "compare-runs") await showCompareRuns(Number(parts[1]), Number(parts[2]));
     else if (parts[0] === "live") {

@@ -1,4 +1,5 @@
-// The live page (`unscene view --live`): pick an episode and an agent, then step the agent
+// The live page (`unscene view --live`): pick an episode and an agent (or make an episode: a
+// house, a click on its map for the start, a drag for the heading, a target type), then step the agent
 // one action at a time, run and pause it, take over with the keyboard (w forward, a left,
 // d right, x STOP) and hand control back, or swap one component of its stack mid-episode
 // and see where the paths fork; or fork: a second session from this step with the component
@@ -59,9 +60,106 @@ async function showPicker(ui) {
          `closed after ${catalogue.idle_timeout_s} s without a request.`),
       el("div", { class: "filters" }, "episode ", episode, " agent ", agent, " navigator ", nav, start),
       message),
+    clickPicker(ui, catalogue, agent, nav),
     sessions.length ? el("section", { class: "card" }, el("h2", {}, "Open sessions"),
       sessions.map((s) => el("div", {}, el("a", { class: "button live-session", href: `#/live/${s.session}` }, s.session),
         ` episode ${s.episode_id}, step ${s.t}, idle ${Math.round(s.idle_s)} s`))) : "");
+}
+
+// An episode made by a click: a house of --houses, its map (one pixel a cell, scaled), a click
+// for the start (a drag from it for the heading) and a target type the house has. The server
+// checks the episode (start on the navmesh, target reachable, ...) and says which rule fails.
+function clickPicker(ui, catalogue, agent, nav) {
+  const { el, api } = ui;
+  const house = el("select", { id: "live-house" }, catalogue.houses.map((h) => el("option", { value: h }, h)));
+  const target = el("select", { id: "live-target" });
+  const canvas = el("canvas", { id: "live-map", class: "live-map" });
+  const where = el("span", { id: "live-pose", class: "muted" }, "click the map for the start, drag for the heading");
+  const message = el("div", { class: "bad", id: "live-click-error" });
+  const go = el("button", { id: "live-start-click", disabled: "" }, "start here");
+  const map = new Image();
+  let info = null;
+  let k = 1;  // canvas pixels per cell
+  const pose = { x: null, z: null, yaw: 0, dragging: false };
+  const world = (event) => {
+    const box = canvas.getBoundingClientRect();
+    const u = (event.clientX - box.left) * (canvas.width / box.width) / k;
+    const v = (event.clientY - box.top) * (canvas.height / box.height) / k;
+    return [info.grid.origin_x + u * info.grid.metres_per_cell, info.grid.origin_z + v * info.grid.metres_per_cell];
+  };
+  const pixel = (x, z) => [(x - info.grid.origin_x) / info.grid.metres_per_cell * k, (z - info.grid.origin_z) / info.grid.metres_per_cell * k];
+  function draw() {
+    const g = canvas.getContext("2d");
+    g.imageSmoothingEnabled = false;
+    g.drawImage(map, 0, 0, canvas.width, canvas.height);
+    if (pose.x === null) return;
+    // The frame's markers: the start as a blue square, the heading as the agent's orange arrow.
+    const [px, py] = pixel(pose.x, pose.z);
+    const [dx, dy] = [-Math.sin(pose.yaw), -Math.cos(pose.yaw)];
+    g.strokeStyle = "rgb(255,140,0)";
+    g.lineWidth = 3;
+    g.beginPath(); g.moveTo(px, py); g.lineTo(px + 24 * dx, py + 24 * dy); g.stroke();
+    g.fillStyle = "rgb(255,140,0)";
+    g.beginPath();
+    g.moveTo(px + 32 * dx, py + 32 * dy);
+    g.lineTo(px + 20 * dx - 7 * dy, py + 20 * dy + 7 * dx);
+    g.lineTo(px + 20 * dx + 7 * dy, py + 20 * dy - 7 * dx);
+    g.fill();
+    g.fillStyle = "rgb(0,0,200)";
+    g.fillRect(px - 5, py - 5, 10, 10);
+    const degrees = ((pose.yaw * 180 / Math.PI) % 360 + 360) % 360;
+    where.textContent = `start (${pose.x.toFixed(2)}, ${pose.z.toFixed(2)}), heading ${degrees.toFixed(0)}°`;
+  }
+  canvas.addEventListener("mousedown", (event) => {
+    if (!info) return;
+    [pose.x, pose.z] = world(event);
+    pose.yaw = 0;  // a click alone faces up the map (-z); a drag turns it
+    pose.dragging = true;
+    go.disabled = false;
+    message.textContent = "";
+    draw();
+  });
+  canvas.addEventListener("mousemove", (event) => {
+    if (!pose.dragging) return;
+    const [x, z] = world(event);
+    // The agent faces -z at yaw 0 and turns left (towards -x) as yaw grows.
+    if (Math.hypot(x - pose.x, z - pose.z) > 0.1) pose.yaw = Math.atan2(-(x - pose.x), -(z - pose.z));
+    draw();
+  });
+  for (const name of ["mouseup", "mouseleave"]) canvas.addEventListener(name, () => { pose.dragging = false; });
+  async function load() {
+    message.textContent = "";
+    go.disabled = true;
+    pose.x = pose.z = null;
+    info = await api(`/api/live/houses/${encodeURIComponent(house.value)}`);
+    target.replaceChildren(...info.targets.map((t) => el("option", { value: t }, t)));
+    k = Math.max(1, Math.min(4, Math.floor(640 / info.grid.cols)));
+    canvas.width = info.grid.cols * k;
+    canvas.height = info.grid.rows * k;
+    map.onload = draw;
+    map.src = `/api/live/houses/${encodeURIComponent(house.value)}/map.png`;
+  }
+  house.addEventListener("change", () => load().catch((error) => { message.textContent = error.message; }));
+  go.addEventListener("click", async () => {
+    go.disabled = true;
+    message.textContent = "starting…";
+    const yawDeg = pose.yaw * 180 / Math.PI;
+    const query = [`house=${encodeURIComponent(house.value)}`, `x=${pose.x.toFixed(3)}`, `z=${pose.z.toFixed(3)}`,
+      `yaw_deg=${yawDeg.toFixed(2)}`, `target=${target.value}`, `agent=${encodeURIComponent(agent.value)}`, `nav=${nav.value}`].join("&");
+    try {
+      const s = await post(`/api/live/sessions?${query}`);
+      location.hash = `#/live/${s.session}`;
+    } catch (error) {
+      message.textContent = error.message;
+      go.disabled = false;
+    }
+  });
+  if (catalogue.houses.length) load().catch((error) => { message.textContent = error.message; });
+  return el("section", { class: "card" },
+    el("h2", {}, "Or make an episode"),
+    el("div", { class: "filters" }, "house ", house, " target ", target, go, " ", where),
+    el("div", {}, canvas),
+    message);
 }
 
 const KEYS = { w: "forward", a: "left", d: "right", x: "stop" };
