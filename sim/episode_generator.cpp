@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <set>
 
 #include "sim/error.h"
@@ -58,6 +59,40 @@ Vec3 cell_point(const House& house, int cell) {
   return house.navmesh.snap(p).value_or(p);
 }
 
+// The goals in the rooms of `target` that `field` (from the start) reaches, nearest first,
+// and the aim point in the nearest of them; nullopt when it reaches none.
+struct TargetGoals {
+  std::vector<RoomGoal> goals;
+  Vec3 aim;
+};
+std::optional<TargetGoals> target_goals(const House& house, const std::vector<RoomCells>& cells,
+                                        const DistanceField& field, RoomType target,
+                                        const EpisodeSettings& s) {
+  const auto& rooms = house.plan().rooms;
+  std::vector<std::pair<double, RoomGoal>> goals;
+  int nearest_room = -1;
+  Nearest best;
+  for (size_t r = 0; r < rooms.size(); ++r) {
+    if (rooms[r].type != target) continue;
+    const Nearest n = nearest_cell(cells[r], field, s.success_margin);
+    if (n.cell < 0 || n.distance == kUnreachable) continue;
+    goals.push_back(
+        {n.distance, {cell_point(house, n.cell), s.success_margin, static_cast<int>(r), target}});
+    if (n.distance < best.distance) best = n, nearest_room = static_cast<int>(r);
+  }
+  if (nearest_room < 0) return std::nullopt;
+  std::sort(goals.begin(), goals.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  float deepest = 0;
+  for (float m : cells[nearest_room].margin) deepest = std::max(deepest, m);
+  const Nearest aim =
+      nearest_cell(cells[nearest_room], field, std::min<double>(s.aim_margin, deepest));
+  TargetGoals out;
+  for (const auto& g : goals) out.goals.push_back(g.second);
+  out.aim = cell_point(house, aim.cell);
+  return out;
+}
+
 }  // namespace
 
 Episode make_episode(const House& house, const Vec3& start, double yaw, RoomType target,
@@ -101,32 +136,13 @@ Episode make_episode(const House& house, const Vec3& start, double yaw, RoomType
     refuse("start outside the target type",
            std::string(where) + " is in a " + std::string(name_of(target)) + " already");
 
-  const std::vector<RoomCells> cells = room_cells(house);
   const DistanceField field = DistanceField::from_point(house.grid, from);
-  std::vector<std::pair<double, RoomGoal>> goals;
-  int nearest_room = -1;
-  Nearest best;
-  for (size_t r = 0; r < rooms.size(); ++r) {
-    if (rooms[r].type != target) continue;
-    const Nearest n = nearest_cell(cells[r], field, s.success_margin);
-    if (n.cell < 0 || n.distance == kUnreachable) continue;  // as generate_episodes
-    goals.push_back(
-        {n.distance, {cell_point(house, n.cell), s.success_margin, static_cast<int>(r), target}});
-    if (n.distance < best.distance) best = n, nearest_room = static_cast<int>(r);
-  }
-  auto unreachable = [&] {
+  const std::optional<TargetGoals> found = target_goals(house, room_cells(house), field, target, s);
+  const double l =
+      found ? house.navmesh.geodesic_distance(from, found->goals.front().position) : kUnreachable;
+  if (!found || !std::isfinite(l))
     refuse("target reachable",
            "no " + std::string(name_of(target)) + " is reachable from " + where);
-  };
-  if (nearest_room < 0) unreachable();
-  std::sort(goals.begin(), goals.end(),
-            [](const auto& a, const auto& b) { return a.first < b.first; });
-  const double l = house.navmesh.geodesic_distance(from, goals.front().second.position);
-  if (!std::isfinite(l)) unreachable();
-  float deepest = 0;
-  for (float m : cells[nearest_room].margin) deepest = std::max(deepest, m);
-  const Nearest aim =
-      nearest_cell(cells[nearest_room], field, std::min<double>(s.aim_margin, deepest));
 
   Episode e;
   e.episode_id = episode_id;
@@ -134,9 +150,9 @@ Episode make_episode(const House& house, const Vec3& start, double yaw, RoomType
   e.start_position = from;
   e.start_yaw = yaw;
   e.target = target;
-  for (const auto& g : goals) e.goals.push_back(g.second);
+  e.goals = found->goals;
   e.geodesic_distance = l;
-  e.aim_position = cell_point(house, aim.cell);
+  e.aim_position = found->aim;
   return e;
 }
 
@@ -173,22 +189,9 @@ std::vector<Episode> generate_episodes(const HouseSet& houses,
         const Vec3 start = house.navmesh.random_point(rng);
         if (house.scene.in_room_of_type(start, target, 0)) continue;
         const DistanceField field = DistanceField::from_point(house.grid, start);
-        std::vector<std::pair<double, RoomGoal>> goals;
-        int nearest_room = -1;
-        Nearest best;
-        for (size_t r = 0; r < rooms.size(); ++r) {
-          if (rooms[r].type != target) continue;
-          const Nearest n = nearest_cell(cells[r], field, s.success_margin);
-          if (n.cell < 0 || n.distance == kUnreachable) continue;
-          goals.push_back(
-              {n.distance,
-               {cell_point(house, n.cell), s.success_margin, static_cast<int>(r), target}});
-          if (n.distance < best.distance) best = n, nearest_room = static_cast<int>(r);
-        }
-        if (nearest_room < 0) continue;
-        std::sort(goals.begin(), goals.end(),
-                  [](const auto& a, const auto& b) { return a.first < b.first; });
-        const Vec3 goal = goals.front().second.position;
+        std::optional<TargetGoals> found = target_goals(house, cells, field, target, s);
+        if (!found) continue;
+        const Vec3 goal = found->goals.front().position;
         const double l = house.navmesh.geodesic_distance(start, goal);
         if (!(l >= s.min_geodesic && l <= s.max_geodesic)) continue;
         const double euclidean = (goal - start).norm();
@@ -196,20 +199,15 @@ std::vector<Episode> generate_episodes(const HouseSet& houses,
         if (ratio < s.straight_ratio && rng.uniform() > 20 * (ratio - 0.98) * (ratio - 0.98))
           continue;
 
-        float deepest = 0;
-        for (float m : cells[nearest_room].margin) deepest = std::max(deepest, m);
-        const double aim_margin = std::min<double>(s.aim_margin, deepest);
-        const Nearest aim = nearest_cell(cells[nearest_room], field, aim_margin);
-
         Episode e;
         e.episode_id = std::to_string(episodes.size());
         e.scene_id = id;
         e.start_position = start;
         e.start_yaw = rng.uniform(-M_PI, M_PI);
         e.target = target;
-        for (const auto& g : goals) e.goals.push_back(g.second);
+        e.goals = std::move(found->goals);
         e.geodesic_distance = l;
-        e.aim_position = cell_point(house, aim.cell);
+        e.aim_position = found->aim;
         episodes.push_back(std::move(e));
         ++used[index_of(target)];
         made = true;
