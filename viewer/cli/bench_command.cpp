@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <map>
+#include <optional>
 
 #include <unistd.h>
 
@@ -40,6 +41,21 @@ constexpr int kBenchHouses = 50;
 double elapsed_ms(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since)
       .count();
+}
+
+// One iteration of a benchmark that times a whole command (a process) by the wall clock, as its
+// manual time: the seconds it took, or nullopt when it failed (the benchmark is then skipped
+// with the command's line).
+std::optional<double> time_command(benchmark::State& state, const std::string& command) {
+  const auto start = std::chrono::steady_clock::now();
+  if (std::system(command.c_str()) != 0) {
+    state.SkipWithError(("failed: " + command).c_str());
+    return std::nullopt;
+  }
+  const double elapsed =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  state.SetIterationTime(elapsed);
+  return elapsed;
 }
 
 // Generation, scene and navmesh build of each of 50 validation houses; the per-house
@@ -392,15 +408,9 @@ void BM_RenderCommand(benchmark::State& state) {
                               " > /dev/null 2>&1";
   double seconds = 0;
   for (auto _ : state) {
-    const auto start = std::chrono::steady_clock::now();
-    if (std::system(command.c_str()) != 0) {
-      state.SkipWithError(("failed: " + command).c_str());
-      return;
-    }
-    const double elapsed =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    state.SetIterationTime(elapsed);
-    seconds += elapsed;
+    const std::optional<double> elapsed = time_command(state, command);
+    if (!elapsed) return;
+    seconds += *elapsed;
   }
   // The limit: the same frames, drawn first, then encoded alone.
   const HouseSet houses(dir / "houses");
@@ -644,15 +654,9 @@ void BM_RunScaling(benchmark::State& state) {
   double seconds = 0, inside = 0;
   for (auto _ : state) {
     std::filesystem::remove_all(out);
-    const auto start = std::chrono::steady_clock::now();
-    if (std::system(command.c_str()) != 0) {
-      state.SkipWithError(("failed: " + command).c_str());
-      return;
-    }
-    const double elapsed =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    state.SetIterationTime(elapsed);
-    seconds += elapsed;
+    const std::optional<double> elapsed = time_command(state, command);
+    if (!elapsed) return;
+    seconds += *elapsed;
     // The run's own clock: from its start (houses loaded, models read) to its last file.
     inside +=
         nlohmann::json::parse(read_file(out + "/run.json"))["timing"]["wall_seconds"].get<double>();
