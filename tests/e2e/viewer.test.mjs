@@ -256,11 +256,14 @@ try {
   await page.waitForSelector("#live-frame");
   const session = page.url().match(/#\/live\/([^/]+)/)[1];
   // At step t, its frame loaded: frame t, or t + 1 (the final frame) once the episode ended.
+  // The frame must be the session in the address: going from one session's page to another's
+  // changes only the hash, and until the page has redrawn it still shows the first one.
   const liveAt = async (t, frame = t) => {
     await page.waitForFunction((step) => document.getElementById("live-step").textContent === String(step), t, { timeout: 30000 });
     await page.waitForFunction((n) => {
       const img = document.getElementById("live-frame");
-      return img && img.src.endsWith(`/frames/${n}.png`) && img.complete && img.naturalWidth > 0;
+      const id = location.hash.match(/^#\/live\/([^/]+)/)[1];
+      return img && img.src.endsWith(`/api/live/sessions/${id}/frames/${n}.png`) && img.complete && img.naturalWidth > 0;
     }, frame, { timeout: 30000 });
   };
   await liveAt(0);
