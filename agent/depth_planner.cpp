@@ -81,14 +81,20 @@ void DepthPlanner::integrate(const Observation& o) {
 void DepthPlanner::mark_bump(const Observation& o) {
   if (!last_gps_ || last_action_ != Action::move_forward) return;
   if ((o.gps - *last_gps_).norm() >= 0.4 * s_.forward_step) return;
-  // Something the depth image missed (low, thin or beside the view) stopped the agent.
-  const double ahead = s_.agent_radius + s_.cell;
-  for (double right : {-s_.cell, 0.0, s_.cell}) {
-    const Cell c = grid_.world_to_cell(to_map(from_agent_frame(o.gps, o.compass, {ahead, right})));
-    if (!grid_.in_bounds(c) || cells_[grid_.index(c)] == kOccupied) continue;
-    cells_[grid_.index(c)] = kOccupied;
-    inflate_around(c);
-  }
+  // Something the depth image missed (low, thin or beside the view) stopped the agent: the
+  // cells ahead, from the one next to the agent's to the agent's radius beyond it, are
+  // obstacles (the plan may lead out of an inflated cell next to the agent, never into one
+  // of these).
+  for (double ahead : {s_.cell, s_.agent_radius + s_.cell})
+    for (double right : {-s_.cell, 0.0, s_.cell}) {
+      const Cell c =
+          grid_.world_to_cell(to_map(from_agent_frame(o.gps, o.compass, {ahead, right})));
+      if (!grid_.in_bounds(c) || c == grid_.world_to_cell(to_map(o.gps)) ||
+          cells_[grid_.index(c)] == kOccupied)
+        continue;
+      cells_[grid_.index(c)] = kOccupied;
+      inflate_around(c);
+    }
 }
 
 // A* over 8-connected cells; returns the cells from `from` to `goal`, or, when the goal
@@ -124,9 +130,11 @@ std::vector<Cell> DepthPlanner::plan(const Cell& from, const Cell& goal) const {
         const Cell m{c.row + dr, c.col + dc};
         if (!grid_.in_bounds(m)) continue;
         const int j = grid_.index(m);
-        // The agent may leave an inflated cell it stands in, never enter a new one.
+        // The agent may leave an inflated cell it stands in, never enter a new one, nor an
+        // obstacle next to it.
         const bool near_start =
-            std::max(std::abs(m.row - from.row), std::abs(m.col - from.col)) <= 1;
+            std::max(std::abs(m.row - from.row), std::abs(m.col - from.col)) <= 1 &&
+            cells_[j] != kOccupied;
         if (closed[j] || (blocked_[j] && !near_start)) continue;
         const float step = (dr && dc ? std::sqrt(2.0f) : 1.0f) * (1 + near_wall_[j]);
         if (g[i] + step < g[j]) {

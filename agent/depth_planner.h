@@ -3,7 +3,7 @@
 // accumulated in an occupancy grid; A* plans from the agent to the goal over it (unknown
 // cells count as free, obstacles are inflated by the agent's radius), and the agent turns
 // towards, or steps to, a waypoint on the plan. A forward step that barely moved marks the
-// cell ahead as an obstacle. It stops within `goal_radius` of the goal, or, when the goal
+// cells ahead as obstacles, which the plan never enters, even next to the agent. It stops within `goal_radius` of the goal, or, when the goal
 // cannot be reached (inside a wall, outside the house), once it stands as near to it as
 // the map lets it, or after 100 steps in which its route to the goal got no shorter.
 #pragma once

@@ -89,6 +89,29 @@ TEST(DepthPlanner, AGoalMovedLessThanSameGoalKeepsItsPatience) {
   EXPECT_LE(t, 110);
 }
 
+// An agent held on the spot in every direction (by obstacles its depth image does not show)
+// learns from its bumps that it cannot move: the cells next to it that stopped it are
+// obstacles it is never planned into, so it gives up at once instead of pushing forward
+// against the same obstacle until its patience runs out.
+TEST(DepthPlanner, AnAgentBoxedInByWhatItBumpedIntoStops) {
+  DepthPlanner planner;
+  Observation o;
+  o.width = o.height = 16;
+  o.depth.assign(16 * 16, 1.0f);  // nothing within the sensor's range
+  o.gps = {0.0, 0.0};
+  const Eigen::Vector2d goal(3.0, 1.0);
+  int forward = 0, t = 0;
+  for (; t < 300; ++t) {
+    const Action a = planner.act(o, goal);
+    if (a == Action::stop) break;
+    if (a == Action::move_forward) ++forward;  // and the agent does not move
+    if (a == Action::turn_left) o.compass += 10 * M_PI / 180;
+    if (a == Action::turn_right) o.compass -= 10 * M_PI / 180;
+  }
+  EXPECT_LT(t, 300);
+  EXPECT_LE(forward, 40) << "forward steps against the same obstacles";
+}
+
 // A predictor that counts its calls, and a navigator that always steps forward.
 struct CountingPredictor : PointPredictor {
   int calls = 0;
