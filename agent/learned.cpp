@@ -107,10 +107,9 @@ LearnedPointPredictor::~LearnedPointPredictor() = default;
 
 bool LearnedPointPredictor::uses_maps() const { return impl_->net->config.uses_maps(); }
 
-namespace {
-
-// The heatmap's logits over the crop's cells, [1, 64 * 64].
-torch::Tensor point_logits(nets::PointNet& net, const Observation& o, const BeliefMaps* beliefs) {
+Eigen::Vector2d LearnedPointPredictor::predict(const Observation& o, const BeliefMaps* beliefs) {
+  c10::InferenceMode inference;
+  nets::PointNet& net = impl_->net;
   require(!net->config.uses_maps() || beliefs, "this point predictor needs belief maps");
   require(!net->config.uses_maps() || beliefs->size == kCropCells,
           "the point predictor needs " + std::to_string(kCropCells) + " x " +
@@ -119,25 +118,9 @@ torch::Tensor point_logits(nets::PointNet& net, const Observation& o, const Beli
       torch::full({1}, static_cast<int64_t>(index_of(o.target)), torch::kLong);
   const torch::Tensor maps =
       net->config.uses_maps() ? nets::target_maps(maps_tensor(*beliefs), target) : torch::Tensor();
-  return net->forward(image_tensor(o), maps, target);
-}
-
-}  // namespace
-
-Eigen::Vector2d LearnedPointPredictor::predict(const Observation& o, const BeliefMaps* beliefs) {
-  c10::InferenceMode inference;
-  const torch::Tensor out = impl_->net->point(point_logits(impl_->net, o, beliefs));
+  const torch::Tensor out = net->point(net->forward(image_tensor(o), maps, target));
   const Eigen::Vector2d ahead_right(out[0][0].item<float>(), out[0][1].item<float>());
   return from_agent_frame(o.gps, o.compass, ahead_right);
-}
-
-std::optional<std::vector<float>> LearnedPointPredictor::heatmap(const Observation& o,
-                                                                 const BeliefMaps* beliefs) {
-  c10::InferenceMode inference;
-  const torch::Tensor probability =
-      torch::softmax(point_logits(impl_->net, o, beliefs), 1).contiguous();
-  const float* p = probability.data_ptr<float>();
-  return std::vector<float>(p, p + probability.numel());
 }
 
 void check_model_file(const std::string& path, const std::string& kind) {

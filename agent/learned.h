@@ -29,8 +29,6 @@ class LearnedPointPredictor : public PointPredictor {
   explicit LearnedPointPredictor(const std::string& model_path);
   ~LearnedPointPredictor() override;
   Eigen::Vector2d predict(const Observation& observation, const BeliefMaps* beliefs) override;
-  std::optional<std::vector<float>> heatmap(const Observation& observation,
-                                            const BeliefMaps* beliefs) override;
   bool uses_maps() const;
 
  private:

@@ -3,9 +3,6 @@
 // inside its room, docs/metrics.md).
 #pragma once
 
-#include <optional>
-#include <vector>
-
 #include "agent/belief_maps.h"
 #include "sim/episode_frame.h"
 #include "sim/ground_truth.h"
@@ -18,11 +15,6 @@ class PointPredictor {
   virtual ~PointPredictor() = default;
   // `beliefs` is null for predictors that use no maps.
   virtual Eigen::Vector2d predict(const Observation& observation, const BeliefMaps* beliefs) = 0;
-  // Where the predictor has one, its distribution over the cells of the crop (laid out as
-  // the belief maps) that `predict` takes its point from.
-  virtual std::optional<std::vector<float>> heatmap(const Observation&, const BeliefMaps*) {
-    return std::nullopt;
-  }
 };
 
 class OraclePointPredictor : public PointPredictor {

@@ -53,7 +53,7 @@ struct PresetParts {
 // The anticipation agent keeps predicting its point to the end: its maps of rooms it has not
 // seen are guesses that walking there corrects (the paper's K = 60 fixes the point while
 // its mapper still knows little of the house).
-const PointSchedule kReplanToTheEnd{6, EnvSettings().max_steps, 0.7};
+const PointSchedule kReplanToTheEnd{6, EnvSettings().max_steps};
 // It also checks its stops against its maps (agent/room_nav_agent.h).
 StopCheck checked_stops() {
   StopCheck check;

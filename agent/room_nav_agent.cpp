@@ -1,7 +1,6 @@
 #include "agent/room_nav_agent.h"
 
 #include <algorithm>
-#include <cmath>
 
 #include "agent/dataset.h"
 #include "sim/episode_frame.h"
@@ -56,21 +55,13 @@ void RoomNavAgent::reset(const Observation&) {
   point_.reset();
   beliefs_.reset();
   refused_.clear();
-  if (memory_) memory_->reset();
 }
 
-Eigen::Vector2d RoomNavAgent::predict(const Observation& o) {
-  std::optional<BeliefMaps> excluded;
-  if (beliefs_ && !refused_.empty())
-    excluded =
-        exclude_places(*beliefs_, o.target, o.gps, o.compass, refused_, check_.exclusion_radius);
-  const BeliefMaps* maps = excluded ? &*excluded : beliefs_ ? &*beliefs_ : nullptr;
-  if (memory_)
-    if (const auto heatmap = predictor_->heatmap(o, maps)) {
-      const int cells = static_cast<int>(std::lround(std::sqrt(heatmap->size())));
-      return memory_->add(*heatmap, cells, EgoCropSettings().size_m, o.gps, o.compass);
-    }
-  return predictor_->predict(o, maps);
+Eigen::Vector2d RoomNavAgent::predict(const Observation& o) const {
+  if (!beliefs_ || refused_.empty()) return predictor_->predict(o, beliefs_ ? &*beliefs_ : nullptr);
+  const BeliefMaps excluded =
+      exclude_places(*beliefs_, o.target, o.gps, o.compass, refused_, check_.exclusion_radius);
+  return predictor_->predict(o, &excluded);
 }
 
 Action RoomNavAgent::act(const Observation& o) {
@@ -86,7 +77,6 @@ Action RoomNavAgent::act(const Observation& o) {
     return action;
   // The maps say the agent is not in the target room: remember the place, aim elsewhere.
   refused_.push_back(o.gps);
-  if (memory_) memory_->forget(o.gps, check_.exclusion_radius);
   point_ = predict(o);
   action = navigator_->act(o, *point_);
   // Still nothing better in reach: turn, to see more.

@@ -14,7 +14,6 @@
 #include "agent/agent.h"
 #include "agent/mapper.h"
 #include "agent/navigator.h"
-#include "agent/point_memory.h"
 #include "agent/point_predictor.h"
 
 namespace unscene {
@@ -22,10 +21,6 @@ namespace unscene {
 struct PointSchedule {
   int every = 6;
   int freeze_after = 60;
-  // Beyond the paper: above 0, the point is the most likely cell of the predictor's heatmaps
-  // accumulated over the episode (agent/point_memory.h), each keeping this share of the mass
-  // at the next; 0, each point comes from its own prediction alone.
-  double memory = 0;
 };
 
 struct StopCheck {
@@ -53,8 +48,6 @@ BeliefMaps exclude_places(const BeliefMaps& beliefs, RoomType target, const Eige
 
 class RoomNavAgent : public Agent {
  public:
-  static constexpr double kMemoryCell = 26.0 / 64;   // metres, the crop's cells
-  static constexpr double kMemoryHalfExtent = 40.0;  // metres from the start
   RoomNavAgent(std::unique_ptr<Mapper> mapper, std::unique_ptr<PointPredictor> predictor,
                std::unique_ptr<Navigator> navigator, PointSchedule schedule = {},
                StopCheck stop_check = {})
@@ -62,16 +55,14 @@ class RoomNavAgent : public Agent {
         predictor_(std::move(predictor)),
         navigator_(std::move(navigator)),
         schedule_(schedule),
-        check_(stop_check) {
-    if (schedule.memory > 0) memory_.emplace(schedule.memory, kMemoryCell, kMemoryHalfExtent);
-  }
+        check_(stop_check) {}
 
   void reset(const Observation&) override;
   Action act(const Observation& o) override;
   AgentDebug debug() const override;
 
  private:
-  Eigen::Vector2d predict(const Observation& o);
+  Eigen::Vector2d predict(const Observation& o) const;
 
   std::unique_ptr<Mapper> mapper_;
   std::unique_ptr<PointPredictor> predictor_;
@@ -81,7 +72,6 @@ class RoomNavAgent : public Agent {
   std::optional<Eigen::Vector2d> point_;
   std::optional<BeliefMaps> beliefs_;
   std::vector<Eigen::Vector2d> refused_;  // where STOPs were refused, episode frame
-  std::optional<PointMemory> memory_;     // with schedule_.memory above 0
 };
 
 }  // namespace unscene

@@ -1,4 +1,3 @@
 unscene_test(test_agent
-  SOURCES test_agents.cpp test_planner.cpp test_learned.cpp test_anticipation.cpp test_point_memory.cpp
-    ../sim/fixtures.cpp
+  SOURCES test_agents.cpp test_planner.cpp test_learned.cpp test_anticipation.cpp ../sim/fixtures.cpp
   LIBS agent sim render ${TORCH_LIBRARIES})
