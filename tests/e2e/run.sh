@@ -18,8 +18,10 @@ rm -rf "$work" && mkdir -p "$work"
 "$unscene" run --houses "$work/houses" --episodes "$work/other.json.gz" --agent random --out "$work/other/run" --threads 2 > /dev/null 2>&1
 # A run of the depth planner (gtpoint+pointnav) on two of the same episodes: the planner's panels.
 "$unscene" run --houses "$work/houses" --episodes "$work/val.json.gz" --agent gtpoint+pointnav --max-episodes 2 --out "$work/planner/run" --threads 2 > /dev/null 2>&1
+# A copy of the random run, which the test turns into a run with an episode being recorded.
+mkdir -p "$work/recorded" && cp -r "$work/run" "$work/recorded/run"
 # Live episodes too: the paper's model (its mapper, point and navigator can be swapped) first.
-"$unscene" view "$work/run" "$work/oracle/run" "$work/other/run" "$work/planner/run" --port 0 \
+"$unscene" view "$work/run" "$work/oracle/run" "$work/other/run" "$work/planner/run" "$work/recorded/run" --port 0 \
   --live --houses "$work/houses" --episodes "$work/val.json.gz" \
   --agent mapgen+pointpred+pointnav --agent gtpoint+pointnav --agent random \
   --out "$work/live" > "$work/view.log" 2>&1 &

@@ -16,13 +16,18 @@
 //    the n key, swaps its mapper for the ground-truth maps, drives one step with w, hands back
 //    with n, forks a second session with the oracle navigator (and comes back), runs and
 //    pauses it with space, STOPs with x, opens the saved record on the episode page and
-//    renders it to a video with `unscene render`.
-// Screenshots go to WORK_DIR (viewer.png, compare.png, live.png). With UNSCENE_SCREENSHOTS=DIR
+//    renders it to a video with `unscene render`;
+//  - turns a copy of the random run into a running run with an episode being recorded (its
+//    recording/ made from a finished record, as `unscene run` publishes one): the runs page lists
+//    it, "watch" opens it at its latest step, the page follows the steps appended, keeps a step
+//    the user went back to, and is the ordinary page once the record is saved.
+// Screenshots go to WORK_DIR (viewer.png, compare.png, live.png, recording.png). With UNSCENE_SCREENSHOTS=DIR
 // set, docs/viewer.md's go to DIR: viewer_planner.png (the planner's panels), viewer_compare.png
 // (two runs on one map), viewer_live.png (the live page after the swap to the GT maps).
 // Usage: node viewer.test.mjs URL WORK_DIR UNSCENE_BINARY
 import { execFileSync } from "node:child_process";
-import { existsSync, statSync } from "node:fs";
+import { appendFileSync, existsSync, mkdirSync, readFileSync, renameSync, rmSync, statSync, writeFileSync } from "node:fs";
+import { hostname } from "node:os";
 import { chromium } from "playwright-core";
 
 const [url, work, unscene] = process.argv.slice(2);
@@ -382,6 +387,56 @@ try {
   await page.keyboard.press("n");
   await liveAt(1);
   console.log(`click episode: ${made.episode_id} in ${made.scene_id} (l ${made.geodesic_distance.toFixed(2)} m, the file's ${original.geodesic_distance.toFixed(2)} m), one step`);
+
+  // An episode being recorded (docs/formats.md, recording/): made here from a finished record,
+  // written by this process (alive, so the recording is live) into a run that says running.
+  const recordedRun = 4, runDir = `${work}/recorded/run`;
+  const watched = (await (await page.request.get(`${url}api/runs/${recordedRun}/episodes`)).json()).find((e) => e.steps >= 30);
+  if (!watched) fail("the recorded run has no episode of 30 steps");
+  const saved = `${runDir}/episodes/${watched.episode_id}`, held = `${work}/recorded/held`;
+  const lines = readFileSync(`${saved}/steps.jsonl`, "utf8").split("\n").filter(Boolean);
+  const record = JSON.parse(readFileSync(`${saved}/episode.json`, "utf8"));
+  renameSync(saved, held);
+  const runJson = readFileSync(`${runDir}/run.json`, "utf8");
+  writeFileSync(`${runDir}/run.json`, runJson.replace('"status": "complete"', '"status": "running"'));
+  const recording = `${runDir}/recording/${watched.episode_id}`;
+  mkdirSync(recording, { recursive: true });
+  writeFileSync(`${recording}/episode.json`, JSON.stringify({ format: "unscene.recording", version: 1, renderer: record.renderer,
+    writer: { pid: process.pid, host: hostname() }, episodes: record.episodes }));
+  let published = 0;
+  const publish = (steps) => { appendFileSync(`${recording}/steps.jsonl`, lines.slice(published, steps).map((l) => `${l}\n`).join("")); published = steps; };
+  const recordingReads = (text) => page.waitForFunction((t) => document.getElementById("recording-status")?.textContent === t, text, { timeout: 15000 });
+  publish(10);
+  await page.goto(url);
+  const watchLink = page.locator(".recording-episode a.watch");
+  await watchLink.first().waitFor();
+  const listed = await page.locator(".recording-episode").first().textContent();
+  if (!listed.includes(`recording: episode ${watched.episode_id}`) || !listed.includes("at step 9")) fail(`the runs page lists '${listed}'`);
+  await page.goto(`${url}${await watchLink.first().getAttribute("href")}`);
+  await recordingReads("recording, step 9");
+  await frameLoaded(page, 9, "?recorded=10");
+  publish(20);  // at the latest step, the page follows
+  await recordingReads("recording, step 19");
+  await frameLoaded(page, 19, "?recorded=20");
+  if ((await page.locator("#step").textContent()) !== "19") fail("the page did not follow the recording to step 19");
+  await page.locator("body").click({ position: { x: 5, y: 5 } });
+  await page.keyboard.press("ArrowLeft");
+  publish(25);  // a step back: the page stays there
+  await recordingReads("recording, step 24");
+  if ((await page.locator("#step").textContent()) !== "18") fail("the page left step 18 for the recording's latest");
+  if ((await page.locator("#scrubber").getAttribute("max")) !== "24") fail("the scrubber does not reach the latest step");
+  await frameLoaded(page, 18, "?recorded=25");  // drawn again from the steps so far
+  await page.screenshot({ path: `${work}/recording.png` });
+  // The episode ends: its record is saved, then its recording removed.
+  renameSync(held, saved);
+  rmSync(`${runDir}/recording`, { recursive: true });
+  writeFileSync(`${runDir}/run.json`, runJson);
+  await page.waitForFunction(() => !document.getElementById("recording-status") && document.getElementById("frame"), null, { timeout: 15000 });
+  await frameLoaded(page, 18);
+  const side = await page.locator(".side").textContent();
+  if ((await page.locator("#step").textContent()) !== "18" || !side.includes(`${watched.steps} steps`))
+    fail(`the finished episode's page is at step ${await page.locator("#step").textContent()}: ${side.slice(0, 120)}`);
+  console.log(`recording: episode ${watched.episode_id} watched from step 9, followed to 19, kept at 18 while it grew to 24, then its record`);
 } finally {
   await browser.close();
 }

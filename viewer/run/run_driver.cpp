@@ -33,12 +33,12 @@ extern "C" {
 #include "sim/io.h"
 #include "sim/random.h"
 #include "sim/rounding.h"
-#include "viewer/run/mpi_world.h"
 #include "viewer/cli/progress.h"
+#include "viewer/run/mpi_world.h"
 #include "viewer/run/record.h"
 #include "viewer/run/recorder.h"
-#include "viewer/video/render_episode.h"
 #include "viewer/run/run_files.h"
+#include "viewer/video/render_episode.h"
 #include "viewer/video/video_writer.h"
 
 namespace unscene {
@@ -434,7 +434,7 @@ std::string sha256_hex(const std::string& bytes) {
 }
 
 EpisodeRecord run_episode(const House& house, const Episode& e, const AgentOptions& options,
-                          uint64_t seed, Sensors* sensors) {
+                          uint64_t seed, Sensors* sensors, EpisodePublisher* publisher) {
   Env env(house, sensors);
   Observation obs = env.reset(e);
   auto agent = make_agent(options, env.ground_truth(), seed);
@@ -448,6 +448,7 @@ EpisodeRecord run_episode(const House& house, const Episode& e, const AgentOptio
       const AgentDebug debug = agent->debug();  // what the agent believed when it acted
       obs = env.step(action);
       recorder.record(debug);
+      if (publisher) publisher->publish(recorder.so_far());
     }
   } catch (const AgentError& e) {
     agent_error = "at step " + std::to_string(env.trajectory().size() - 1) + ": " + e.what();
@@ -541,7 +542,10 @@ RunSummary run_episodes(const RunConfig& config) {
       if (target == Target::replace) remove_tree(work);  // left by a killed run of this pid
       make_directories(work / "episodes");
       // Before any rank writes: those of dead processes only, never a live one's.
-      if (target == Target::resume) remove_dead_temporaries(work);
+      if (target == Target::resume) {
+        remove_dead_temporaries(work);
+        remove_dead_recordings(work);  // the episodes they were recording run again
+      }
     } catch (...) {
       unprepared = std::current_exception();
     }
@@ -683,12 +687,14 @@ RunSummary run_into(const RunConfig& c, const fs::path& work, Target target,
           sensors =
               std::make_unique<RendererSensors>(make_renderer(c.renderer, house.scene, camera));
         }
-        EpisodeRecord record =
-            run_episode(house, e, c.agent, episode_seed(c.seed, e.episode_id), sensors.get());
-        record.renderer = c.renderer == "none" ? "gl" : c.renderer;
+        const std::string renderer = c.renderer == "none" ? "gl" : c.renderer;
+        EpisodePublisher publisher(work, e, renderer, c.publish_interval_s);
+        EpisodeRecord record = run_episode(house, e, c.agent, episode_seed(c.seed, e.episode_id),
+                                           sensors.get(), &publisher);
+        record.renderer = renderer;
         const fs::path dir = work / "episodes" / e.episode_id;
         lines[i] = metrics_to_json_line(e.episode_id, e.scene_id, e.target, record.metrics);
-        save_record(record, dir, lines[i]);
+        publisher.save(std::move(record), dir, lines[i]);
         if (c.video) render_episode(work, e.episode_id, c.video_options, &house);
         write_file_atomic(dir / "metrics.json", lines[i] + "\n");
         done[i] = true;
@@ -727,6 +733,10 @@ RunSummary run_into(const RunConfig& c, const fs::path& work, Target target,
       for (size_t i = 0; i < episodes.size(); ++i)
         if (!done[i]) lines[i] = completion_line(work, episodes[i]);
       summary = write_run_summaries(c, work, episodes, lines);
+      // Every rank's episodes have ended: none is being recorded.
+      std::error_code ec;
+      fs::remove_all(work / kRecordingDir, ec);
+      if (ec) throw Error((work / kRecordingDir).string() + ": cannot remove: " + ec.message());
       const double wall =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
       run["status"] = "complete";

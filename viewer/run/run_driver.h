@@ -5,6 +5,7 @@
 //   summary.json    SPL and success overall and per target type, failure categories
 //   summary.md      the same as a Markdown table
 //   episodes/<id>/steps.jsonl, episodes/<id>/metrics.json
+//   recording/<id>/ the steps so far of each episode being run (EpisodePublisher, recorder.h)
 // Every file is written to a temporary name and renamed. An episode's metrics.json is its
 // completion mark, which --resume trusts; the outputs do not depend on the thread count.
 // A run directory is bound to one configuration (RunBinding, stored in run.json): a run of
@@ -50,6 +51,9 @@ struct RunConfig {
   bool video = false;  // episodes/<id>/video.mp4, drawn from the record
   VideoOptions video_options;
   std::string command;  // as typed, for run.json
+  // Each running episode is published in recording/<id>/ (for the viewer) at most once every
+  // this many seconds; 0 after every step.
+  double publish_interval_s = 1;
 };
 
 struct TypeSummary {
@@ -128,10 +132,14 @@ void check_run_options(const RunConfig& config);
 // sees images.
 std::string resolve_renderer(const std::string& renderer, const AgentOptions& agent);
 
-// One episode of an agent preset, recorded step by step (the agent's debug state included).
-// The record's renderer is left at its default.
+class EpisodePublisher;
+
+// One episode of an agent preset, recorded step by step (the agent's debug state included),
+// and published after each step where `publisher` is given. The record's renderer is left at
+// its default.
 EpisodeRecord run_episode(const House& house, const Episode& episode, const AgentOptions& agent,
-                          uint64_t seed, Sensors* sensors = nullptr);
+                          uint64_t seed, Sensors* sensors = nullptr,
+                          EpisodePublisher* publisher = nullptr);
 
 // The houses directory a run used, from its run.json; throws Error naming the file.
 std::string run_houses_dir(const std::filesystem::path& run_dir);

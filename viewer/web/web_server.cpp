@@ -31,6 +31,7 @@
 #include "sim/house.h"
 #include "sim/io.h"
 #include "viewer/run/record.h"
+#include "viewer/run/recorder.h"
 #include "viewer/run/run_driver.h"
 #include "viewer/run/run_files.h"
 #include "viewer/video/composer.h"
@@ -193,6 +194,10 @@ void append_metrics(const std::string& text, const std::string& source, json& ou
 // is used by one worker at a time (the mutex) and may be destroyed by any thread.
 struct Drawing {
   EpisodeRecord record;
+  // An episode being recorded: its steps so far, a frame each (no final frame, which shows
+  // the metrics). A saved record has a frame more than steps.
+  bool recording = false;
+  int frames = 0;
   std::optional<EpisodeRecord> overlay;  // another run's record of the episode (compare)
   std::optional<TopDownMaps> own_maps;   // a record's own top-down map, when it has one
   std::unique_ptr<Composer> composer;
@@ -372,6 +377,88 @@ struct WebServer::Impl {
     return dir;
   }
 
+  // Where an episode is read: its saved record, or else its recording while it is being
+  // recorded (recorder.h). Either directory and the files read in it must resolve inside the
+  // run; 404 when there is neither.
+  struct EpisodeSource {
+    fs::path dir;
+    bool recording = false;
+  };
+  EpisodeSource episode_source(Run& r, const std::string& id) {
+    const fs::path saved = r.dir / "episodes" / id;
+    std::error_code ec;
+    if (r.has(r.dir / "episodes") && r.has(saved) && fs::is_directory(saved, ec) &&
+        r.has(saved / "episode.json"))
+      return {episode_dir(r, id), false};
+    const fs::path recording = r.dir / kRecordingDir / id;
+    if (r.has(r.dir / kRecordingDir) && r.has(recording) && fs::is_directory(recording, ec) &&
+        r.has(recording / "episode.json")) {
+      for (const char* file : {"steps.jsonl", "beliefs.part"}) r.has(recording / file);
+      return {recording, true};
+    }
+    throw HttpError{404, "no episode " + id};
+  }
+
+  // An episode's recording with at least one step (with their maps where `maps`), every file
+  // read through the run's checked reader; 404 before its first step.
+  static Recording load_recording(const Run& r, const fs::path& dir, const std::string& id,
+                                  bool maps) {
+    Recording recording = unscene::load_recording(
+        dir, [&r](const fs::path& path) { return r.read_if_present(path); }, maps);
+    if (recording.record.steps.empty())
+      throw HttpError{404, "episode " + id + " is being recorded and has no step yet"};
+    return recording;
+  }
+
+  // A recording is being written while its run is running and its writer may be alive;
+  // otherwise it is what an interrupted run left (a killed or failed run keeps its last
+  // episodes' steps until --resume).
+  static const char* recording_state(bool run_running, const Recording& recording) {
+    return run_running && !recording_writer_gone(recording) ? "recording" : "interrupted";
+  }
+  bool is_running(Run& r) {
+    try {
+      return run_info(r).status == "running";
+    } catch (const Error&) {
+      return false;
+    }
+  }
+
+  // The episodes being recorded, in episode order: id, house, target, the latest step `t`
+  // and the state (recording or interrupted); one that cannot be read is listed with its
+  // error. An episode whose record is saved is not listed, nor one without a step yet.
+  json recordings(Run& r, bool run_running) {
+    json out = json::array();
+    const fs::path root = r.dir / kRecordingDir;
+    std::error_code ec;
+    if (!r.has(root) || !fs::is_directory(root, ec)) return out;
+    std::vector<std::string> ids;
+    for (const auto& entry : fs::directory_iterator(root, ec)) {
+      const std::string id = entry.path().filename().string();
+      if (is_episode_id(id) && !entry.is_symlink(ec) && entry.is_directory(ec)) ids.push_back(id);
+    }
+    std::sort(ids.begin(), ids.end(), id_before);
+    for (const std::string& id : ids) {
+      try {
+        if (r.has(r.dir / "episodes" / id / "episode.json")) continue;  // saved meanwhile
+        if (!r.has(root / id / "episode.json")) continue;
+        const Recording recording = load_recording(r, root / id, id, false);
+        const Episode& e = recording.record.episode;
+        out.push_back({{"episode_id", id},
+                       {"scene_id", e.scene_id},
+                       {"target_room_type", std::string(name_of(e.target))},
+                       {"t", recording.record.steps.size() - 1},
+                       {"state", recording_state(run_running, recording)}});
+      } catch (const HttpError& e) {
+        if (e.status == 404) continue;  // no step yet
+        out.push_back({{"episode_id", id}, {"state", "unreadable"}, {"error", e.message}});
+      } catch (const Error& e) {
+        out.push_back({{"episode_id", id}, {"state", "unreadable"}, {"error", e.what()}});
+      }
+    }
+    return out;
+  }
+
   // Every finished episode's metrics line: metrics.jsonl for a finished run, else the
   // per-episode completion marks, each written atomically, so a live run reads consistently.
   json episodes(Run& r) {
@@ -416,10 +503,10 @@ struct WebServer::Impl {
   std::shared_ptr<Drawing> drawing(Run& r, size_t run_index, const std::string& id, int scale,
                                    bool planner, const std::string& layout = "default",
                                    std::optional<size_t> with = std::nullopt) {
-    const std::string key = std::to_string(run_index) + "/" + id + "/" + std::to_string(scale) +
-                            (planner ? "" : "/no-planner") +
-                            (layout == "default" ? "" : "/layout-" + layout) +
-                            (with ? "/with-" + std::to_string(*with) : "");
+    std::string key = std::to_string(run_index) + "/" + id + "/" + std::to_string(scale) +
+                      (planner ? "" : "/no-planner") +
+                      (layout == "default" ? "" : "/layout-" + layout) +
+                      (with ? "/with-" + std::to_string(*with) : "");
     auto find = [&]() -> std::shared_ptr<Drawing> {
       for (auto it = drawings.begin(); it != drawings.end(); ++it)
         if (it->first == key) {
@@ -430,11 +517,25 @@ struct WebServer::Impl {
     };
     {
       std::lock_guard<std::mutex> lock(drawings_mutex);
-      if (auto d = find()) return d;
+      if (auto d = find()) return d;  // only saved records are kept under their plain key
     }
     auto d = std::make_shared<Drawing>();
-    const fs::path dir = episode_dir(r, id);
-    d->record = load_record(r, dir);
+    const EpisodeSource source = episode_source(r, id);
+    const fs::path& dir = source.dir;
+    if (source.recording) {
+      // A composer per count of steps so far, since the record grows between requests; the
+      // count is read without the maps, which only a new composer needs.
+      const std::string base = key;
+      for (const bool maps : {false, true}) {
+        d->record = load_recording(r, dir, id, maps).record;
+        key = base + "/recording-" + std::to_string(d->record.steps.size());
+        std::lock_guard<std::mutex> lock(drawings_mutex);
+        if (auto made = find()) return made;
+      }
+      d->recording = true;
+    } else {
+      d->record = load_record(r, dir);
+    }
     ComposerSettings settings;
     settings.scale = scale;
     settings.planner = planner;
@@ -462,11 +563,12 @@ struct WebServer::Impl {
       d->composer =
           std::make_unique<Composer>(house(r, d->record.episode.scene_id), d->record, settings);
     }
+    d->frames = d->composer->frame_count() - (d->recording ? 1 : 0);
     std::shared_ptr<Drawing> evicted;  // destroyed after the lock is released
     std::lock_guard<std::mutex> lock(drawings_mutex);
     if (auto other = find()) return other;  // another worker made it meanwhile
     drawings.emplace_front(key, d);
-    frame_counts[std::to_string(run_index) + "/" + id] = d->composer->frame_count();
+    if (!d->recording) frame_counts[std::to_string(run_index) + "/" + id] = d->frames;
     if (drawings.size() > static_cast<size_t>(limits.composers)) {
       evicted = std::move(drawings.back().second);
       drawings.pop_back();
@@ -510,8 +612,21 @@ struct WebServer::Impl {
   }
 
   json episode_detail(Run& r, const std::string& id) {
-    const fs::path dir = episode_dir(r, id);
-    const EpisodeRecord record = load_record(r, dir);
+    const EpisodeSource source = episode_source(r, id);
+    EpisodeRecord record;
+    json recording = nullptr;
+    bool has_maps = false;
+    if (source.recording) {
+      Recording being_recorded = load_recording(r, source.dir, id, false);
+      record = std::move(being_recorded.record);
+      has_maps = being_recorded.has_maps;
+      recording = {{"state", recording_state(is_running(r), being_recorded)},
+                   {"t", record.steps.size() - 1}};
+    } else {
+      record = load_record(r, source.dir);
+      has_maps = !record.beliefs.empty();
+    }
+    const fs::path dir = r.dir / "episodes" / id;  // the agent's image panels are there
     json steps = json::array();
     for (const StepRecord& s : record.steps) {
       json point_error = nullptr;
@@ -534,16 +649,20 @@ struct WebServer::Impl {
            {"map_iou", s.map_iou ? json(*s.map_iou) : json(nullptr)},
            {"scalars", scalars}});
     }
-    const json metrics = metrics_object(record.episode.episode_id, record.episode.scene_id,
-                                        record.episode.target, record.metrics);
+    const json metrics = source.recording
+                             ? json(nullptr)
+                             : metrics_object(record.episode.episode_id, record.episode.scene_id,
+                                              record.episode.target, record.metrics);
     return {{"episode_id", record.episode.episode_id},
             {"scene_id", record.episode.scene_id},
             {"target_room_type", std::string(name_of(record.episode.target))},
             {"geodesic_distance", record.episode.geodesic_distance},
+            {"in_progress", source.recording},
+            {"recording", recording},
             {"metrics", metrics},
-            {"frames", record.steps.size() + 1},
-            {"has_video", r.has(dir / "video.mp4")},
-            {"has_beliefs", !record.beliefs.empty()},
+            {"frames", record.steps.size() + (source.recording ? 0 : 1)},
+            {"has_video", !source.recording && r.has(dir / "video.mp4")},
+            {"has_beliefs", has_maps},
             {"panels", panels(r, dir)},
             {"has_planner",
              std::any_of(record.steps.begin(), record.steps.end(),
@@ -585,6 +704,7 @@ struct WebServer::Impl {
                {"episodes_done", episodes(r).size()},
                {"episodes_total", info.episodes_total ? json(*info.episodes_total) : json(nullptr)},
                {"summary", summary},
+               {"recording", recordings(r, info.status == "running")},
                {"live", nullptr}});
           for (const json& s : sessions)
             if (s["run"] == i)
@@ -621,13 +741,25 @@ struct WebServer::Impl {
           throw HttpError{404, "no frame " + std::to_string(route.frame)};
         auto d = drawing(r, route.run, route.episode_id, route.scale, route.planner, route.layout,
                          route.with);
+        // A recording's frames are kept apart by its count of steps so far: they change as it
+        // grows (the path's colour ramp spans the steps so far).
+        const std::string kept =
+            d->recording ? key + "/recording-" + std::to_string(d->record.steps.size()) : key;
+        if (d->recording)
+          if (auto png = cached_frame(kept)) {
+            res.body = *png;
+            return res;
+          }
         {
           std::lock_guard<std::mutex> lock(d->mutex);
-          if (route.frame >= d->composer->frame_count())
-            throw HttpError{404, "no frame " + std::to_string(route.frame)};
+          if (route.frame >= d->frames)
+            throw HttpError{404, "no frame " + std::to_string(route.frame) +
+                                     (d->recording ? " (the episode's recording has " +
+                                                         std::to_string(d->frames) + " so far)"
+                                                   : "")};
           res.body = encode_png(d->rasterizer.draw(d->composer->describe(route.frame)));
         }
-        cache_frame(key, res.body);
+        cache_frame(kept, res.body);
         return res;
       }
       case Route::Kind::map_svg: {
@@ -637,7 +769,7 @@ struct WebServer::Impl {
                          route.with);
         {
           std::lock_guard<std::mutex> lock(d->mutex);
-          if (route.frame >= d->composer->frame_count())
+          if (route.frame >= d->frames)
             throw HttpError{404, "no frame " + std::to_string(route.frame)};
           const FrameDescription f = d->composer->describe(route.frame);
           // The rooms as polygons rather than the map's cells.
@@ -655,8 +787,9 @@ struct WebServer::Impl {
       }
       case Route::Kind::panel: {
         Run& r = run(route.run);
+        episode_source(r, route.episode_id);  // saved or being recorded, inside the run
         const fs::path path =
-            episode_dir(r, route.episode_id) / "images" / route.panel / step_png(route.frame);
+            r.dir / "episodes" / route.episode_id / "images" / route.panel / step_png(route.frame);
         const auto bytes = r.read_if_present(path);
         if (!bytes)
           throw HttpError{404,
@@ -681,9 +814,9 @@ struct WebServer::Impl {
         } remover{temporary};
         {
           std::lock_guard<std::mutex> lock(d->mutex);
-          if (route.to >= d->composer->frame_count())
+          if (route.to >= d->frames)
             throw HttpError{404, "no frame " + std::to_string(route.to) + " (the episode has " +
-                                     std::to_string(d->composer->frame_count()) + ")"};
+                                     std::to_string(d->frames) + ")"};
           VideoWriter video(temporary, d->composer->width(), d->composer->height());
           for (int t = route.from; t <= route.to; ++t)
             video.write(d->rasterizer.draw(d->composer->describe(t)));

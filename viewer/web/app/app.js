@@ -124,8 +124,17 @@ async function runCard(run) {
   // A live session's run: the episode it is playing, to be watched step by step.
   const live = run.live ? el("div", { class: "live-run" }, `live session ${run.live.session}: episode ${run.live.episode_id} at step ${run.live.t} `,
     el("a", { class: "button", href: `#/live/${run.live.session}` }, "watch")) : "";
+  // The episodes being recorded (by `unscene run` or a Recorder), to be watched up to their
+  // latest step; those an interrupted run left, to be opened. A live session's has its own link.
+  const recording = run.live ? [] : run.recording || [];
+  const beingRecorded = recording.length ? el("div", { class: "recording-run" }, recording.map((r) =>
+    r.state === "unreadable"
+      ? el("div", { class: "bad" }, `episode ${r.episode_id} being recorded: ${r.error}`)
+      : el("div", { class: `recording-episode ${r.state}` },
+          `${r.state === "recording" ? "recording" : "interrupted"}: episode ${r.episode_id} (${r.scene_id}, target ${r.target_room_type}) at step ${r.t} `,
+          el("a", { class: "button watch", href: `#/run/${run.index}/episode/${r.episode_id}` }, r.state === "recording" ? "watch" : "open")))) : "";
   return el("section", { class: "card run" },
-    el("h2", {}, `${run.name}`, el("span", { class: "muted run-status" }, `  ${run.agent}${progress}`)), live,
+    el("h2", {}, `${run.name}`, el("span", { class: "muted run-status" }, `  ${run.agent}${progress}`)), live, beingRecorded,
     el("div", { class: "stats" },
        el("div", { class: "stat" }, el("b", {}, s.n), "episodes"),
        el("div", { class: "stat" }, el("b", {}, fmt(s.success)), "success"),
@@ -290,9 +299,10 @@ function copyLinkButton() {
   return button;
 }
 
+// One step cursor over `frames` frames (state.frames grows while an episode is recorded).
 function stepper(frames, onChange) {
-  const state = { t: 0, playing: null };
-  const set = (t) => { state.t = Math.max(0, Math.min(frames - 1, t)); onChange(state.t); };
+  const state = { t: 0, playing: null, frames };
+  const set = (t) => { state.t = Math.max(0, Math.min(state.frames - 1, t)); onChange(state.t); };
   const keys = (event) => {
     if (event.target.tagName === "INPUT" && event.target.type !== "range") return;
     const step = event.shiftKey ? 10 : 1;
@@ -300,12 +310,12 @@ function stepper(frames, onChange) {
     else if (event.key === "ArrowLeft") { set(state.t - step); event.preventDefault(); }
     else if (event.key === " ") { toggle(); event.preventDefault(); }
     else if (event.key === "Home") set(0);
-    else if (event.key === "End" || event.key === "s") set(frames - 1);
+    else if (event.key === "End" || event.key === "s") set(state.frames - 1);
     else if (event.key === "c" && state.onCollision) state.onCollision();
   };
   const toggle = () => {
     if (state.playing) { clearInterval(state.playing); state.playing = null; return; }
-    state.playing = setInterval(() => { if (state.t >= frames - 1) toggle(); else set(state.t + 1); }, 100);
+    state.playing = setInterval(() => { if (state.t >= state.frames - 1) toggle(); else set(state.t + 1); }, 100);
   };
   document.addEventListener("keydown", keys);
   state.set = set;
@@ -346,7 +356,9 @@ function parseLayout(spec) {
   return shown;
 }
 
-async function showEpisode(runIndex, id, start = 0, scale = 1, layout = "", plannerLayer = true) {
+// `start` is the step to open at; null (an address without one) opens at the start, or at the
+// latest step of an episode being recorded.
+async function showEpisode(runIndex, id, start = null, scale = 1, layout = "", plannerLayer = true) {
   if (!runs.length) runs = await api("/api/runs");
   const run = runs[runIndex];
   crumbs.replaceChildren(el("a", { href: "#/" }, "runs"), ` / ${run ? run.name : runIndex} / episode ${id}`);
@@ -380,7 +392,13 @@ async function showEpisode(runIndex, id, start = 0, scale = 1, layout = "", plan
     return el("label", { class: "toggle", title: unavailable ? "this run's navigator is not the depth planner" : title }, box, ` ${name}`);
   }));
   const mapSvgLink = el("a", { class: "button", id: "export-map-svg", download: `episode-${id}-frame-0-map.svg`, href: mapSvgUrl(0) }, "export map (SVG)");
-  const img = el("img", { id: "frame", alt: "composed frame", src: frameUrl(0, scale) });
+  // A recording's frame changes as it grows (the path's colour ramp, "step t / N"): its frame
+  // count in the address makes the browser fetch it again (the server reads no such parameter).
+  const shownFrameUrl = (t) => {
+    const u = frameUrl(t, scale);
+    return e.in_progress ? `${u}${u.includes("?") ? "&" : "?"}recorded=${e.frames}` : u;
+  };
+  const img = el("img", { id: "frame", alt: "composed frame", src: shownFrameUrl(0) });
   // The agent's own image panels (a Recorder's debug images), at each step where it has one.
   const panels = (e.panels || []).map((name) => ({ name, img: el("img", { class: "agent-panel", alt: name }) }));
   const panelUrl = (name, t) => `/api/runs/${runIndex}/episodes/${id}/panels/${name}/${String(t).padStart(4, "0")}.png`;
@@ -409,12 +427,12 @@ async function showEpisode(runIndex, id, start = 0, scale = 1, layout = "", plan
   const markButtons = [
     el("button", { id: "mark-from", onclick: () => { marks.from = state.t; showClip(); } }, "mark start"),
     el("button", { id: "mark-to", onclick: () => { marks.to = state.t; showClip(); } }, "mark end")];
-  const collisions = e.steps.map((s, i) => (s.collided ? i : -1)).filter((i) => i >= 0);
+  let collisions = e.steps.map((s, i) => (s.collided ? i : -1)).filter((i) => i >= 0);
   const others = runs.filter((r) => r.index !== runIndex);
   const state = stepper(e.frames, (t) => {
     counter.textContent = String(t);
     scrubber.value = t;
-    img.src = frameUrl(t, scale);
+    img.src = shownFrameUrl(t);
     for (const p of panels) {
       p.img.onerror = () => { p.img.style.visibility = "hidden"; };
       p.img.onload = () => { p.img.style.visibility = "visible"; };
@@ -428,7 +446,7 @@ async function showEpisode(runIndex, id, start = 0, scale = 1, layout = "", plan
     showClip();
     const s = e.steps[Math.min(t, e.steps.length - 1)];
     data.replaceChildren(
-      ...[["step", `${s.t} / ${e.steps.length - 1}${t === e.frames - 1 ? " (final)" : ""}`], ["action", s.action || "start"],
+      ...[["step", `${s.t} / ${e.steps.length - 1}${t === e.frames - 1 ? (e.in_progress ? " (latest)" : " (final)") : ""}`], ["action", s.action || "start"],
           ["position", s.position.map((v) => v.toFixed(2)).join(", ")], ["yaw", `${s.yaw_deg.toFixed(1)}°`],
           ["collision", s.collided ? "yes" : "no"], ["to target", s.geodesic_distance === null ? "–" : `${fmt(s.geodesic_distance, 2)} m`],
           ["point error", s.point_error === null ? "–" : `${fmt(s.point_error, 2)} m`], ["map IoU", s.map_iou === null ? "– (no mapper)" : fmt(s.map_iou)],
@@ -447,6 +465,12 @@ async function showEpisode(runIndex, id, start = 0, scale = 1, layout = "", plan
   };
   scrubber.addEventListener("input", () => state.set(Number(scrubber.value)));
   const m = e.metrics;
+  // An episode being recorded: its steps so far, with its state instead of its metrics.
+  const recordingText = () => (e.recording.state === "recording" ? `recording, step ${e.recording.t}`
+    : `interrupted at step ${e.recording.t}: the run stopped before the episode ended`);
+  const outcome = e.in_progress
+    ? el("div", { class: `recording-status ${e.recording.state}`, id: "recording-status" }, recordingText())
+    : el("div", { class: m.success ? "ok" : "bad" }, `${m.outcome} · SPL ${fmt(m.spl)} · ${m.steps} steps · ${m.collisions} collisions`);
   app.replaceChildren(el("div", { class: "episode" },
     el("div", { class: "frame" }, img,
        el("div", { class: "controls" },
@@ -458,15 +482,42 @@ async function showEpisode(runIndex, id, start = 0, scale = 1, layout = "", plan
     el("div", { class: "side card" },
        el("h2", {}, `episode ${e.episode_id}`),
        el("div", {}, `${e.scene_id} · target ${e.target_room_type} · l ${fmt(e.geodesic_distance, 2)} m`),
-       el("div", { class: m.success ? "ok" : "bad" }, `${m.outcome} · SPL ${fmt(m.spl)} · ${m.steps} steps · ${m.collisions} collisions`),
-       data, ...plots,
+       outcome, data, ...plots,
        el("div", {}, e.has_video ? el("a", { class: "button", href: `/api/runs/${runIndex}/episodes/${id}/video.mp4`, download: `episode-${id}.mp4` }, "download video") : "",
           exportLink, exportScaleSelect, mapSvgLink, copyLinkButton(), plannerToggle),
        panelToggles,
        el("div", {}, ...markButtons, clipLink),
        others.length ? el("div", {}, "compare with: ", others.map((r) => el("a", { class: "button", href: `#/compare/${runIndex}/${r.index}/${id}` }, r.name))) : "")));
-  state.set(Math.min(Math.max(0, start), e.frames - 1));
-  cleanup = () => state.dispose();
+  state.set(start === null ? (e.in_progress ? e.frames - 1 : 0) : Math.min(Math.max(0, start), e.frames - 1));
+  // While it is recorded the page follows it (every 2 s): a user at the latest step stays at
+  // the latest, another keeps its step; once it has ended (or stopped) the page is drawn again.
+  let disposed = false;
+  const poll = e.in_progress && e.recording.state === "recording" ? setInterval(async () => {
+    let next;
+    try {
+      next = await api(`/api/runs/${runIndex}/episodes/${id}`);
+    } catch (error) {
+      if (!disposed) outcome.textContent = `${recordingText()} (${error.message})`;
+      return;
+    }
+    if (disposed) return;
+    const following = state.t >= e.frames - 1;
+    const scalarsOf = (x) => [...new Set(x.steps.flatMap((s) => Object.keys(s.scalars || {})))].slice(0, 8).join(",");
+    if (!next.in_progress || next.recording.state !== "recording" || scalarsOf(next) !== scalarNames.join(",") ||
+        JSON.stringify(next.panels) !== JSON.stringify(e.panels)) {
+      history.replaceState(null, "", stepLink(`#/run/${runIndex}/episode/${id}`, following ? next.frames - 1 : state.t, scale, layoutSpec(), planner));
+      route();
+      return;
+    }
+    if (next.frames === e.frames) return;
+    Object.assign(e, next);
+    collisions = e.steps.map((s, i) => (s.collided ? i : -1)).filter((i) => i >= 0);
+    state.frames = e.frames;
+    scrubber.max = e.frames - 1;
+    outcome.textContent = recordingText();
+    state.set(following ? e.frames - 1 : state.t);
+  }, 2000) : null;
+  cleanup = () => { disposed = true; state.dispose(); if (poll) clearInterval(poll); };
 }
 
 // Whether two runs' records of one episode id are the same episode: house, start, target.
@@ -514,7 +565,8 @@ async function showCompare(a, b, id, start = 0) {
   app.replaceChildren(
     el("div", { class: "controls" }, el("button", { onclick: () => state.toggle() }, "play / pause"), scrubber, "step ", counter, copyLinkButton()),
     el("div", { class: "compare" }, panes.map((p, k) => el("div", { class: "frame" },
-      el("h2", { style: `color: ${colours[k]}` }, `${runs[p.r].name}: ${p.e.metrics.outcome}, SPL ${fmt(p.e.metrics.spl)}`), p.img))),
+      el("h2", { style: `color: ${colours[k]}` }, `${runs[p.r].name}: ` +
+        (p.e.metrics ? `${p.e.metrics.outcome}, SPL ${fmt(p.e.metrics.spl)}` : `being recorded, at step ${p.e.recording.t}`)), p.img))),
     el("div", { class: "card compare-plots" }, ...plots),
     el("div", { class: "frame card" }, el("h2", {}, "both on one map: ",
       el("span", { style: `color: ${colours[0]}` }, runs[a].name), " and ",
@@ -561,7 +613,7 @@ async function route() {
     const word = (name, from) => { const k = parts.indexOf(name, from); return k > 0 && k + 1 < parts.length ? parts[k + 1] : ""; };
     const after = (name, from) => Number(word(name, from)) || 0;
     if (parts[0] === "run" && parts[2] === "episode")
-      await showEpisode(Number(parts[1]), parts[3], after("step", 4), Math.min(4, Math.max(1, after("scale", 4))), decodeURIComponent(word("layout", 4)),
+      await showEpisode(Number(parts[1]), parts[3], word("step", 4) ? after("step", 4) : null, Math.min(4, Math.max(1, after("scale", 4))), decodeURIComponent(word("layout", 4)),
         word("planner", 4) !== "0");
     else if (parts[0] === "compare") await showCompare(Number(parts[1]), Number(parts[2]), parts[3], after("step", 4));
     else if (parts[0] === "compare-runs") await showCompareRuns(Number(parts[1]), Number(parts[2]));
