@@ -158,8 +158,9 @@ void train_segmentation_command(const SegmentationOptions& o, SegmentationTrainS
   std::ostringstream md;
   md << "| | pixel accuracy (%) | mean IoU over the 7 evidence classes (%) |\n|---|---:|---:|\n"
      << "| this model | " << percent(m.pixel_accuracy) << " | " << percent(m.mean_iou) << " |\n"
-     << "| no learning: the majority class | " << percent(prior.pixel_accuracy) << " | "
-     << percent(prior.mean_iou) << " |\n\n"
+     << "| no learning: the majority-class prior (every pixel the class most frequent in the "
+        "training views) | "
+     << percent(prior.pixel_accuracy) << " | " << percent(prior.mean_iou) << " |\n\n"
      << "Classes: bathroom, bedroom, dining room, kitchen, living room, any other room, no room. "
         "Labels: the room under each pixel's depth point (agent/anticipation.h).\n";
   std::ostringstream data;
