@@ -2,7 +2,9 @@
 
 #include <embree3/rtcore.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <thread>
 
 #include "render/shading.h"
@@ -20,6 +22,7 @@ EmbreeRenderer::EmbreeRenderer(const Scene& scene, const CameraSettings& camera)
     s.normal = m.normals[m.indices[3 * t]];
     s.color = material.material.color.cast<float>();
     s.kind = texture_kind(material.material.kind);
+    s.sun_light = sun_light(s.normal);
     s.uv0 = m.uvs[m.indices[3 * t]], s.uv1 = m.uvs[m.indices[3 * t + 1]],
     s.uv2 = m.uvs[m.indices[3 * t + 2]];
   }
@@ -58,37 +61,85 @@ void fill_packet(const CameraFrame& f, const CameraSettings& c, int x0, int y0, 
 
 }  // namespace
 
+void EmbreeRenderer::gather_surfaces(const RTCRayHit8& rh, unsigned hits, SurfacePacket& s) const {
+  const unsigned first = rh.hit.primID[__builtin_ctz(hits)];
+  bool one_triangle = true;
+  for (int k = 0; k < kPacketLanes; ++k)
+    one_triangle &= !(hits >> k & 1u) || rh.hit.primID[k] == first;
+  // Texture coordinates (1 - u - v) uv0 + u uv1 + v uv2, in Eigen's order.
+  if (one_triangle) {  // as most packets are: the loops vectorise
+    const TriangleShading& t = triangles_[first];
+    std::fill(s.kind, s.kind + kPacketLanes, t.kind);
+    std::fill(s.sun_light, s.sun_light + kPacketLanes, t.sun_light);
+    for (int c = 0; c < 3; ++c) {
+      std::fill(s.color[c], s.color[c] + kPacketLanes, t.color[c]);
+      std::fill(s.normal[c], s.normal[c] + kPacketLanes, t.normal[c]);
+    }
+    // A lane that missed keeps an earlier packet's barycentrics (render_rows zeroes them
+    // first), finite like all of shade_packet's inputs.
+    for (int k = 0; k < kPacketLanes; ++k) {
+      const float u = rh.hit.u[k], v = rh.hit.v[k], w = 1 - u - v;
+      s.u[k] = w * t.uv0.x() + u * t.uv1.x() + v * t.uv2.x();
+      s.v[k] = w * t.uv0.y() + u * t.uv1.y() + v * t.uv2.y();
+    }
+  } else {  // a lane that missed takes the first hit's triangle, at a vertex
+    for (int k = 0; k < kPacketLanes; ++k) {
+      const bool hit = hits >> k & 1u;
+      const TriangleShading& t = triangles_[hit ? rh.hit.primID[k] : first];
+      const float u = hit ? rh.hit.u[k] : 0.0f, v = hit ? rh.hit.v[k] : 0.0f, w = 1 - u - v;
+      s.u[k] = w * t.uv0.x() + u * t.uv1.x() + v * t.uv2.x();
+      s.v[k] = w * t.uv0.y() + u * t.uv1.y() + v * t.uv2.y();
+      s.kind[k] = t.kind;
+      s.sun_light[k] = t.sun_light;
+      for (int c = 0; c < 3; ++c) {
+        s.color[c][k] = t.color[c];
+        s.normal[c][k] = t.normal[c];
+      }
+    }
+  }
+  std::memcpy(s.ray[0], rh.ray.dir_x, sizeof s.ray[0]);
+  std::memcpy(s.ray[1], rh.ray.dir_y, sizeof s.ray[1]);
+  std::memcpy(s.ray[2], rh.ray.dir_z, sizeof s.ray[2]);
+}
+
 void EmbreeRenderer::render_rows(const CameraFrame& f, int row0, int row1, Frame& frame) const {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-  alignas(32) RTCRayHit8 rh;
+  alignas(32) RTCRayHit8 rh{};
   alignas(32) int valid[8];
+  alignas(32) SurfacePacket surfaces;
+  alignas(32) uint8_t bytes[3][kPacketLanes] = {};
+  alignas(32) float depth[kPacketLanes];
   const float max_depth = static_cast<float>(camera_.max_depth);
-  const Eigen::Vector3f sky = sky_color();
+  uint8_t sky[3];
+  for (int c = 0; c < 3; ++c) sky[c] = to_byte(255.0f * std::clamp(sky_color()[c], 0.0f, 1.0f));
+  const int width = camera_.width;
+  uint8_t* const rgb = frame.rgb.data();  // a byte store may alias anything: no reloads
+  float* const depth_of_pixel = frame.depth.data();
   for (int y0 = row0; y0 < row1; y0 += kTileH)
-    for (int x0 = 0; x0 < camera_.width; x0 += kTileW) {
+    for (int x0 = 0; x0 < width; x0 += kTileW) {
       fill_packet(f, camera_, x0, y0, rh, valid);
       for (int k = 0; k < 8; ++k)
         if (y0 + k / kTileW >= row1) valid[k] = 0;
       rtcIntersect8(valid, embree_.handle(), &context, &rh);
+      unsigned hits = 0;
+      for (int k = 0; k < 8; ++k)
+        if (valid[k] && rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) hits |= 1u << k;
+      if (hits != 0) {
+        gather_surfaces(rh, hits, surfaces);
+        shade_packet(surfaces, hits, bytes);
+      }
+      for (int k = 0; k < 8; ++k) {
+        const bool hit = hits >> k & 1u;
+        depth[k] = hit ? std::min(rh.ray.tfar[k], max_depth) / max_depth : 1.0f;
+        for (int c = 0; c < 3; ++c) bytes[c][k] = hit ? bytes[c][k] : sky[c];
+      }
       for (int k = 0; k < 8; ++k) {
         if (!valid[k]) continue;
-        const int x = x0 + k % kTileW, y = y0 + k / kTileW;
-        const size_t pixel = static_cast<size_t>(y) * camera_.width + x;
-        Eigen::Vector3f color = sky;
-        float depth = 1.0f;
-        if (rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) {
-          const TriangleShading& s = triangles_[rh.hit.primID[k]];
-          const float u = rh.hit.u[k], v = rh.hit.v[k];
-          const Eigen::Vector2f uv = (1 - u - v) * s.uv0 + u * s.uv1 + v * s.uv2;
-          const Eigen::Vector3f dir(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
-          color = shade(albedo(s.kind, s.color, uv), s.normal, -dir.normalized());
-          depth = std::min(rh.ray.tfar[k], max_depth) / max_depth;
-        }
-        for (int c = 0; c < 3; ++c)
-          frame.rgb[3 * pixel + c] = to_byte(255.0f * std::clamp(color[c], 0.0f, 1.0f));
-        frame.depth[pixel] = depth;
+        const size_t pixel = static_cast<size_t>(y0 + k / kTileW) * width + x0 + k % kTileW;
+        for (int c = 0; c < 3; ++c) rgb[3 * pixel + c] = bytes[c][k];
+        depth_of_pixel[pixel] = depth[k];
       }
     }
 }
