@@ -13,23 +13,35 @@ std::string key_of(std::string name) {
   return name;
 }
 
+// The net's tensors under flat keys (prefix and name); in half precision, which the net then
+// holds too (what is saved is what runs), or as they are.
+enum class Precision { half, full };
 void write_tensors(torch::nn::Module& net, const std::string& prefix,
-                   torch::serialize::OutputArchive& archive) {
+                   torch::serialize::OutputArchive& archive,
+                   Precision precision = Precision::half) {
   torch::NoGradGuard no_grad;
+  const bool half = precision == Precision::half;
   for (auto& p : net.named_parameters()) {
-    const torch::Tensor half = p.value().detach().to(torch::kHalf);
-    p.value().copy_(half);
-    archive.write(key_of(prefix + p.key()), half);
+    torch::Tensor t = p.value().detach();
+    if (half) {
+      t = t.to(torch::kHalf);
+      p.value().copy_(t);
+    }
+    archive.write(key_of(prefix + p.key()), t);
   }
   for (auto& b : net.named_buffers()) {
     torch::Tensor t = b.value();
-    if (t.is_floating_point()) {
+    if (half && t.is_floating_point()) {
       t = t.to(torch::kHalf);
       b.value().copy_(t);
     }
     archive.write(key_of(prefix + b.key()), t, /*is_buffer=*/true);
   }
 }
+
+// A checkpoint's weights: flat keys under this prefix rather than torch's module tree, whose
+// TorchScript cannot name a submodule after a Python keyword (the segmenter's "global").
+const std::string kCheckpointWeights = "net.";
 
 }  // namespace
 
@@ -42,7 +54,7 @@ void save(const std::vector<std::pair<std::string, torch::nn::Module*>>& parts,
   const std::string temp = path + ".tmp";
   try {
     archive.save_to(temp);
-  } catch (const c10::Error& e) {
+  } catch (const std::exception& e) {
     throw Error(path + ": cannot write (" + first_line(e.what()) + ")");
   }
   std::error_code ec;
@@ -61,7 +73,7 @@ nlohmann::json open(const std::string& path, const std::string& kind,
   if (!std::filesystem::is_regular_file(path, ec)) throw Error(path + ": no such model file");
   try {
     archive.load_from(path);
-  } catch (const c10::Error& e) {
+  } catch (const std::exception& e) {  // c10::Error, and TorchScript's own parse errors
     throw Error(path + ": not an unscene model file (" + first_line(e.what()) + ")");
   }
   c10::IValue stored_kind, config;
@@ -95,14 +107,14 @@ void save_checkpoint(torch::nn::Module& net, torch::optim::Adam& optimizer, int 
                      const std::string& path, const std::string& extra) {
   torch::serialize::OutputArchive archive;
   if (!extra.empty()) archive.write("extra", c10::IValue(extra));
-  net.save(archive);
+  write_tensors(net, kCheckpointWeights, archive, Precision::full);
   torch::serialize::OutputArchive optimizer_archive;
   optimizer.save(optimizer_archive);
   archive.write("optimizer", optimizer_archive);
   archive.write("epoch", c10::IValue(static_cast<int64_t>(epoch)));
   try {
     archive.save_to(path + ".tmp");
-  } catch (const c10::Error& e) {
+  } catch (const std::exception& e) {
     throw Error(path + ": cannot write the checkpoint (" + first_line(e.what()) + ")");
   }
   std::error_code ec;
@@ -118,16 +130,22 @@ int load_checkpoint(torch::nn::Module& net, torch::optim::Adam& optimizer, const
     c10::IValue stored;
     if (extra && archive.try_read("extra", stored) && stored.isString())
       *extra = stored.toStringRef();
-    // Loading replaces the parameters' storage: keep each one's memory format (the nets
-    // keep their convolution weights channels-last, nets::use_channels_last).
-    std::vector<at::MemoryFormat> formats;
-    for (const auto& p : net.parameters()) formats.push_back(p.suggest_memory_format());
-    net.load(archive);
-    {
+    torch::Tensor first;
+    const auto parameters = net.named_parameters();
+    if (parameters.is_empty() ||
+        archive.try_read(key_of(kCheckpointWeights + parameters.begin()->key()), first)) {
+      load_into(net, archive, path, kCheckpointWeights);  // in place: memory formats kept
+    } else {
+      // A checkpoint written before the flat keys, as torch's module tree. Loading replaces
+      // the parameters' storage: keep each one's memory format (the nets keep their
+      // convolution weights channels-last, nets::use_channels_last).
+      std::vector<at::MemoryFormat> formats;
+      for (const auto& p : net.parameters()) formats.push_back(p.suggest_memory_format());
+      net.load(archive);
       torch::NoGradGuard no_grad;
-      auto parameters = net.parameters();
-      for (size_t i = 0; i < parameters.size() && i < formats.size(); ++i)
-        parameters[i].set_data(parameters[i].contiguous(formats[i]));
+      auto loaded = net.parameters();
+      for (size_t i = 0; i < loaded.size() && i < formats.size(); ++i)
+        loaded[i].set_data(loaded[i].contiguous(formats[i]));
     }
     torch::serialize::InputArchive optimizer_archive;
     archive.read("optimizer", optimizer_archive);
@@ -135,7 +153,9 @@ int load_checkpoint(torch::nn::Module& net, torch::optim::Adam& optimizer, const
     c10::IValue epoch;
     archive.read("epoch", epoch);
     return static_cast<int>(epoch.toInt());
-  } catch (const c10::Error& e) {
+  } catch (const Error&) {
+    throw;                             // names the file already
+  } catch (const std::exception& e) {  // c10::Error, and TorchScript's own parse errors
     throw Error(path + ": cannot resume from this checkpoint (" + first_line(e.what()) + ")");
   }
 }

@@ -7,6 +7,7 @@
 
 #include "agent/evidence_map.h"
 #include "agent/learned.h"
+#include "agent/model_file.h"
 #include "agent/model_header.h"
 #include "agent/nets.h"
 #include "agent/presets.h"
@@ -514,6 +515,74 @@ std::string saved_mapper(const std::string& name, nets::MapperNet& net) {
   const std::string path = scratch_model(name);
   nets::save_mapper(net, path);
   return path;
+}
+
+// A net with a submodule named after a Python keyword, as the segmenter's "global": torch's
+// own module archive writes TorchScript that cannot be read back.
+struct KeywordNet : torch::nn::Module {
+  torch::nn::Linear global{nullptr}, head{nullptr};
+  KeywordNet() {
+    global = register_module("global", torch::nn::Linear(3, 4));
+    head = register_module("head", torch::nn::Linear(4, 2));
+  }
+};
+
+TEST(LearnedModels, ACheckpointRoundTripsWhateverItsModulesAreCalled) {
+  const auto dir = std::filesystem::temp_directory_path() / "unscene-keyword-checkpoint";
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / "net.ckpt").string();
+  torch::manual_seed(3);
+  KeywordNet saved;
+  torch::optim::Adam optimizer(saved.parameters(), torch::optim::AdamOptions(1e-2));
+  const torch::Tensor x = torch::randn({5, 3});
+  for (int i = 0; i < 3; ++i) {  // some optimiser state to keep
+    optimizer.zero_grad();
+    saved.head(saved.global(x)).square().sum().backward();
+    optimizer.step();
+  }
+  model_file::save_checkpoint(saved, optimizer, 7, path);
+  torch::manual_seed(4);
+  KeywordNet loaded;
+  torch::optim::Adam resumed(loaded.parameters(), torch::optim::AdamOptions(1e-2));
+  EXPECT_EQ(model_file::load_checkpoint(loaded, resumed, path), 7);
+  EXPECT_TRUE(torch::equal(saved.head(saved.global(x)), loaded.head(loaded.global(x))));
+  // The optimiser's state came along: one more step moves both nets alike.
+  for (auto* pair : {&optimizer, &resumed}) {
+    KeywordNet& net = pair == &optimizer ? saved : loaded;
+    pair->zero_grad();
+    net.head(net.global(x)).square().sum().backward();
+    pair->step();
+  }
+  EXPECT_TRUE(torch::allclose(saved.head(saved.global(x)), loaded.head(loaded.global(x))));
+  std::filesystem::remove_all(dir);
+}
+
+// A checkpoint that is not one, whole or cut short, is an error naming the file, whatever
+// part of libtorch refuses it (c10::Error, or TorchScript's own parse errors).
+TEST(LearnedModels, ABrokenCheckpointIsAnErrorNamingItsFile) {
+  const auto dir = std::filesystem::temp_directory_path() / "unscene-broken-checkpoint";
+  std::filesystem::create_directories(dir);
+  torch::nn::Linear net(3, 2);
+  torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(1e-3));
+  const std::string good = (dir / "good.ckpt").string();
+  model_file::save_checkpoint(*net, optimizer, 4, good);
+  EXPECT_EQ(model_file::load_checkpoint(*net, optimizer, good), 4);
+  std::ifstream in(good, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::map<std::string, std::string> broken = {
+      {"text.ckpt", "not a checkpoint\n"}, {"cut.ckpt", bytes.substr(0, bytes.size() / 2)}};
+  for (const auto& [name, content] : broken) {
+    const std::string path = (dir / name).string();
+    std::ofstream(path, std::ios::binary) << content;
+    try {
+      model_file::load_checkpoint(*net, optimizer, path);
+      ADD_FAILURE() << name << " loaded";
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(path + ": cannot resume from this checkpoint", 0), 0u)
+          << e.what();
+    }
+  }
+  std::filesystem::remove_all(dir);
 }
 
 TEST(LearnedModels, SaveAndLoadGiveIdenticalOutputs) {
