@@ -91,8 +91,6 @@ std::string episodes_to_json(const std::vector<Episode>& episodes) {
 }
 
 std::vector<Episode> episodes_from_json(const std::string& text, const std::string& source) {
-  // The RoomNav-v1 layout of the paper's first author (sim/roomnav_dataset.h), by content.
-  if (is_roomnav_v1_text(text)) return roomnav_episodes_from_json(text, source);
   json j;
   try {
     j = json::parse(text);
@@ -105,6 +103,8 @@ std::vector<Episode> episodes_from_json(const std::string& text, const std::stri
   }
   if (!j.is_object() || !j.contains("episodes") || !j["episodes"].is_array())
     throw Error(source + ": expected {\"episodes\": [...]}");
+  // The RoomNav-v1 layout of the paper's first author (sim/roomnav_dataset.h), by content.
+  if (is_roomnav_v1(j)) return roomnav_episodes_from_json(j, source);
   std::vector<Episode> out;
   const json& list = j["episodes"];
   for (size_t i = 0; i < list.size(); ++i) {

@@ -14,7 +14,8 @@
 namespace unscene {
 namespace {
 
-using json = nlohmann::ordered_json;
+using json = nlohmann::ordered_json;  // written in this order
+using parsed = nlohmann::json;        // read
 
 json vec3_json(const Vec3& v) {
   return json::array({round_to(v.x(), 4), round_to(v.y(), 4), round_to(v.z(), 4)});
@@ -25,37 +26,26 @@ json vec3_json(const Vec3& v) {
   throw Error(source + ": episode " + episode + ": field '" + field + "' " + problem);
 }
 
-const json& field(const json& object, const char* key, const std::string& path,
-                  const std::string& source, const std::string& episode) {
+const parsed& field(const parsed& object, const char* key, const std::string& path,
+                    const std::string& source, const std::string& episode) {
   const auto it = object.find(key);
   if (it == object.end()) fail(source, episode, path, "is missing");
   return *it;
 }
 
-double number(const json& v, const std::string& path, const std::string& source,
+double number(const parsed& v, const std::string& path, const std::string& source,
               const std::string& episode) {
   if (!v.is_number() || !std::isfinite(v.get<double>()))
     fail(source, episode, path, "must be a finite number");
   return v.get<double>();
 }
 
-Vec3 vec3(const json& v, const std::string& path, const std::string& source,
+Vec3 vec3(const parsed& v, const std::string& path, const std::string& source,
           const std::string& episode) {
   if (!v.is_array() || v.size() != 3)
     fail(source, episode, path, "must be three numbers [x, y, z]");
   return {number(v[0], path, source, episode), number(v[1], path, source, episode),
           number(v[2], path, source, episode)};
-}
-
-json parse(const std::string& text, const std::string& source) {
-  try {
-    return json::parse(text);
-  } catch (const json::exception& e) {
-    throw Error(source + ": not valid JSON" +
-                (e.id == 101
-                     ? " at byte " + std::to_string(static_cast<const json::parse_error&>(e).byte)
-                     : ""));
-  }
 }
 
 }  // namespace
@@ -125,42 +115,29 @@ void save_roomnav_episodes(const std::vector<Episode>& episodes, const HouseSet&
   write_file_atomic(path, gzip_compress(roomnav_episodes_to_json(episodes, houses)));
 }
 
-bool is_roomnav_v1_text(const std::string& text) {
-  // Cheap before parsing: a RoomNav-v1 goal always carries its room box.
-  if (text.find("\"room_aabb\"") == std::string::npos) return false;
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::exception&) {
-    return false;
-  }
-  if (!j.is_object() || !j.contains("episodes") || !j["episodes"].is_array() ||
-      j["episodes"].empty())
-    return false;
-  const json& first = j["episodes"][0];
+bool is_roomnav_v1(const parsed& file) {
+  const parsed& list = file["episodes"];
+  if (list.empty()) return false;
+  const parsed& first = list[0];
   return first.is_object() && first.contains("goals") && first["goals"].is_array() &&
          !first["goals"].empty() && first["goals"][0].is_object() &&
          first["goals"][0].contains("room_aabb");
 }
 
-std::vector<Episode> roomnav_episodes_from_json(const std::string& text,
-                                                const std::string& source) {
-  const json j = parse(text, source);
-  if (!j.is_object() || !j.contains("episodes") || !j["episodes"].is_array())
-    throw Error(source + ": expected {\"episodes\": [...]}");
+std::vector<Episode> roomnav_episodes_from_json(const parsed& j, const std::string& source) {
   std::vector<Episode> out;
-  const json& list = j["episodes"];
+  const parsed& list = j["episodes"];
   for (size_t i = 0; i < list.size(); ++i) {
-    const json& item = list[i];
+    const parsed& item = list[i];
     std::string label = "#" + std::to_string(i);
     if (item.is_object() && item.contains("episode_id")) {
-      const json& id = item["episode_id"];
+      const parsed& id = item["episode_id"];
       label = id.is_string() ? id.get<std::string>() : id.is_number_integer() ? id.dump() : label;
     }
     if (!item.is_object()) fail(source, label, "", "must be an object");
     Episode e;
     e.episode_id = label;
-    const json& scene = field(item, "scene_id", "scene_id", source, label);
+    const parsed& scene = field(item, "scene_id", "scene_id", source, label);
     if (!scene.is_string()) fail(source, label, "scene_id", "must be a string");
     // Habitat's scene ids are glb paths; the house id is the glb's stem.
     const std::filesystem::path scene_path(scene.get<std::string>());
@@ -168,7 +145,7 @@ std::vector<Episode> roomnav_episodes_from_json(const std::string& text,
         scene_path.extension() == ".glb" ? scene_path.stem().string() : scene_path.string();
     e.start_position = vec3(field(item, "start_position", "start_position", source, label),
                             "start_position", source, label);
-    const json& rotation = field(item, "start_rotation", "start_rotation", source, label);
+    const parsed& rotation = field(item, "start_rotation", "start_rotation", source, label);
     if (!rotation.is_array() || rotation.size() != 4)
       fail(source, label, "start_rotation", "must be a quaternion [x, y, z, w]");
     std::array<double, 4> q{};
@@ -176,15 +153,15 @@ std::vector<Episode> roomnav_episodes_from_json(const std::string& text,
     const auto yaw = quaternion_to_yaw(q);
     if (!yaw) fail(source, label, "start_rotation", "is not a unit rotation about +Y");
     e.start_yaw = *yaw;
-    const json& info = field(item, "info", "info", source, label);
+    const parsed& info = field(item, "info", "info", source, label);
     if (!info.is_object()) fail(source, label, "info", "must be an object");
     e.geodesic_distance =
         number(field(info, "geodesic_distance", "info.geodesic_distance", source, label),
                "info.geodesic_distance", source, label);
-    const json& goals = field(item, "goals", "goals", source, label);
+    const parsed& goals = field(item, "goals", "goals", source, label);
     if (!goals.is_array() || goals.empty())
       fail(source, label, "goals", "must be a non-empty list");
-    const json* room_ids = info.contains("goal_room_ids") ? &info["goal_room_ids"] : nullptr;
+    const parsed* room_ids = info.contains("goal_room_ids") ? &info["goal_room_ids"] : nullptr;
     if (room_ids && (!room_ids->is_array() || room_ids->size() != goals.size()))
       fail(source, label, "info.goal_room_ids", "must list one room id per goal");
     for (size_t g = 0; g < goals.size(); ++g) {
@@ -193,10 +170,10 @@ std::vector<Episode> roomnav_episodes_from_json(const std::string& text,
       RoomGoal goal;
       goal.position = vec3(field(goals[g], "position", path + ".position", source, label),
                            path + ".position", source, label);
-      const json& radius = goals[g].contains("radius") ? goals[g]["radius"] : json();
+      const parsed& radius = goals[g].contains("radius") ? goals[g]["radius"] : parsed();
       goal.radius =
           radius.is_null() ? kSuccessMargin : number(radius, path + ".radius", source, label);
-      const json& box = field(goals[g], "room_aabb", path + ".room_aabb", source, label);
+      const parsed& box = field(goals[g], "room_aabb", path + ".room_aabb", source, label);
       if (!box.is_array() || box.size() != 4)
         fail(source, label, path + ".room_aabb", "must be four numbers [x0, z0, x1, z1]");
       std::array<double, 4> a{};
@@ -204,7 +181,7 @@ std::vector<Episode> roomnav_episodes_from_json(const std::string& text,
       const Rect r = roomnav_room_box(a);
       if (!(r.width() > 0 && r.depth() > 0))
         fail(source, label, path + ".room_aabb", "is an empty box");
-      const json& name = field(goals[g], "room_name", path + ".room_name", source, label);
+      const parsed& name = field(goals[g], "room_name", path + ".room_name", source, label);
       if (!name.is_string()) fail(source, label, path + ".room_name", "must be a string");
       const auto type = parse_roomnav_room_name(name.get<std::string>());
       if (!type || !is_target(*type))

@@ -8,6 +8,8 @@
 // load_episodes (sim/episode.h) reads these files too, telling them by their goals.
 #pragma once
 
+#include <nlohmann/json_fwd.hpp>
+
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -34,12 +36,14 @@ std::string roomnav_episodes_to_json(const std::vector<Episode>& episodes, const
 void save_roomnav_episodes(const std::vector<Episode>& episodes, const HouseSet& houses,
                            const std::filesystem::path& path);
 
-// Parses RoomNav-v1 text; errors name the source, episode and field. Episodes from the fork
-// itself have no room ids (room_id -1: check_episodes_against_houses then requires the goal
-// to lie in a room of its type) and aim at their first goal.
-std::vector<Episode> roomnav_episodes_from_json(const std::string& text, const std::string& source);
+// Whether an episode file, parsed and of the form {"episodes": [...]}, is RoomNav-v1: its
+// first goal has a room_aabb. episodes_from_json (sim/episode.h) tells the layouts apart so.
+bool is_roomnav_v1(const nlohmann::json& file);
 
-// True when `goal` is a RoomNav-v1 goal (it has a room_aabb), for load_episodes.
-bool is_roomnav_v1_text(const std::string& text);
+// The episodes of such a RoomNav-v1 file; errors name the source, episode and field. Episodes
+// from the fork itself have no room ids (room_id -1: check_episodes_against_houses then
+// requires the goal to lie in a room of its type) and aim at their first goal.
+std::vector<Episode> roomnav_episodes_from_json(const nlohmann::json& file,
+                                                const std::string& source);
 
 }  // namespace unscene

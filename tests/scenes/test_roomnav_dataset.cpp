@@ -154,7 +154,7 @@ TEST_F(RoomNavDataset, BadFieldsAreNamed) {
   bad.replace(box, bad.find(']', box) - box + 1, "\"room_aabb\":[1,2,1,4]");
   EXPECT_THROW(episodes_from_json(bad, "bad.json"), Error);
   // A goal placed in no room of its type is refused against the houses.
-  std::vector<Episode> moved = roomnav_episodes_from_json(text, "x.json");
+  std::vector<Episode> moved = episodes_from_json(text, "x.json");
   moved[0].goals[0].room_id = -1;
   moved[0].goals[0].position = moved[0].start_position;
   EXPECT_THROW(check_episodes_against_houses(moved, *houses_, "x.json"), Error);
