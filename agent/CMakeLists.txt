@@ -7,6 +7,7 @@ unscene_module(agent
     presets.h presets.cpp exec_agent.h exec_agent.cpp
     model_header.h model_header.cpp model_file.h model_file.cpp evidence_map.h evidence_map.cpp
     completion_data.h completion_data.cpp anticipation.h anticipation.cpp
+    distributed.h distributed.cpp policy_net.h policy.h policy.cpp ppo.h ppo.cpp
   MODULES sim
   PRIVATE_LIBS ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json)
 target_compile_definitions(agent PRIVATE UNSCENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -10,6 +10,7 @@
 #include "agent/geodesic_follower.h"
 #include "agent/learned.h"
 #include "agent/oracle_navigator.h"
+#include "agent/policy.h"
 #include "agent/random_agent.h"
 #include "agent/room_nav_agent.h"
 #include "sim/env.h"
@@ -84,6 +85,30 @@ const std::vector<std::pair<std::string, PresetParts>>& room_nav_presets() {
   return presets;
 }
 
+// The room-navigation policies (agent/policy.h): a policy model and the mapper, if any, whose
+// maps it takes.
+struct PolicyParts {
+  std::string policy;
+  std::string mapper;  // "", "gt" or a model file name
+};
+const std::vector<std::pair<std::string, PolicyParts>>& policy_presets() {
+  static const std::vector<std::pair<std::string, PolicyParts>> presets = {
+      {"vanilla-policy", {"policy-vanilla.pt", ""}},
+      {"mapgen+policy", {"policy-mapgen.pt", "mapper-anticipation.pt"}},
+      {"gtmaps+policy", {"policy-gtmaps.pt", "gt"}},
+  };
+  return presets;
+}
+
+const PolicyParts* policy_parts_of(const std::string& preset) {
+  for (const auto& [name, parts] : policy_presets())
+    if (name == preset) return &parts;
+  return nullptr;
+}
+
+// The point-goal policy of `--nav policy`.
+constexpr const char* kPointNavPolicy = "policy-pointnav.pt";
+
 const PresetParts* parts_of(const std::string& preset) {
   for (const auto& [name, parts] : room_nav_presets())
     if (name == preset) return &parts;
@@ -95,11 +120,19 @@ std::string model_path(const AgentOptions& o, const std::string& name) {
   return dir + "/" + name;
 }
 
+void check_any_mapper(const std::string& path) {
+  if (is_anticipation_model(path))
+    check_anticipation_model(path);
+  else
+    check_model_file(path, "mapper");
+}
+
 }  // namespace
 
 std::vector<std::string> preset_names() {
   std::vector<std::string> names = {"random", "shortest-path"};
   for (const auto& preset : room_nav_presets()) names.push_back(preset.first);
+  for (const auto& preset : policy_presets()) names.push_back(preset.first);
   return names;
 }
 
@@ -110,8 +143,15 @@ std::string default_models_dir() {
 
 PresetModels preset_models(const AgentOptions& o) {
   PresetModels m;
+  if (const PolicyParts* policy = policy_parts_of(o.preset)) {
+    m.policy = o.policy.empty() ? model_path(o, policy->policy) : o.policy;
+    if (!policy->mapper.empty() && policy->mapper != "gt")
+      m.mapper = o.mapper.empty() ? model_path(o, policy->mapper) : o.mapper;
+    return m;
+  }
   const PresetParts* parts = parts_of(o.preset);
   if (!parts) return m;
+  if (o.nav == "policy") m.policy = o.policy.empty() ? model_path(o, kPointNavPolicy) : o.policy;
   if (!parts->mapper.empty() && parts->mapper != "gt")
     m.mapper = o.mapper.empty() ? model_path(o, parts->mapper) : o.mapper;
   if (parts->point != "gt") m.point = o.point.empty() ? model_path(o, parts->point) : o.point;
@@ -134,16 +174,18 @@ void check_agent_options(const AgentOptions& o) {
   }
   if (o.nav != "oracle" && o.nav != "planner" && o.nav != "policy")
     throw UsageError("--nav must be planner, policy or oracle, not '" + o.nav + "'");
-  if (o.nav == "policy")
-    throw Error(
-        "--nav policy is not available yet: the learned point-navigation policy is not trained");
   const PresetModels models = preset_models(o);
-  if (!models.mapper.empty()) {
-    if (is_anticipation_model(models.mapper))
-      check_anticipation_model(models.mapper);
-    else
-      check_model_file(models.mapper, "mapper");
+  if (const PolicyParts* policy = policy_parts_of(o.preset)) {
+    const PolicyInputs inputs = check_policy_model(models.policy, "roomnav");
+    if (inputs.maps != !policy->mapper.empty())
+      throw Error(models.policy + ": a policy " +
+                  (inputs.maps ? "that takes maps" : "without maps") + ", but " + o.preset +
+                  (inputs.maps ? " has no mapper" : " gives it maps"));
+    if (!models.mapper.empty()) check_any_mapper(models.mapper);
+    return;
   }
+  if (!models.policy.empty()) check_policy_model(models.policy, "pointnav");
+  if (!models.mapper.empty()) check_any_mapper(models.mapper);
   if (!models.point.empty()) {
     check_model_file(models.point, "point");
     const PresetParts& parts = *parts_of(o.preset);
@@ -155,12 +197,15 @@ void check_agent_options(const AgentOptions& o) {
   }
 }
 
+bool preset_uses_navigator(const std::string& preset) { return parts_of(preset) != nullptr; }
+
 bool agent_needs_images(const AgentOptions& o) {
   if (is_exec_preset(o.preset)) return true;  // it may look; it is sent what the sensors see
+  if (policy_parts_of(o.preset)) return true;
   const PresetParts* parts = parts_of(o.preset);
   if (!parts) return false;
   const PresetModels models = preset_models(o);
-  return o.nav == "planner" || !models.mapper.empty() || !models.point.empty();
+  return o.nav != "oracle" || !models.mapper.empty() || !models.point.empty();
 }
 
 std::unique_ptr<Mapper> make_model_mapper(const std::string& path, uint64_t episode_seed) {
@@ -176,8 +221,16 @@ std::unique_ptr<Agent> make_agent(const AgentOptions& o, const GroundTruth& trut
   if (is_exec_preset(o.preset))  // the episode's ids only: no ground truth leaves this process
     return std::make_unique<ExecAgent>(o.preset.substr(std::strlen(kExecPrefix)), o.exec_timeout_s,
                                        truth.episode().episode_id, truth.episode().scene_id);
-  const PresetParts& parts = *parts_of(o.preset);
   const PresetModels models = preset_models(o);
+  if (const PolicyParts* policy = policy_parts_of(o.preset)) {
+    std::unique_ptr<Mapper> mapper;
+    if (policy->mapper == "gt")
+      mapper = std::make_unique<GroundTruthMapper>(truth);
+    else if (!models.mapper.empty())
+      mapper = make_model_mapper(models.mapper, episode_seed);
+    return std::make_unique<PolicyAgent>(models.policy, std::move(mapper));
+  }
+  const PresetParts& parts = *parts_of(o.preset);
   std::unique_ptr<Mapper> mapper;
   if (parts.mapper == "gt")
     mapper = std::make_unique<GroundTruthMapper>(truth);
@@ -191,6 +244,8 @@ std::unique_ptr<Agent> make_agent(const AgentOptions& o, const GroundTruth& trut
   std::unique_ptr<Navigator> nav;
   if (o.nav == "oracle")
     nav = std::make_unique<OracleNavigator>(truth);
+  else if (o.nav == "policy")
+    nav = std::make_unique<PolicyNavigator>(models.policy);
   else
     nav = std::make_unique<DepthPlanner>(parts.planner);
   return std::make_unique<RoomNavAgent>(std::move(mapper), std::move(point), std::move(nav),
@@ -200,6 +255,9 @@ std::unique_ptr<Agent> make_agent(const AgentOptions& o, const GroundTruth& trut
 std::string paper_label(const std::string& preset) {
   static const std::vector<std::pair<std::string, std::string>> labels = {
       {"random", "Baseline: Random"},
+      {"vanilla-policy", "Baseline: Vanilla Room Navigation Policy"},
+      {"mapgen+policy", "Baseline: Map Generation + Room Navigation Policy"},
+      {"gtmaps+policy", "Oracle: GT Maps + Room Navigation Policy"},
       {"pointpred+pointnav", "Baseline: Point prediction + PointNav"},
       {"mapgen+pointpred+pointnav", "Ours: Map generation + Point prediction + PointNav"},
       {"mapgen-cnn+pointpred+pointnav", "Ablation: CNN mapper + Point prediction + PointNav"},

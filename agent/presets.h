@@ -15,9 +15,12 @@
 //    shortest paths by `train collect --mapper`).
 //  - exec:COMMAND: an agent in any language, a process speaking docs/agents.md's protocol
 //    (agent/exec_agent.h).
+//  - vanilla-policy, mapgen+policy, gtmaps+policy: the paper's room-navigation policies
+//    (agent/policy.h): depth and the RGB view, depth and the anticipation mapper's belief
+//    maps of the target type, depth and its ground-truth maps.
 // `nav` picks the point navigator: planner (the classical depth planner, no ground truth;
-// the default) or oracle (the navmesh geodesic follower). The learned policy does not
-// exist yet.
+// the default), policy (the learned PPO point-goal policy, policy-pointnav.pt) or oracle
+// (the navmesh geodesic follower).
 #pragma once
 
 #include <memory>
@@ -37,9 +40,10 @@ struct AgentOptions {
 
   std::string preset;
   std::string nav = "planner";
-  std::string models_dir;  // the shipped weights (assets/models) unless overridden
-  std::string mapper;      // a mapper model file in place of the preset's
-  std::string point;       // a point model file in place of the preset's
+  std::string models_dir;      // the shipped weights (assets/models) unless overridden
+  std::string mapper;          // a mapper model file in place of the preset's
+  std::string point;           // a point model file in place of the preset's
+  std::string policy;          // a policy model file in place of the preset's (or --nav policy's)
   double exec_timeout_s = 30;  // exec:COMMAND agents: the longest wait for one reply
 };
 
@@ -52,11 +56,14 @@ std::string default_models_dir();
 struct PresetModels {
   std::string mapper;
   std::string point;
+  std::string policy;
 };
 PresetModels preset_models(const AgentOptions& options);
 // Throws Error for an unknown preset or navigator, or a model file that does not load,
 // before any episode runs.
 void check_agent_options(const AgentOptions& options);
+// Whether the preset walks with a point navigator (so that `nav` matters).
+bool preset_uses_navigator(const std::string& preset);
 // Whether the agent reads the observations' images (learned models, the depth planner).
 bool agent_needs_images(const AgentOptions& options);
 // The mapper a model file holds: the anticipation mapper or the paper's learned mapper

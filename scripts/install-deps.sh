@@ -19,7 +19,7 @@ packages=(
   libosmesa6-dev
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev libx264-dev
   librecast-dev
-  libtorch-dev
+  libtorch-dev libgloo-dev libopenblas0-serial
   nlohmann-json3-dev
   libcli11-dev
   libspdlog-dev

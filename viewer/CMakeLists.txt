@@ -20,7 +20,8 @@ unscene_module(viewer
     cli/bench_command.h cli/bench_command.cpp cli/task_commands.h cli/task_commands.cpp
     cli/snapshot_command.h cli/snapshot_command.cpp cli/train_command.h cli/train_command.cpp
     cli/train_support.h cli/train_anticipation_command.h cli/train_anticipation_command.cpp
-    cli/train_all_command.h cli/train_all_command.cpp cli/eval_command.h cli/eval_command.cpp
+    cli/train_all_command.h cli/train_all_command.cpp
+    cli/train_policy_command.h cli/train_policy_command.cpp cli/eval_command.h cli/eval_command.cpp
     cli/figure_command.h cli/figure_command.cpp cli/view_command.h cli/view_command.cpp
     run/run_driver.h run/run_driver.cpp run/run_files.h run/run_files.cpp
     run/record.h run/record.cpp run/recorder.h run/recorder.cpp run/mpi_world.h run/mpi_world.cpp
@@ -29,6 +30,7 @@ unscene_module(viewer
     video/video_writer.h video/video_writer.cpp video/render_episode.h video/render_episode.cpp
     figures/tables.h figures/tables.cpp figures/figures.h figures/figures.cpp
     figures/figure_canvas.h figures/figure_canvas.cpp figures/room_priors.h figures/room_priors.cpp
+    figures/training_curves.h figures/training_curves.cpp
     web/web_assets.h web/http_request.h web/http_request.cpp web/web_server.h web/web_server.cpp
     web/live_session.h web/live_session.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp

@@ -694,6 +694,7 @@ TEST(ShippedWeights, EveryPresetLoadsThemAndTheyStayUnderTwentyMegabytes) {
   for (const std::string& preset : preset_names()) {
     SCOPED_TRACE(preset);
     EXPECT_NO_THROW(check_agent_options({preset, "planner"}));
+    if (preset_uses_navigator(preset)) EXPECT_NO_THROW(check_agent_options({preset, "policy"}));
   }
   uintmax_t bytes = 0;
   for (const auto& entry : fs::directory_iterator(default_models_dir())) {

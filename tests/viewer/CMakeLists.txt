@@ -1,7 +1,7 @@
 unscene_test(test_viewer
   SOURCES test_cli.cpp test_run.cpp test_video.cpp test_web.cpp test_web_safety.cpp test_tables.cpp
     test_figures.cpp test_train_all.cpp test_kill.cpp test_scale.cpp test_exec_agent.cpp
-    test_recorder.cpp test_recording.cpp test_planner_panels.cpp
+    test_recorder.cpp test_recording.cpp test_planner_panels.cpp test_training_curves.cpp
     helpers.cpp ../sim/fixtures.cpp
   LIBS viewer sim nlohmann_json::nlohmann_json ${OpenCV_LIBS} PkgConfig::HTTPLIB)
 target_include_directories(test_viewer SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -9,12 +9,14 @@
 #include <filesystem>
 #include <map>
 #include <optional>
+#include <sstream>
 
 #include <unistd.h>
 
 #include "agent/anticipation.h"
 #include "agent/depth_planner.h"
 #include "agent/learned.h"
+#include "agent/policy.h"
 #include "agent/presets.h"
 #include "agent/training.h"
 #include "render/embree_renderer.h"
@@ -611,6 +613,80 @@ void BM_DepthPlannerStep(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(planner.act(o, {8, 0.5}));
 }
 BENCHMARK(BM_DepthPlannerStep)->Unit(benchmark::kMillisecond);
+
+// One step of the shipped point-goal policy (`--nav policy`): the depth of a 256 x 256
+// observation averaged to 64 x 64, the encoder, the 2-layer LSTM and the greedy action, on one
+// LibTorch thread.
+void BM_PolicyStep(benchmark::State& state) {
+  AgentOptions options("gtpoint+pointnav", "policy");
+  const std::string model = preset_models(options).policy;
+  if (!std::filesystem::exists(model)) {
+    state.SkipWithError("the shipped point-goal policy is missing (unscene train policy)");
+    return;
+  }
+  PolicyNavigator navigator(model);
+  Observation o;
+  o.width = o.height = 256;
+  o.depth.assign(256 * 256, 0.3f);
+  o.previous_action = Action::move_forward;
+  navigator.reset();
+  for (auto _ : state) benchmark::DoNotOptimize(navigator.act(o, {8, 0.5}));
+}
+BENCHMARK(BM_PolicyStep)->Unit(benchmark::kMillisecond);
+
+// `unscene train policy` as a user starts it, with 1 and 2 DD-PPO workers on 4 generated
+// houses: frames per second over the updates after the first (the log's own clock, so that
+// starting LibTorch and generating episodes do not count), and the scaling against one worker.
+void BM_TrainPolicy(benchmark::State& state) {
+  const int workers = static_cast<int>(state.range(0));
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                    ("unscene-bench-policy-" + std::to_string(::getpid()));
+  if (!std::filesystem::exists(dir / "houses")) {
+    make_directories(dir / "houses");
+    for (int i = 0; i < 4; ++i) {
+      const HousePlan plan = generate_house(Split::train, 3, i);
+      save_house_plan(plan, dir / "houses" / (plan.id + ".house.json"));
+    }
+  }
+  const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
+  const std::string out = (dir / ("policy-" + std::to_string(workers) + ".pt")).string();
+  const int frames = 8 * 128 * 8 * workers;  // 8 updates of 8 environments a worker
+  const std::string command = self + " train policy --houses " + (dir / "houses").string() +
+                              " --episodes 40 --frames " + std::to_string(frames) +
+                              " --imitation-frames " + std::to_string(frames / 2) +
+                              " --workers " + std::to_string(workers) + " --out " + out +
+                              " > /dev/null 2>&1";
+  double rate = 0;
+  for (auto _ : state) {
+    std::filesystem::remove(out + ".ckpt");
+    std::filesystem::remove(out + ".log.jsonl");
+    const std::optional<double> elapsed = time_command(state, command);
+    if (!elapsed) return;
+    std::istringstream log(read_file(out + ".log.jsonl"));
+    std::vector<std::pair<double, double>> updates;  // seconds and frames so far
+    for (std::string line; std::getline(log, line);) {
+      const nlohmann::json j = nlohmann::json::parse(line);
+      updates.emplace_back(j["seconds"].get<double>(), j["frames"].get<double>());
+    }
+    if (updates.size() < 2) {
+      state.SkipWithError(("too few updates in " + out + ".log.jsonl").c_str());
+      return;
+    }
+    rate = (updates.back().second - updates.front().second) /
+           std::max(1e-9, updates.back().first - updates.front().first);
+  }
+  static double single = 0;
+  if (workers == 1) single = rate;
+  state.counters["frames_per_s"] = rate;
+  if (single > 0) state.counters["scaling"] = rate / single;
+}
+BENCHMARK(BM_TrainPolicy)
+    ->ArgNames({"workers"})
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->Iterations(1);
 
 // Whole runs of `unscene run` as a user starts them, over ranks (mpirun) and threads: items per
 // second are episodes per second, and "efficiency" is that over ranks x threads times the one

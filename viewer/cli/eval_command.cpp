@@ -224,7 +224,7 @@ void add_eval_command(CLI::App& app, const std::string& command_line) {
   cmd->add_option("--episodes", o->episodes, "episode file, FILE.json.gz")->required();
   cmd->add_option("--presets", o->presets, "comma-separated agent presets")->required();
   cmd->add_option("--out", o->out, "output directory: runs/<preset>/ and the tables")->required();
-  cmd->add_option("--nav", o->nav, "point navigator for every preset: planner or oracle")
+  cmd->add_option("--nav", o->nav, "point navigator for every preset: planner, policy or oracle")
       ->capture_default_str();
   cmd->add_option("--renderer", o->renderer, "sensors: auto, gl or embree")->capture_default_str();
   cmd->add_option("--threads", o->threads, "episodes run in parallel, 1 to 256")

@@ -4,6 +4,7 @@
 
 #include "viewer/cli/cli_options.h"
 #include "viewer/figures/figures.h"
+#include "viewer/figures/training_curves.h"
 
 namespace unscene {
 
@@ -67,6 +68,19 @@ void add_figure_command(CLI::App& app) {
   cmd->add_option("--run", target->run, "or a run directory that holds it");
   cmd->add_option("--out", target->out, "output directory")->required();
   cmd->callback([target] { draw_target_point_figure(*target); });
+
+  auto curves = std::make_shared<TrainingCurvesFigure>();
+  cmd = figure->add_subcommand(
+      "training-curves", "Policy learning curves from training logs, against frames and time");
+  cmd->add_option("--log", curves->logs,
+                  "LABEL=MODEL.pt.log.jsonl, one curve; repeat for several (at most 8)")
+      ->required()
+      ->allow_extra_args(false);
+  cmd->add_option("--out", curves->out, "BASE: writes BASE.pdf, BASE.svg and BASE.png")->required();
+  cmd->add_option("--metric", curves->metric, "the logged metric drawn")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"spl", "success", "reward"}));
+  cmd->callback([curves] { draw_training_curves_figure(*curves); });
 }
 
 }  // namespace unscene

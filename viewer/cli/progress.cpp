@@ -24,6 +24,11 @@ void Progress::advance(long items) {
   }
 }
 
+void Progress::note(std::string text) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  note_ = std::move(text);
+}
+
 void Progress::finish() {
   std::lock_guard<std::mutex> lock(mutex_);
   if (finished_) return;
@@ -41,9 +46,9 @@ void Progress::draw(bool final_line) {
   const int filled = total_ > 0 ? static_cast<int>(kWidth * done_ / total_) : kWidth;
   std::string bar(filled, '#');
   bar.resize(kWidth, '.');
-  std::fprintf(stderr, "\r%s [%s] %ld/%ld  %.1f/s  %s %.0fs%s", label_.c_str(), bar.c_str(), done_,
-               total_, rate, final_line ? "took" : "left", final_line ? elapsed : left,
-               final_line ? "\n" : "");
+  std::fprintf(stderr, "\r%s [%s] %ld/%ld  %.1f/s  %s%s%s %.0fs%s", label_.c_str(), bar.c_str(),
+               done_, total_, rate, note_.c_str(), note_.empty() ? "" : "  ",
+               final_line ? "took" : "left", final_line ? elapsed : left, final_line ? "\n" : "");
   std::fflush(stderr);
 }
 

@@ -13,12 +13,15 @@ class Progress {
   // A disabled bar prints nothing at all.
   Progress(std::string label, long total, bool enabled = true);
   void advance(long items = 1);
+  // Text shown after the rate (a trainer's latest metrics).
+  void note(std::string text);
   void finish();
 
  private:
   void draw(bool final_line);
 
   std::string label_;
+  std::string note_;
   long total_;
   long done_ = 0;
   bool enabled_;

@@ -138,7 +138,8 @@ void add_run_command(CLI::App& app, const std::string& command_line) {
                       "; or exec:COMMAND, an agent in any language (docs/agents.md)")
       ->required();
   cmd->add_option("--nav", c->agent.nav,
-                  "point navigator: planner (depth, no ground truth) or oracle (navmesh)")
+                  "point navigator: planner (depth, no ground truth), policy (the learned "
+                  "PPO policy) or oracle (navmesh)")
       ->capture_default_str();
   cmd->add_option("--agent-timeout", c->agent.exec_timeout_s,
                   "exec:COMMAND agents: seconds to wait for each reply (docs/agents.md)")
@@ -147,6 +148,8 @@ void add_run_command(CLI::App& app, const std::string& command_line) {
                   "directory of model files (default: the shipped assets/models)");
   cmd->add_option("--mapper", c->agent.mapper, "mapper model file in place of the preset's");
   cmd->add_option("--point", c->agent.point, "point model file in place of the preset's");
+  cmd->add_option("--policy", c->agent.policy,
+                  "policy model file in place of the preset's or --nav policy's");
   cmd->add_option("--out", *out, "run directory")->required();
   cmd->add_option("--max-episodes", c->max_episodes, "run only the first N episodes of the file")
       ->check(at_least(1));

@@ -26,6 +26,7 @@
 #include "viewer/run/run_driver.h"
 #include "viewer/cli/train_all_command.h"
 #include "viewer/cli/train_anticipation_command.h"
+#include "viewer/cli/train_policy_command.h"
 #include "viewer/cli/train_support.h"
 
 namespace unscene {
@@ -373,9 +374,10 @@ void train_point_command(const TrainCommon& c, PointTrainSettings s, const std::
 
 void add_train_command(CLI::App& app, const std::string& command_line) {
   CLI::App* train = app.add_subcommand(
-      "train", "Collect training data and train the mapper and the point predictor");
+      "train", "Collect training data and train the mappers, the point predictor and the policies");
   train->require_subcommand(1);
   add_anticipation_train_commands(train, command_line);
+  add_policy_train_command(train, command_line);
   add_train_all_command(train);
 
   auto co = std::make_shared<CollectOptions>();

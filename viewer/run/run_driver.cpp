@@ -51,10 +51,6 @@ using json = nlohmann::ordered_json;
 // part way (std::terminate, before this check).
 constexpr int kMaxThreads = 256;
 // Presets that never consult a point navigator: --nav changes nothing for them.
-bool uses_navigator(const std::string& preset) {
-  return preset != "random" && preset != "shortest-path" && !is_exec_preset(preset);
-}
-
 RunBinding make_binding(const RunConfig& c, const std::string& renderer,
                         const std::vector<Episode>& episodes, const HouseSet& houses) {
   const PresetModels models = preset_models(c.agent);
@@ -74,7 +70,7 @@ RunBinding make_binding(const RunConfig& c, const std::string& renderer,
   }
   RunBinding b;
   b.fields = {{"agent", c.agent.preset},
-              {"nav", uses_navigator(c.agent.preset) ? c.agent.nav : "none"},
+              {"nav", preset_uses_navigator(c.agent.preset) ? c.agent.nav : "none"},
               {"mapper_sha256", file_hash(models.mapper)},
               {"point_sha256", file_hash(models.point)},
               {"renderer", renderer},
@@ -84,6 +80,8 @@ RunBinding make_binding(const RunConfig& c, const std::string& renderer,
               {"seed", std::to_string(c.seed)},
               {"record_version", std::to_string(kRunVersion)},
               {"code_sha256", code_sha256()}};
+  // A policy's weights bind the run where one acts (older runs, without, keep their binding).
+  if (!models.policy.empty()) b.fields.emplace_back("policy_sha256", file_hash(models.policy));
   // A shard holds other episodes than the whole run and than the other shards.
   if (c.shard_count > 1)
     b.fields.emplace_back("shard",
@@ -142,7 +140,8 @@ void check_out_location(const RunConfig& c) {
   if (within(c.houses, c.out))
     throw Error(out + " holds the houses directory " + c.houses.string());
   const PresetModels models = preset_models(c.agent);
-  for (const std::string& input : {c.episodes.string(), models.mapper, models.point})
+  for (const std::string& input :
+       {c.episodes.string(), models.mapper, models.point, models.policy})
     if (!input.empty() && within(input, c.out))
       throw Error(out + " holds " + input + ", an input of the run");
 }
@@ -573,7 +572,8 @@ RunSummary run_episodes(const RunConfig& config) {
                 {"episodes", c.episodes.string()},
                 {"agent", c.agent.preset},
                 {"nav", c.agent.nav},
-                {"models", {{"mapper", models.mapper}, {"point", models.point}}},
+                {"models",
+                 {{"mapper", models.mapper}, {"point", models.point}, {"policy", models.policy}}},
                 {"renderer", c.renderer},
                 {"resolution", c.resolution},
                 {"max_episodes", c.max_episodes},

@@ -1,0 +1,508 @@
+#include "agent/ppo.h"
+
+#include <malloc.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <exception>
+#include <filesystem>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "agent/distributed.h"
+#include "agent/geodesic_follower.h"
+#include "agent/mapper.h"
+#include "agent/model_file.h"
+#include "agent/policy_net.h"
+#include "agent/presets.h"
+#include "sim/distance_field.h"
+#include "sim/env.h"
+#include "sim/episode_frame.h"
+#include "sim/error.h"
+#include "sim/random.h"
+
+namespace unscene {
+namespace {
+
+using json = nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+constexpr double kPointGoalSuccess = 0.2;  // Habitat PointNav's success distance, metres
+
+void check(const PolicyTrainSettings& s, size_t episodes) {
+  if (s.out.empty()) throw UsageError("--out is required");
+  if (s.task != "pointnav" && s.task != "roomnav")
+    throw UsageError("--task must be pointnav or roomnav, not '" + s.task + "'");
+  if (s.maps != "none" && s.maps != "predicted" && s.maps != "gt")
+    throw UsageError("maps must be none, predicted or gt, not '" + s.maps + "'");
+  if (s.task == "pointnav" && s.maps != "none")
+    throw UsageError("a point-goal policy takes no maps");
+  if (s.maps == "predicted" && s.mapper.empty()) throw UsageError("predicted maps need --mapper");
+  if (s.envs < 1 || s.rollout < 2 || s.ppo_epochs < 1 || s.imitation_epochs < 1 ||
+      !(s.imitation_learning_rate > 0) || s.minibatches < 1 || s.envs % s.minibatches != 0)
+    throw UsageError("--envs must be a positive multiple of --minibatches, --rollout at least 2");
+  if (s.env_threads < 1) throw UsageError("--env-threads must be at least 1");
+  if (s.frames < 1) throw UsageError("--frames must be at least 1");
+  if (s.imitation_frames < 0 || s.dagger_rounds < 0)
+    throw UsageError("--imitation-frames and --dagger-rounds must not be negative");
+  if (!(s.learning_rate > 0)) throw UsageError("--lr must be positive");
+  if (!(s.preempt_share > 0 && s.preempt_share <= 1 && s.min_rollout_share > 0 &&
+        s.min_rollout_share <= 1))
+    throw UsageError("the preemption shares must lie in (0, 1]");
+  if (episodes == 0) throw Error("no training episodes");
+}
+
+// One environment of a worker, with what its rewards, its expert and its maps need.
+struct Slot {
+  explicit Slot(uint64_t seed) : rng(seed) {}
+
+  Rng rng;
+  const House* house = nullptr;
+  std::unique_ptr<Sensors> sensors;
+  std::unique_ptr<Env> env;
+  std::unique_ptr<GeodesicFollower> expert;
+  std::unique_ptr<Mapper> mapper;
+  std::optional<DistanceField> goal_field;  // pointnav: distances to the aim point
+  Observation observation;
+  Eigen::Vector2d goal = Eigen::Vector2d::Zero();  // the aim, episode frame (pointnav)
+  std::optional<BeliefMaps> beliefs;
+  double distance = 0;         // to the goal (pointnav) or the target region (roomnav)
+  double start_distance = 0;   // pointnav: the shortest path's length, for SPL
+  bool first = true;           // the observation is its episode's first
+  bool expert_drives = false;  // imitation: this episode is the expert's
+
+  // What the last step gave.
+  float reward = 0;
+  bool done = false;
+  bool success = false;
+  double spl = 0;
+};
+
+class Trainer {
+ public:
+  Trainer(const HouseSet& houses, const std::vector<Episode>& episodes,
+          const SensorFactory& make_sensors, const PolicyTrainSettings& s)
+      : houses_(houses),
+        episodes_(episodes),
+        make_sensors_(make_sensors),
+        s_(s),
+        world_(world_from_environment()),
+        group_(world_) {}
+
+  PolicyUpdateReport run(const PolicyTrainHooks& hooks);
+
+ private:
+  void start_episode(Slot& slot);
+  double distance_now(const Slot& slot) const;
+  Action expert_action(Slot& slot) const;
+  void step(Slot& slot, Action action);
+  void step_all(const std::vector<Action>& actions);
+
+  const HouseSet& houses_;
+  const std::vector<Episode>& episodes_;
+  const SensorFactory& make_sensors_;
+  PolicyTrainSettings s_;
+  WorldInfo world_;
+  GradientGroup group_;
+  std::vector<std::unique_ptr<Slot>> slots_;
+};
+
+void Trainer::start_episode(Slot& slot) {
+  const Episode& episode =
+      episodes_[slot.rng.uniform_int(0, static_cast<int>(episodes_.size()) - 1)];
+  const House& house = houses_.get(episode.scene_id);
+  if (&house != slot.house) {
+    slot.env.reset();
+    slot.sensors = make_sensors_(house);
+    EnvSettings settings;
+    settings.max_steps = s_.max_steps;
+    slot.env = std::make_unique<Env>(house, slot.sensors.get(), settings);
+    slot.house = &house;
+  }
+  slot.observation = slot.env->reset(episode);
+  const GroundTruth& truth = slot.env->ground_truth();
+  slot.expert = std::make_unique<GeodesicFollower>(truth);
+  if (s_.task == "pointnav") {
+    slot.goal_field = DistanceField::from_point(house.grid, episode.aim_position);
+    slot.goal = EpisodeFrame(episode.start_pose()).from_world(episode.aim_position);
+  }
+  if (s_.maps == "gt") slot.mapper = std::make_unique<GroundTruthMapper>(truth);
+  if (s_.maps == "predicted" && !slot.mapper)
+    slot.mapper = make_model_mapper(s_.mapper, slot.rng.next());
+  if (slot.mapper) {
+    slot.mapper->reset();
+    slot.beliefs = slot.mapper->update(slot.observation);
+  }
+  slot.distance = slot.start_distance = distance_now(slot);
+  slot.first = true;
+}
+
+double Trainer::distance_now(const Slot& slot) const {
+  const Vec3& p = slot.env->pose().position;
+  const double d = s_.task == "pointnav" ? slot.goal_field->at(p)
+                                         : slot.env->ground_truth().distance_to_target(p);
+  return std::isfinite(d) ? d : slot.distance;  // off the grid: no change
+}
+
+Action Trainer::expert_action(Slot& slot) const {
+  const GroundTruth& truth = slot.env->ground_truth();
+  if (s_.task == "roomnav" && truth.in_target_region(truth.pose().position)) return Action::stop;
+  return slot.expert->next(truth.pose(), truth.aim_position());
+}
+
+void Trainer::step(Slot& slot, Action action) {
+  slot.observation = slot.env->step(action);
+  slot.first = false;
+  const double d = distance_now(slot);
+  // A step moves 0.25 m; a larger change is the grid's snapping, not progress.
+  slot.reward = static_cast<float>(-std::clamp(d - slot.distance, -0.5, 0.5) - s_.slack_reward);
+  slot.distance = d;
+  slot.done = slot.env->done();
+  if (!slot.done) {
+    if (slot.mapper) slot.beliefs = slot.mapper->update(slot.observation);
+    return;
+  }
+  const EpisodeMetrics m = slot.env->metrics();
+  if (s_.task == "pointnav") {
+    slot.success = action == Action::stop && d < kPointGoalSuccess;
+    slot.spl =
+        slot.success ? slot.start_distance / std::max(slot.start_distance, m.path_length) : 0;
+  } else {
+    slot.success = m.success;
+    slot.spl = m.spl;
+  }
+  if (slot.success) slot.reward += static_cast<float>(s_.success_reward);
+  start_episode(slot);
+}
+
+void Trainer::step_all(const std::vector<Action>& actions) {
+  const int n = std::min<int>(s_.env_threads, static_cast<int>(slots_.size()));
+  if (n == 1) {
+    for (size_t e = 0; e < slots_.size(); ++e) step(*slots_[e], actions[e]);
+    return;
+  }
+  std::exception_ptr failure;
+  std::mutex mutex;
+  std::vector<std::thread> threads;
+  for (int k = 0; k < n; ++k)
+    threads.emplace_back([&, k] {
+      try {
+        for (size_t e = k; e < slots_.size(); e += n) step(*slots_[e], actions[e]);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (!failure) failure = std::current_exception();
+      }
+    });
+  for (auto& t : threads) t.join();
+  if (failure) std::rethrow_exception(failure);
+}
+
+// The running success and SPL over the latest episodes (at least 100 when there are).
+class EpisodeWindow {
+ public:
+  void add(double episodes, double successes, double spl) {
+    updates_.push_back({episodes, successes, spl});
+    total_ = add_to(total_, updates_.back(), 1);
+    while (updates_.size() > 1 && total_[0] - updates_.front()[0] >= 100) {
+      total_ = add_to(total_, updates_.front(), -1);
+      updates_.pop_front();
+    }
+  }
+  int episodes() const { return static_cast<int>(total_[0]); }
+  double success() const { return total_[0] > 0 ? total_[1] / total_[0] : 0; }
+  double spl() const { return total_[0] > 0 ? total_[2] / total_[0] : 0; }
+
+ private:
+  using Sums = std::array<double, 3>;
+  static Sums add_to(Sums a, const Sums& b, double sign) {
+    for (int i = 0; i < 3; ++i) a[i] += sign * b[i];
+    return a;
+  }
+  std::deque<Sums> updates_;
+  Sums total_{};
+};
+
+// Every update allocates and frees the same few hundred megabytes of tensors; glibc's
+// defaults hand them back to the kernel each time, and the page faults of taking them again
+// cost more than the network (docs/performance.md). Keep them in the heap.
+void keep_freed_memory() {
+#ifdef __GLIBC__
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  mallopt(M_TOP_PAD, 256 << 20);
+#endif
+}
+
+PolicyUpdateReport Trainer::run(const PolicyTrainHooks& hooks) {
+  keep_freed_memory();
+  torch::set_num_threads(1);  // one intra-op thread a worker (docs/performance.md)
+  torch::manual_seed(mix64(s_.seed + 7919 * world_.rank));
+  const bool root = world_.rank == 0;
+  const int E = s_.envs, T = s_.rollout, B = E / s_.minibatches;
+
+  policy::Config config;
+  if (!s_.init.empty()) {
+    config = policy::load(s_.init)->config();
+  } else {
+    config.task = s_.task;
+    config.rgb = s_.rgb;
+    config.maps = s_.maps != "none";
+    config.width = s_.width;
+    config.feature = s_.feature;
+    config.hidden = s_.hidden;
+    config.layers = s_.layers;
+  }
+  if (config.task != s_.task || config.maps != (s_.maps != "none") || config.rgb != s_.rgb)
+    throw Error(s_.init + ": its policy takes other inputs than --task and --inputs give");
+  policy::Net net(config);
+  if (!s_.init.empty()) {
+    torch::serialize::InputArchive archive;
+    model_file::open(s_.init, policy::kModelKind, archive);
+    model_file::load_into(*net, archive, s_.init);
+    net->to(torch::kFloat);
+  }
+  torch::optim::Adam optimizer(net->parameters(),
+                               torch::optim::AdamOptions(s_.learning_rate).eps(1e-5));
+  const std::string checkpoint = s_.out + ".ckpt";
+  int64_t update = 0, frames = 0;
+  double earlier_seconds = 0;
+  std::error_code ec;
+  if (s_.resume && std::filesystem::exists(checkpoint, ec)) {
+    std::string extra;
+    update = model_file::load_checkpoint(*net, optimizer, checkpoint, &extra);
+    const json progress = json::parse(extra, nullptr, false);
+    if (!progress.is_object()) throw Error(checkpoint + ": no training progress in the checkpoint");
+    frames = progress.value("frames", int64_t{0});
+    earlier_seconds = progress.value("seconds", 0.0);
+  }
+  group_.broadcast_parameters(*net);
+  net->train();
+
+  for (int e = 0; e < E; ++e) {
+    slots_.push_back(
+        std::make_unique<Slot>(mix64(s_.seed * 1000003 + world_.rank * 131 + e + update)));
+    start_episode(*slots_.back());
+  }
+
+  policy::Inputs inputs = policy::Inputs::zeros(config, static_cast<int64_t>(T) * E);
+  policy::Inputs next_inputs = policy::Inputs::zeros(config, E);
+  const auto long_tensor = [&] { return torch::zeros({T, E}, torch::kInt64); };
+  torch::Tensor masks = torch::zeros({T, E}), actions = long_tensor(), expert = long_tensor();
+  torch::Tensor old_log_probs = torch::zeros({T, E}), values = torch::zeros({T, E});
+  torch::Tensor rewards = torch::zeros({T, E}), dones = torch::zeros({T, E});
+  policy::State state = net->initial_state(E);
+  Rng rng(mix64(s_.seed + 31 * world_.rank));
+  EpisodeWindow window;
+  PolicyUpdateReport report;
+  const auto start = Clock::now();
+  const auto fill_rows = [&](policy::Inputs& in, int64_t first_row) {
+    for (int e = 0; e < E; ++e) {
+      const Slot& slot = *slots_[e];
+      in.fill(first_row + e, config, slot.observation,
+              config.task == "pointnav" ? std::optional<Eigen::Vector2d>(slot.goal) : std::nullopt,
+              slot.beliefs ? &*slot.beliefs : nullptr);
+    }
+  };
+
+  for (;;) {
+    const auto update_start = Clock::now();
+    const bool imitating = frames < s_.imitation_frames;
+    const int stage = imitating ? static_cast<int>(frames * (s_.dagger_rounds + 1) /
+                                                   std::max<int64_t>(s_.imitation_frames, 1))
+                                : 0;
+    // Whole episodes are the expert's with this probability, the rest the policy's: the
+    // policy's own episodes measure it (at least one in eight, even while cloning).
+    const double expert_share = imitating ? std::min(std::ldexp(1.0, -stage), 7.0 / 8) : 0;
+
+    // Collect the rollout.
+    const policy::State rollout_state = {std::get<0>(state).detach(), std::get<1>(state).detach()};
+    int steps = T;
+    double episodes = 0, successes = 0, spl_sum = 0;
+    double agreed = 0;  // imitation: the policy's likeliest action is the expert's
+    std::array<double, policy::kNumActions> label_counts{};  // the expert's actions
+    torch::Tensor returns, normalized_advantages;
+    {
+      torch::NoGradGuard no_grad;
+      std::vector<Action> chosen(E);
+      for (int t = 0; t < T; ++t) {
+        fill_rows(inputs, static_cast<int64_t>(t) * E);
+        for (int e = 0; e < E; ++e) {
+          Slot& slot = *slots_[e];
+          masks[t][e] = slot.first ? 0.0f : 1.0f;
+          if (slot.first) slot.expert_drives = imitating && rng.bernoulli(expert_share);
+          if (imitating) expert[t][e] = static_cast<int64_t>(expert_action(slot));
+        }
+        const policy::Output out = net->forward(inputs.select(torch::arange(t * E, (t + 1) * E)), 1,
+                                                E, masks[t].view({1, E}), state);
+        state = out.state;
+        const torch::Tensor log_probs = torch::log_softmax(out.logits[0], -1);
+        const torch::Tensor sampled = torch::multinomial(log_probs.exp(), 1).view({E});
+        const torch::Tensor likeliest = log_probs.argmax(-1);
+        for (int e = 0; e < E; ++e) {
+          if (imitating) {
+            const int64_t label = expert[t][e].item<int64_t>();
+            agreed += likeliest[e].item<int64_t>() == label;
+            label_counts[label] += 1;
+          }
+          const int64_t a =
+              slots_[e]->expert_drives ? expert[t][e].item<int64_t>() : sampled[e].item<int64_t>();
+          chosen[e] = static_cast<Action>(a);
+          actions[t][e] = a;
+          old_log_probs[t][e] = log_probs[e][a];
+          values[t][e] = out.values[0][e];
+        }
+        step_all(chosen);
+        for (int e = 0; e < E; ++e) {
+          const Slot& slot = *slots_[e];
+          rewards[t][e] = slot.reward;
+          dones[t][e] = slot.done ? 1.0f : 0.0f;
+          if (slot.done && !slot.expert_drives) {  // the policy's own episodes only
+            episodes += 1;
+            successes += slot.success;
+            spl_sum += slot.spl;
+          }
+        }
+        if (world_.distributed() && t + 1 < T && t + 1 >= s_.min_rollout_share * T &&
+            group_.rollouts_done(update) >= std::ceil(s_.preempt_share * world_.size)) {
+          steps = t + 1;  // a straggler: the others are done
+          break;
+        }
+      }
+      if (steps == T) group_.rollout_done(update);
+      // The rollout's last state goes on; a preempted rollout's too.
+      fill_rows(next_inputs, 0);
+      torch::Tensor next_masks = torch::ones({1, E});
+      for (int e = 0; e < E; ++e)
+        if (slots_[e]->first) next_masks[0][e] = 0.0f;
+      const torch::Tensor next_value = net->forward(next_inputs, 1, E, next_masks, state).values[0];
+
+      // GAE over the steps collected.
+      torch::Tensor advantages = torch::zeros({steps, E});
+      torch::Tensor gae = torch::zeros({E});
+      for (int t = steps - 1; t >= 0; --t) {
+        const torch::Tensor following = t == steps - 1 ? next_value : values[t + 1];
+        const torch::Tensor continues = 1 - dones[t];
+        const torch::Tensor delta = rewards[t] + s_.gamma * following * continues - values[t];
+        gae = delta + s_.gamma * s_.tau * continues * gae;
+        advantages[t] = gae;
+      }
+      returns = advantages + values.slice(0, 0, steps);
+      normalized_advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-5);
+    }
+
+    // Learn from it: epochs of minibatches of whole environments' sequences.
+    double policy_loss = 0, value_loss = 0, entropy = 0, imitation_loss = 0;
+    int passes = 0;
+    for (auto& group : optimizer.param_groups())
+      static_cast<torch::optim::AdamOptions&>(group.options())
+          .lr(imitating ? s_.imitation_learning_rate : s_.learning_rate);
+    const int epochs = imitating ? s_.imitation_epochs : s_.ppo_epochs;
+    for (int epoch = 0; epoch < epochs; ++epoch) {
+      const torch::Tensor order = torch::randperm(E, torch::kInt64);
+      for (int mb = 0; mb < s_.minibatches; ++mb) {
+        const torch::Tensor envs = order.slice(0, mb * B, (mb + 1) * B);
+        const torch::Tensor rows =
+            (torch::arange(steps, torch::kInt64).unsqueeze(1) * E + envs.unsqueeze(0)).view({-1});
+        const auto pick = [&](const torch::Tensor& t) {
+          return t.slice(0, 0, steps).index_select(1, envs);
+        };
+        const policy::State h0 = {std::get<0>(rollout_state).index_select(1, envs),
+                                  std::get<1>(rollout_state).index_select(1, envs)};
+        const policy::Output out = net->forward(inputs.select(rows), steps, B, pick(masks), h0);
+        const torch::Tensor log_probs = torch::log_softmax(out.logits, -1);
+        const torch::Tensor taken = log_probs.gather(-1, pick(actions).unsqueeze(-1)).squeeze(-1);
+        const torch::Tensor mb_entropy = -(log_probs.exp() * log_probs).sum(-1).mean();
+        const torch::Tensor mb_value_loss = 0.5 * (pick(returns) - out.values).pow(2).mean();
+        torch::Tensor loss;
+        if (imitating) {
+          const torch::Tensor il = torch::nll_loss(log_probs.view({-1, policy::kNumActions}),
+                                                   pick(expert).reshape({-1}));
+          loss = il + s_.value_coef * mb_value_loss;
+          imitation_loss += il.item<double>();
+        } else {
+          const torch::Tensor adv = pick(normalized_advantages);
+          const torch::Tensor ratio = (taken - pick(old_log_probs)).exp();
+          const torch::Tensor surrogate =
+              torch::min(ratio * adv, ratio.clamp(1 - s_.clip, 1 + s_.clip) * adv).mean();
+          loss = -surrogate + s_.value_coef * mb_value_loss - s_.entropy_coef * mb_entropy;
+          policy_loss += -surrogate.item<double>();
+        }
+        value_loss += mb_value_loss.item<double>();
+        entropy += mb_entropy.item<double>();
+        ++passes;
+        optimizer.zero_grad();
+        loss.backward();
+        group_.average_gradients(*net);
+        torch::nn::utils::clip_grad_norm_(net->parameters(), s_.max_grad_norm);
+        optimizer.step();
+      }
+    }
+
+    // The world's totals, and whether to stop (rank 0 decides for all).
+    const double seconds_now =
+        earlier_seconds + std::chrono::duration<double>(Clock::now() - start).count();
+    const double local_frames = static_cast<double>(steps) * E;
+    double reward_sum = rewards.slice(0, 0, steps).sum().item<double>();
+    const std::vector<double> totals = group_.sum(
+        {local_frames, episodes, successes, spl_sum, reward_sum, static_cast<double>(steps), agreed,
+         label_counts[0], label_counts[1], label_counts[2], label_counts[3]});
+    ++update;
+    frames += static_cast<int64_t>(totals[0]);
+    window.add(totals[1], totals[2], totals[3]);
+    const bool out_of_budget =
+        frames >= s_.frames || (s_.max_minutes > 0 && seconds_now >= 60 * s_.max_minutes);
+    const bool stop = group_.sum({root && out_of_budget ? 1.0 : 0.0})[0] > 0;
+
+    report.update = update;
+    report.frames = frames;
+    report.seconds = seconds_now;
+    report.frames_per_second =
+        totals[0] /
+        std::max(1e-9, std::chrono::duration<double>(Clock::now() - update_start).count());
+    report.phase = imitating ? "imitation" : "ppo";
+    report.expert_share = expert_share;
+    report.reward = totals[4] / std::max(1.0, totals[0]);
+    report.episodes = static_cast<int>(totals[1]);
+    report.success = window.success();
+    report.spl = window.spl();
+    report.window_episodes = window.episodes();
+    report.policy_loss = policy_loss / passes;
+    report.value_loss = value_loss / passes;
+    report.entropy = entropy / passes;
+    report.imitation_loss = imitation_loss / passes;
+    if (imitating) {
+      report.expert_agreement = totals[6] / std::max(1.0, totals[0]);
+      report.expert_majority =
+          *std::max_element(totals.begin() + 7, totals.end()) / std::max(1.0, totals[0]);
+    }
+    report.workers = world_.size;
+    report.rollout_share = totals[5] / (static_cast<double>(T) * world_.size);
+    if (root) {
+      if (stop || update % s_.checkpoint_every == 0)
+        model_file::save_checkpoint(*net, optimizer, static_cast<int>(update), checkpoint,
+                                    json{{"frames", frames}, {"seconds", seconds_now}}.dump());
+      if (hooks.update_done) hooks.update_done(report);
+    }
+    if (stop) break;
+  }
+  if (root) policy::save(net, s_.out, {{"frames", frames}, {"updates", update}});
+  group_.barrier();
+  return report;
+}
+
+}  // namespace
+
+PolicyUpdateReport train_policy(const HouseSet& houses, const std::vector<Episode>& episodes,
+                                const SensorFactory& make_sensors,
+                                const PolicyTrainSettings& settings,
+                                const PolicyTrainHooks& hooks) {
+  check(settings, episodes.size());
+  Trainer trainer(houses, episodes, make_sensors, settings);
+  return trainer.run(hooks);
+}
+
+}  // namespace unscene

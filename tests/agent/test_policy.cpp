@@ -1,0 +1,195 @@
+// The navigation policies (agent/policy.h) and their trainer (agent/ppo.h).
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "agent/policy.h"
+#include "agent/policy_net.h"
+#include "agent/ppo.h"
+#include "agent/presets.h"
+#include "render/renderer.h"
+#include "sim/env.h"
+#include "sim/episode_generator.h"
+#include "sim/error.h"
+#include "tests/sim/fixtures.h"
+
+namespace unscene {
+namespace {
+
+namespace fs = std::filesystem;
+
+policy::Config small_config(const std::string& task) {
+  policy::Config c;
+  c.task = task;
+  c.width = 8;
+  c.feature = 32;
+  c.hidden = 32;
+  return c;
+}
+
+Observation blank_observation(int side) {
+  Observation o;
+  o.width = o.height = side;
+  o.depth.assign(static_cast<size_t>(side) * side, 0.3f);
+  o.rgb.assign(static_cast<size_t>(side) * side * 3, 128);
+  return o;
+}
+
+TEST(Policy, InputsAverageTheImagesAndPutTheGoalInTheAgentsFrame) {
+  policy::Config c = small_config("pointnav");
+  policy::Inputs in = policy::Inputs::zeros(c, 1);
+  Observation o = blank_observation(128);
+  for (int x = 0; x < 128; ++x) o.depth[x] = 1.0f;  // the top row: the first output row's half
+  o.previous_action = Action::turn_left;
+  in.fill(0, c, o, Eigen::Vector2d(0, 3), nullptr);  // 3 m to the right
+  EXPECT_NEAR(in.visual[0][0][0][0].item<float>(), 0.65f, 1e-6);
+  EXPECT_NEAR(in.visual[0][0][5][5].item<float>(), 0.3f, 1e-6);
+  EXPECT_NEAR(in.goal[0][0].item<float>(), 3.0f / 5, 1e-6);
+  EXPECT_NEAR(in.goal[0][1].item<float>(), 0.0f, 1e-6);  // cos of a right angle
+  EXPECT_NEAR(in.goal[0][2].item<float>(), 1.0f, 1e-6);
+  EXPECT_NEAR(in.goal[0][3].item<float>(), 1.0f, 1e-6);
+  EXPECT_EQ(in.previous[0].item<int64_t>(), 1 + static_cast<int64_t>(Action::turn_left));
+  o.width = o.height = 100;
+  EXPECT_THROW(in.fill(0, c, o, Eigen::Vector2d(0, 3), nullptr), Error);
+}
+
+TEST(Policy, AResetMaskForgetsTheEpisodeBefore) {
+  torch::manual_seed(3);
+  policy::Net net(small_config("roomnav"));
+  net->eval();
+  torch::NoGradGuard no_grad;
+  const policy::Inputs in = policy::Inputs::zeros(net->config(), 2);
+  in.visual.uniform_();
+  // Two steps with the state reset before the second: the second's output is that of a
+  // first step on the same input.
+  const torch::Tensor reset = torch::tensor({1.0f, 0.0f}).view({2, 1});
+  const policy::Output two = net->forward(in, 2, 1, reset, net->initial_state(1));
+  const policy::Output one = net->forward(in.select(torch::tensor({int64_t{1}})), 1, 1,
+                                          torch::ones({1, 1}), net->initial_state(1));
+  EXPECT_TRUE(torch::allclose(two.logits[1], one.logits[0]));
+  const policy::Output carried = net->forward(in, 2, 1, torch::ones({2, 1}), net->initial_state(1));
+  EXPECT_FALSE(torch::allclose(carried.logits[1], one.logits[0]));
+}
+
+TEST(Policy, SavedModelsActAsTheyDidAndBadFilesNameThemselves) {
+  const fs::path dir = testing::scratch_dir("policy-files");
+  torch::manual_seed(5);
+  policy::Net net(small_config("pointnav"));
+  const std::string path = (dir / "p.pt").string();
+  policy::save(net, path);
+  net->eval();
+  policy::Net loaded = policy::load(path);
+  policy::Inputs in = policy::Inputs::zeros(net->config(), 1);
+  in.visual.uniform_();
+  in.goal.uniform_();
+  torch::NoGradGuard no_grad;
+  EXPECT_TRUE(
+      torch::equal(net->forward(in, 1, 1, torch::ones({1, 1}), net->initial_state(1)).logits,
+                   loaded->forward(in, 1, 1, torch::ones({1, 1}), net->initial_state(1)).logits));
+  EXPECT_EQ(check_policy_model(path).task, "pointnav");
+  try {
+    check_policy_model(path, "roomnav");
+    FAIL() << "a point-goal policy passed as a room-navigation one";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+  const std::string junk = (dir / "junk.pt").string();
+  std::ofstream(junk) << "not a model";
+  try {
+    check_policy_model(junk);
+    FAIL() << "junk loaded";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(junk), std::string::npos) << e.what();
+  }
+}
+
+// A tiny seeded run: two episodes, imitation of the shortest-path follower. The policy must
+// learn to copy it: its likeliest action agrees with the expert's on more steps than the
+// expert's commonest action does (what ignoring the inputs gives), and checkpoints resume.
+TEST(PolicyTraining, ImitationLearnsTheExpertsActionsAndResumes) {
+  const fs::path dir = testing::scratch_dir("policy-training");
+  const std::string houses_dir =
+      testing::write_plans("policy-houses", {testing::three_room_plan(), testing::two_room_plan()});
+  const HouseSet houses(houses_dir);
+  const std::vector<Episode> episodes = generate_episodes(houses, {houses.ids().back()}, 2, 3);
+  ASSERT_FALSE(episodes.empty());
+  CameraSettings camera;
+  camera.width = camera.height = 64;
+  const SensorFactory sensors = [camera](const House& house) -> std::unique_ptr<Sensors> {
+    return std::make_unique<RendererSensors>(make_renderer("embree", house.scene, camera));
+  };
+  PolicyTrainSettings s;
+  s.out = (dir / "tiny.pt").string();
+  s.envs = 2;
+  s.minibatches = 1;
+  s.rollout = 32;
+  s.imitation_epochs = 8;
+  s.frames = 32 * 2 * 30;
+  s.imitation_frames = s.frames;
+  s.dagger_rounds = 1;
+  s.checkpoint_every = 5;
+  std::vector<PolicyUpdateReport> reports;
+  PolicyTrainHooks hooks;
+  hooks.update_done = [&](const PolicyUpdateReport& r) { reports.push_back(r); };
+  train_policy(houses, episodes, sensors, s, hooks);
+  ASSERT_EQ(reports.size(), 30u);
+  EXPECT_EQ(reports.front().phase, "imitation");
+  EXPECT_DOUBLE_EQ(reports.front().expert_share, 7.0 / 8);
+  EXPECT_DOUBLE_EQ(reports.back().expert_share, 0.5);
+  EXPECT_GT(reports.front().imitation_loss, 1.2);
+  double agreement = 0, majority = 0;
+  for (size_t i = reports.size() - 5; i < reports.size(); ++i) {
+    agreement += reports[i].expert_agreement / 5;
+    majority += reports[i].expert_majority / 5;
+  }
+  EXPECT_GT(agreement, majority + 0.1) << "the policy ignores its inputs";
+  EXPECT_LT(reports.back().imitation_loss, reports.front().imitation_loss);
+  EXPECT_TRUE(fs::exists(s.out));
+  EXPECT_TRUE(fs::exists(s.out + ".ckpt"));
+  EXPECT_EQ(check_policy_model(s.out).task, "pointnav");
+
+  // Resumed with a larger budget and no imitation left: PPO updates continue the count.
+  s.resume = true;
+  s.frames += 32 * 2 * 2;
+  reports.clear();
+  train_policy(houses, episodes, sensors, s, hooks);
+  ASSERT_EQ(reports.size(), 2u);
+  EXPECT_EQ(reports.front().update, 31);
+  EXPECT_EQ(reports.front().phase, "ppo");
+  EXPECT_TRUE(std::isfinite(reports.back().policy_loss));
+
+  // The trained file drives the point-goal presets' navigator.
+  AgentOptions agent("gtpoint+pointnav", "policy");
+  agent.policy = s.out;
+  EXPECT_NO_THROW(check_agent_options(agent));
+  Env env(houses.get(episodes[0].scene_id));
+  env.reset(episodes[0]);
+  auto navigator = make_agent(agent, env.ground_truth(), 1);
+  Observation o = blank_observation(64);
+  navigator->reset(o);
+  const Action a = navigator->act(o);
+  EXPECT_GE(static_cast<int>(a), 0);
+  EXPECT_LT(static_cast<int>(a), 4);
+}
+
+TEST(PolicyTraining, BadSettingsAreUsageErrors) {
+  const HouseSet houses(testing::write_plans("policy-bad", {testing::two_room_plan()}));
+  const std::vector<Episode> episodes = generate_episodes(houses, houses.ids(), 1, 1);
+  PolicyTrainSettings s;
+  s.out = testing::scratch_dir("policy-bad-out") + "/p.pt";
+  const SensorFactory none = [](const House&) { return std::unique_ptr<Sensors>(); };
+  s.envs = 3;  // not a multiple of 2 minibatches
+  EXPECT_THROW(train_policy(houses, episodes, none, s), UsageError);
+  s.envs = 4;
+  s.task = "pointnav";
+  s.maps = "gt";
+  EXPECT_THROW(train_policy(houses, episodes, none, s), UsageError);
+  s.maps = "none";
+  s.task = "walk";
+  EXPECT_THROW(train_policy(houses, episodes, none, s), UsageError);
+}
+
+}  // namespace
+}  // namespace unscene
