@@ -18,7 +18,7 @@ using Outcome = testing::CommandOutcome;
 
 Outcome unscene(const std::string& args) { return testing::run_unscene(args); }
 
-const std::array<const char*, 19> kStages = {"houses-train",
+const std::array<const char*, 23> kStages = {"houses-train",
                                              "houses-val",
                                              "collect-train",
                                              "collect-val",
@@ -36,7 +36,11 @@ const std::array<const char*, 19> kStages = {"houses-train",
                                              "collect-val-anticipation",
                                              "collect-train-gtmaps",
                                              "point-gtmaps",
-                                             "point-anticipation"};
+                                             "point-anticipation",
+                                             "policy-pointnav",
+                                             "policy-vanilla",
+                                             "policy-gtmaps",
+                                             "policy-mapgen"};
 
 fs::path scratch(const std::string& name) {
   const fs::path dir = fs::path(UNSCENE_TEST_TMP) / "train-all" / name;
@@ -61,6 +65,9 @@ TEST(TrainAll, ListsEveryShippedModelInDependencyOrder) {
   EXPECT_LT(o.output.find("--out /tmp/x/models/mapper-anticipation.pt"),
             o.output.find("--mapper /tmp/x/models/mapper-anticipation.pt"));
   EXPECT_NE(o.output.find("--maps recorded"), std::string::npos);
+  // The predicted-maps policy reads the fine-tuned anticipation mapper's maps.
+  EXPECT_LT(o.output.find("--out /tmp/x/models/mapper-anticipation.pt"),
+            o.output.find("--inputs depth,maps"));
   EXPECT_NE(o.output.find("--seed 8 --out /tmp/x/houses-val"), std::string::npos)
       << "validation houses must not be the evaluation houses (seed 7)";
 }

@@ -61,6 +61,42 @@ std::vector<Stage> stages(const std::string& dir) {
     s.args.insert(s.args.end(), extra.begin(), extra.end());
     return s;
   };
+  // The policies (docs/cli.md, `train policy`): two DD-PPO workers, imitation first; the card
+  // measures each on the held-out houses.
+  auto policy = [&](const std::string& file, const std::string& task, const std::string& inputs,
+                    const std::string& minutes, const std::string& imitation,
+                    std::vector<std::string> extra = {}) {
+    Stage s{file,
+            {"train",
+             "policy",
+             "--houses",
+             houses_train,
+             "--episodes",
+             "2000",
+             "--task",
+             task,
+             "--inputs",
+             inputs,
+             "--out",
+             models + "/" + file + ".pt",
+             "--frames",
+             "1300000",
+             "--max-minutes",
+             minutes,
+             "--imitation-frames",
+             imitation,
+             "--workers",
+             "2",
+             "--val",
+             houses_val,
+             "--val-episodes",
+             "50",
+             "--seed",
+             "1",
+             "--resume"}};
+    s.args.insert(s.args.end(), extra.begin(), extra.end());
+    return s;
+  };
   return {
       {"houses-train",
        {"houses", "--split", "train", "--count", "200", "--seed", "3", "--out", houses_train}},
@@ -91,8 +127,8 @@ std::vector<Stage> stages(const std::string& dir) {
       // paper's: it learns from its mapper's maps on episodes that mapper was not trained on.
       collect("collect-train-gtmaps", houses_train, "train", "2000", "41", data_gt,
               {"--renderer", "embree", "--resolution", "64"}),
-      point("gt", "point-gtmaps",
-            {"--image-features", "0", "--epochs", "3", "--max-minutes", "40"}, data_gt, val_ant),
+      point("gt", "point-gtmaps", {"--image-features", "0", "--epochs", "3", "--max-minutes", "40"},
+            data_gt, val_ant),
       point("recorded", "point-anticipation", {"--epochs", "1"}, data_ant, val_ant),
       point("none", "point-nomaps", {"--epochs", "3", "--max-minutes", "10"}, data_ant, val_ant),
       collect("collect-train-point", houses_train, "train", "400", "31", data_point),
@@ -100,6 +136,11 @@ std::vector<Stage> stages(const std::string& dir) {
       point("predicted", "point-predmaps",
             {"--mapper", models + "/mapper-lstm.pt", "--epochs", "2", "--max-minutes", "10"},
             data_point, val_point),
+      policy("policy-pointnav", "pointnav", "depth", "32", "400000"),
+      policy("policy-vanilla", "roomnav", "rgb,depth", "12", "200000"),
+      policy("policy-gtmaps", "roomnav", "depth,gtmaps", "12", "200000"),
+      policy("policy-mapgen", "roomnav", "depth,maps", "15", "200000",
+             {"--mapper", models + "/mapper-anticipation.pt"}),
   };
 }
 
