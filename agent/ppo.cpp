@@ -348,8 +348,11 @@ PolicyUpdateReport Trainer::run(const PolicyTrainHooks& hooks) {
             agreed += likeliest[e].item<int64_t>() == label;
             label_counts[label] += 1;
           }
-          const int64_t a =
-              slots_[e]->expert_drives ? expert[t][e].item<int64_t>() : sampled[e].item<int64_t>();
+          // While imitating, the policy drives greedily, as it will at inference: a sampled
+          // STOP ends an episode long before its end (a 2% chance a step ends most of them).
+          const int64_t a = slots_[e]->expert_drives ? expert[t][e].item<int64_t>()
+                            : imitating              ? likeliest[e].item<int64_t>()
+                                                     : sampled[e].item<int64_t>();
           chosen[e] = static_cast<Action>(a);
           actions[t][e] = a;
           old_log_probs[t][e] = log_probs[e][a];
