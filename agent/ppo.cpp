@@ -151,6 +151,9 @@ double Trainer::distance_now(const Slot& slot) const {
 Action Trainer::expert_action(Slot& slot) const {
   const GroundTruth& truth = slot.env->ground_truth();
   if (s_.task == "roomnav" && truth.in_target_region(truth.pose().position)) return Action::stop;
+  // The follower remembers its own actions (to commit out of left-right dithering); where the
+  // policy drives, those were not taken, so its label comes from a follower without memory.
+  if (!slot.expert_drives) return GeodesicFollower(truth).next(truth.pose(), truth.aim_position());
   return slot.expert->next(truth.pose(), truth.aim_position());
 }
 
@@ -314,9 +317,9 @@ PolicyUpdateReport Trainer::run(const PolicyTrainHooks& hooks) {
     const int stage = imitating ? static_cast<int>(frames * (s_.dagger_rounds + 1) /
                                                    std::max<int64_t>(s_.imitation_frames, 1))
                                 : 0;
-    // Whole episodes are the expert's with this probability, the rest the policy's: the
-    // policy's own episodes measure it (at least one in eight, even while cloning).
-    const double expert_share = imitating ? std::min(std::ldexp(1.0, -stage), 7.0 / 8) : 0;
+    // Whole episodes are the expert's with this probability, the rest the policy's (whose
+    // episodes measure it): all of them while cloning, then 1/2, 1/4, ... in the DAgger rounds.
+    const double expert_share = imitating ? std::ldexp(1.0, -stage) : 0;
 
     // Collect the rollout.
     const policy::State rollout_state = {std::get<0>(state).detach(), std::get<1>(state).detach()};

@@ -46,8 +46,8 @@ struct PolicyTrainSettings {
   double max_minutes = 0;      // and a wall-time budget (0: none)
   // Imitation first: this many frames of behaviour cloning and DAgger, in `dagger_rounds`
   // + 1 equal stages in which the expert drives an episode with probability 1, 1/2, 1/4,
-  // ... (at most 7/8: the policy's own episodes measure it), labelling every step. The
-  // policy drives its episodes greedily then, as at inference; PPO samples its actions.
+  // ..., labelling every step (the policy's own episodes measure it). The policy drives its
+  // episodes greedily then, as at inference; PPO samples its actions.
   int64_t imitation_frames = 0;
   int dagger_rounds = 3;
   // Imitation learns from labels, not from a noisy advantage: more passes over each rollout

@@ -136,7 +136,7 @@ TEST(PolicyTraining, ImitationLearnsTheExpertsActionsAndResumes) {
   train_policy(houses, episodes, sensors, s, hooks);
   ASSERT_EQ(reports.size(), 30u);
   EXPECT_EQ(reports.front().phase, "imitation");
-  EXPECT_DOUBLE_EQ(reports.front().expert_share, 7.0 / 8);
+  EXPECT_DOUBLE_EQ(reports.front().expert_share, 1.0);
   EXPECT_DOUBLE_EQ(reports.back().expert_share, 0.5);
   EXPECT_GT(reports.front().imitation_loss, 1.2);
   double agreement = 0, majority = 0;

@@ -64,7 +64,8 @@ std::vector<Stage> stages(const std::string& dir) {
   // The policies (docs/cli.md, `train policy`): two DD-PPO workers, imitation first; the card
   // measures each on the held-out houses.
   auto policy = [&](const std::string& file, const std::string& task, const std::string& inputs,
-                    const std::string& minutes, const std::string& imitation,
+                    const std::string& episodes, const std::string& minutes,
+                    const std::string& imitation, const std::string& val_episodes,
                     std::vector<std::string> extra = {}) {
     Stage s{file,
             {"train",
@@ -72,7 +73,7 @@ std::vector<Stage> stages(const std::string& dir) {
              "--houses",
              houses_train,
              "--episodes",
-             "2000",
+             episodes,
              "--task",
              task,
              "--inputs",
@@ -90,12 +91,17 @@ std::vector<Stage> stages(const std::string& dir) {
              "--val",
              houses_val,
              "--val-episodes",
-             "50",
+             val_episodes,
              "--seed",
              "1",
              "--resume"}};
     s.args.insert(s.args.end(), extra.begin(), extra.end());
     return s;
+  };
+  const std::vector<std::string> small = {"--width", "8", "--feature", "64", "--hidden", "64"};
+  const auto with = [](std::vector<std::string> a, const std::vector<std::string>& b) {
+    a.insert(a.end(), b.begin(), b.end());
+    return a;
   };
   return {
       {"houses-train",
@@ -136,11 +142,12 @@ std::vector<Stage> stages(const std::string& dir) {
       point("predicted", "point-predmaps",
             {"--mapper", models + "/mapper-lstm.pt", "--epochs", "2", "--max-minutes", "10"},
             data_point, val_point),
-      policy("policy-pointnav", "pointnav", "depth", "32", "400000"),
-      policy("policy-vanilla", "roomnav", "rgb,depth", "12", "200000"),
-      policy("policy-gtmaps", "roomnav", "depth,gtmaps", "12", "200000"),
-      policy("policy-mapgen", "roomnav", "depth,maps", "15", "200000",
-             {"--mapper", models + "/mapper-anticipation.pt"}),
+      policy("policy-pointnav", "pointnav", "depth", "2000", "28", "400000", "50"),
+      // Narrower, so that every shipped model together stays under 20 MB.
+      policy("policy-vanilla", "roomnav", "rgb,depth", "1000", "8", "150000", "30", small),
+      policy("policy-gtmaps", "roomnav", "depth,gtmaps", "1000", "8", "150000", "30", small),
+      policy("policy-mapgen", "roomnav", "depth,maps", "1000", "10", "150000", "30",
+             with(small, {"--mapper", models + "/mapper-anticipation.pt"})),
   };
 }
 

@@ -302,6 +302,11 @@ TrainingCurve read_training_curve(const std::string& path, const std::string& la
           curve.points.back().imitation)
         curve.switch_index = static_cast<int>(curve.points.size()) - 1;
     }
+    // Success and SPL mean nothing before the policy has driven an episode to its end (while
+    // cloning, the expert drives every one).
+    const bool measured = !j.contains("window_episodes") || !j["window_episodes"].is_number() ||
+                          j["window_episodes"].get<double>() > 0;
+    if (unit_range && !measured) continue;
     curve.points.push_back(p);
   }
   if (curve.points.empty()) fail(path, "no updates logged");
