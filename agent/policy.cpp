@@ -9,6 +9,7 @@
 #include "agent/policy_net.h"
 #include "sim/episode_frame.h"
 #include "sim/error.h"
+#include "sim/random.h"
 
 namespace unscene::policy {
 namespace {
@@ -225,9 +226,12 @@ policy::Net cached_policy(const std::string& path) {
   return it->second;
 }
 
-// One greedy step of a recurrent policy.
+// One step of a recurrent policy: its likeliest action, or one drawn from its distribution.
 struct Stepper {
-  explicit Stepper(const std::string& path) : net(cached_policy(path)) { reset(); }
+  Stepper(const std::string& path, const PolicyActing& acting)
+      : net(cached_policy(path)), sample(acting.sample), rng(acting.seed) {
+    reset();
+  }
   void reset() { state = net->initial_state(1); }
   Action step(const Observation& o, const std::optional<Eigen::Vector2d>& goal,
               const BeliefMaps* beliefs) {
@@ -238,11 +242,21 @@ struct Stepper {
     const policy::Output out =
         net->forward(in, 1, 1, torch::full({1, 1}, first ? 0.0f : 1.0f), state);
     state = out.state;
-    return static_cast<Action>(out.logits.view({-1}).argmax().item<int64_t>());
+    const torch::Tensor logits = out.logits.view({-1});
+    if (!sample) return static_cast<Action>(logits.argmax().item<int64_t>());
+    const torch::Tensor p = torch::softmax(logits, 0);
+    double u = rng.uniform();
+    for (int a = 0; a < policy::kNumActions - 1; ++a) {
+      u -= p[a].item<double>();
+      if (u < 0) return static_cast<Action>(a);
+    }
+    return static_cast<Action>(policy::kNumActions - 1);
   }
 
   policy::Net net;
   policy::State state;
+  bool sample;
+  Rng rng;
 };
 
 }  // namespace
@@ -256,11 +270,12 @@ PolicyInputs check_policy_model(const std::string& path, const std::string& task
 }
 
 struct PolicyNavigator::Impl {
-  explicit Impl(const std::string& path) : stepper(path) {}
+  Impl(const std::string& path, const PolicyActing& acting) : stepper(path, acting) {}
   Stepper stepper;
 };
 
-PolicyNavigator::PolicyNavigator(const std::string& path) : impl_(new Impl(path)) {
+PolicyNavigator::PolicyNavigator(const std::string& path, const PolicyActing& acting)
+    : impl_(new Impl(path, acting)) {
   check_policy_model(path, "pointnav");
 }
 PolicyNavigator::~PolicyNavigator() = default;
@@ -270,14 +285,16 @@ Action PolicyNavigator::act(const Observation& o, const Eigen::Vector2d& goal) {
 }
 
 struct PolicyAgent::Impl {
-  Impl(const std::string& path, std::unique_ptr<Mapper> m) : stepper(path), mapper(std::move(m)) {}
+  Impl(const std::string& path, const PolicyActing& acting, std::unique_ptr<Mapper> m)
+      : stepper(path, acting), mapper(std::move(m)) {}
   Stepper stepper;
   std::unique_ptr<Mapper> mapper;
   std::optional<BeliefMaps> beliefs;
 };
 
-PolicyAgent::PolicyAgent(const std::string& path, std::unique_ptr<Mapper> mapper)
-    : impl_(new Impl(path, std::move(mapper))) {
+PolicyAgent::PolicyAgent(const std::string& path, std::unique_ptr<Mapper> mapper,
+                         const PolicyActing& acting)
+    : impl_(new Impl(path, acting, std::move(mapper))) {
   const PolicyInputs inputs = check_policy_model(path, "roomnav");
   if (inputs.maps && !impl_->mapper)
     throw Error(path + ": a policy that takes maps needs a mapper");

@@ -6,6 +6,7 @@
 // agent/ppo.h trains them; this header is all the rest of the project needs to run them.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -26,11 +27,20 @@ struct PolicyInputs {
 // Throws Error naming the file unless it holds a policy model for `task` (any if empty).
 PolicyInputs check_policy_model(const std::string& path, const std::string& task = "");
 
-// The point navigator of `--nav policy`: acts greedily (the likeliest action) on its depth,
-// the goal in its own frame and its previous action.
+// How a policy picks its action: its likeliest (the default), or drawn from its
+// distribution, seeded (`sample`, as PPO trains it and habitat-baselines evaluates). On the
+// first 60 val episodes the shipped point-goal policy reached SPL 0.50 greedy and 0.45
+// sampled (docs/results.md).
+struct PolicyActing {
+  bool sample = false;
+  uint64_t seed = 1;
+};
+
+// The point navigator of `--nav policy`: acts on its depth, the goal in its own frame and
+// its previous action.
 class PolicyNavigator : public Navigator {
  public:
-  explicit PolicyNavigator(const std::string& model_path);
+  explicit PolicyNavigator(const std::string& model_path, const PolicyActing& acting = {});
   ~PolicyNavigator() override;
   void reset() override;
   Action act(const Observation& observation, const Eigen::Vector2d& goal) override;
@@ -44,7 +54,8 @@ class PolicyNavigator : public Navigator {
 // `mapper` (or none) gives it maps when its model takes them.
 class PolicyAgent : public Agent {
  public:
-  PolicyAgent(const std::string& model_path, std::unique_ptr<Mapper> mapper);
+  PolicyAgent(const std::string& model_path, std::unique_ptr<Mapper> mapper,
+              const PolicyActing& acting = {});
   ~PolicyAgent() override;
   void reset(const Observation& first) override;
   Action act(const Observation& observation) override;

@@ -228,7 +228,8 @@ std::unique_ptr<Agent> make_agent(const AgentOptions& o, const GroundTruth& trut
       mapper = std::make_unique<GroundTruthMapper>(truth);
     else if (!models.mapper.empty())
       mapper = make_model_mapper(models.mapper, episode_seed);
-    return std::make_unique<PolicyAgent>(models.policy, std::move(mapper));
+    return std::make_unique<PolicyAgent>(models.policy, std::move(mapper),
+                                         PolicyActing{o.policy_sample, episode_seed});
   }
   const PresetParts& parts = *parts_of(o.preset);
   std::unique_ptr<Mapper> mapper;
@@ -245,7 +246,8 @@ std::unique_ptr<Agent> make_agent(const AgentOptions& o, const GroundTruth& trut
   if (o.nav == "oracle")
     nav = std::make_unique<OracleNavigator>(truth);
   else if (o.nav == "policy")
-    nav = std::make_unique<PolicyNavigator>(models.policy);
+    nav = std::make_unique<PolicyNavigator>(models.policy,
+                                            PolicyActing{o.policy_sample, episode_seed});
   else
     nav = std::make_unique<DepthPlanner>(parts.planner);
   return std::make_unique<RoomNavAgent>(std::move(mapper), std::move(point), std::move(nav),

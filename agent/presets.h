@@ -44,6 +44,7 @@ struct AgentOptions {
   std::string mapper;          // a mapper model file in place of the preset's
   std::string point;           // a point model file in place of the preset's
   std::string policy;          // a policy model file in place of the preset's (or --nav policy's)
+  bool policy_sample = false;  // policies draw their action instead of taking the likeliest
   double exec_timeout_s = 30;  // exec:COMMAND agents: the longest wait for one reply
 };
 

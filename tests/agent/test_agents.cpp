@@ -90,7 +90,10 @@ TEST(GeodesicFollower, ReachesAPointAroundACornerAndStopsWithinItsRadius) {
 TEST(Presets, UnknownNamesAreUsageErrors) {
   EXPECT_THROW(check_agent_options({"teleport", "oracle"}), UsageError);
   EXPECT_THROW(check_agent_options({"random", "warp"}), UsageError);
-  EXPECT_THROW(check_agent_options({"gtpoint+pointnav", "policy"}), Error);
+  AgentOptions missing("gtpoint+pointnav", "policy");
+  missing.policy = "/nonexistent/policy.pt";
+  EXPECT_THROW(check_agent_options(missing), Error);
+  EXPECT_NO_THROW(check_agent_options({"gtpoint+pointnav", "policy"}));
   EXPECT_NO_THROW(check_agent_options({"gtpoint+pointnav", "oracle"}));
   EXPECT_NO_THROW(check_agent_options({"gtpoint+pointnav", "planner"}));
 }

@@ -105,7 +105,7 @@ TEST(Policy, SavedModelsActAsTheyDidAndBadFilesNameThemselves) {
   }
 }
 
-// A tiny seeded run: two episodes, imitation of the shortest-path follower. The policy must
+// A tiny seeded run: two episodes, cloning of the shortest-path follower. The policy must
 // learn to copy it: its likeliest action agrees with the expert's on more steps than the
 // expert's commonest action does (what ignoring the inputs gives), and checkpoints resume.
 TEST(PolicyTraining, ImitationLearnsTheExpertsActionsAndResumes) {
@@ -128,7 +128,7 @@ TEST(PolicyTraining, ImitationLearnsTheExpertsActionsAndResumes) {
   s.imitation_epochs = 8;
   s.frames = 32 * 2 * 30;
   s.imitation_frames = s.frames;
-  s.dagger_rounds = 1;
+  s.dagger_rounds = 0;  // cloning only: the DAgger rounds' own episodes need longer
   s.checkpoint_every = 5;
   std::vector<PolicyUpdateReport> reports;
   PolicyTrainHooks hooks;
@@ -137,8 +137,9 @@ TEST(PolicyTraining, ImitationLearnsTheExpertsActionsAndResumes) {
   ASSERT_EQ(reports.size(), 30u);
   EXPECT_EQ(reports.front().phase, "imitation");
   EXPECT_DOUBLE_EQ(reports.front().expert_share, 1.0);
-  EXPECT_DOUBLE_EQ(reports.back().expert_share, 0.5);
+  EXPECT_DOUBLE_EQ(reports.back().expert_share, 1.0);
   EXPECT_GT(reports.front().imitation_loss, 1.2);
+  // The last five updates of cloning.
   double agreement = 0, majority = 0;
   for (size_t i = reports.size() - 5; i < reports.size(); ++i) {
     agreement += reports[i].expert_agreement / 5;

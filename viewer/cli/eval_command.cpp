@@ -9,10 +9,10 @@
 #include "sim/io.h"
 #include "sim/metrics.h"
 #include "viewer/cli/cli_options.h"
+#include "viewer/figures/tables.h"
 #include "viewer/run/mpi_world.h"
 #include "viewer/run/run_driver.h"
 #include "viewer/run/run_files.h"
-#include "viewer/figures/tables.h"
 
 namespace unscene {
 namespace {
@@ -26,6 +26,7 @@ struct EvalOptions {
   std::string presets;
   std::string out;
   std::string nav = "planner";
+  bool policy_sample = false;
   std::string renderer = "auto";
   int threads = 1;
   int max_episodes = -1;
@@ -84,6 +85,7 @@ void evaluate(const EvalOptions& o, const std::string& command_line) {
     c.houses = o.houses;
     c.episodes = o.episodes;
     c.agent = {preset, o.nav};
+    c.agent.policy_sample = o.policy_sample;
     c.agent.exec_timeout_s = o.agent_timeout_s;
     c.renderer = o.renderer;
     c.threads = o.threads;
@@ -224,6 +226,9 @@ void add_eval_command(CLI::App& app, const std::string& command_line) {
   cmd->add_option("--episodes", o->episodes, "episode file, FILE.json.gz")->required();
   cmd->add_option("--presets", o->presets, "comma-separated agent presets")->required();
   cmd->add_option("--out", o->out, "output directory: runs/<preset>/ and the tables")->required();
+  cmd->add_flag("--policy-sample", o->policy_sample,
+                "policies draw their action (seeded by the episode) instead of taking the "
+                "likeliest");
   cmd->add_option("--nav", o->nav, "point navigator for every preset: planner, policy or oracle")
       ->capture_default_str();
   cmd->add_option("--renderer", o->renderer, "sensors: auto, gl or embree")->capture_default_str();

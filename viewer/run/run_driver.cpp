@@ -81,7 +81,10 @@ RunBinding make_binding(const RunConfig& c, const std::string& renderer,
               {"record_version", std::to_string(kRunVersion)},
               {"code_sha256", code_sha256()}};
   // A policy's weights bind the run where one acts (older runs, without, keep their binding).
-  if (!models.policy.empty()) b.fields.emplace_back("policy_sha256", file_hash(models.policy));
+  if (!models.policy.empty()) {
+    b.fields.emplace_back("policy_sha256", file_hash(models.policy));
+    b.fields.emplace_back("policy_actions", c.agent.policy_sample ? "sampled" : "greedy");
+  }
   // A shard holds other episodes than the whole run and than the other shards.
   if (c.shard_count > 1)
     b.fields.emplace_back("shard",
@@ -140,8 +143,7 @@ void check_out_location(const RunConfig& c) {
   if (within(c.houses, c.out))
     throw Error(out + " holds the houses directory " + c.houses.string());
   const PresetModels models = preset_models(c.agent);
-  for (const std::string& input :
-       {c.episodes.string(), models.mapper, models.point, models.policy})
+  for (const std::string& input : {c.episodes.string(), models.mapper, models.point, models.policy})
     if (!input.empty() && within(input, c.out))
       throw Error(out + " holds " + input + ", an input of the run");
 }
@@ -563,29 +565,29 @@ RunSummary run_episodes(const RunConfig& config) {
 
   const auto started = std::chrono::steady_clock::now();
   const PresetModels models = preset_models(c.agent);
-  json run = {{"format", kRunFormat},
-              {"version", kRunVersion},
-              {"command", c.command},
-              {"config",
-               {{"houses", fs::absolute(c.houses).string()},
-                {"houses_given", c.houses.string()},
-                {"episodes", c.episodes.string()},
-                {"agent", c.agent.preset},
-                {"nav", c.agent.nav},
-                {"models",
-                 {{"mapper", models.mapper}, {"point", models.point}, {"policy", models.policy}}},
-                {"renderer", c.renderer},
-                {"resolution", c.resolution},
-                {"max_episodes", c.max_episodes},
-                {"threads", c.threads},
-                {"ranks", world.size()},
-                {"shard", {{"index", c.shard_index}, {"count", c.shard_count}}},
-                {"resume", c.resume}}},
-              {"binding", binding_json(binding)},
-              {"versions", {{"unscene", "0.1.0"}, {"house_plan", kHousePlanVersion}}},
-              {"seeds", {{"run", std::to_string(c.seed)}}},
-              {"episodes_total", static_cast<int>(episodes.size())},
-              {"status", "running"}};
+  json run = {
+      {"format", kRunFormat},
+      {"version", kRunVersion},
+      {"command", c.command},
+      {"config",
+       {{"houses", fs::absolute(c.houses).string()},
+        {"houses_given", c.houses.string()},
+        {"episodes", c.episodes.string()},
+        {"agent", c.agent.preset},
+        {"nav", c.agent.nav},
+        {"models", {{"mapper", models.mapper}, {"point", models.point}, {"policy", models.policy}}},
+        {"renderer", c.renderer},
+        {"resolution", c.resolution},
+        {"max_episodes", c.max_episodes},
+        {"threads", c.threads},
+        {"ranks", world.size()},
+        {"shard", {{"index", c.shard_index}, {"count", c.shard_count}}},
+        {"resume", c.resume}}},
+      {"binding", binding_json(binding)},
+      {"versions", {{"unscene", "0.1.0"}, {"house_plan", kHousePlanVersion}}},
+      {"seeds", {{"run", std::to_string(c.seed)}}},
+      {"episodes_total", static_cast<int>(episodes.size())},
+      {"status", "running"}};
   try {
     if (world.root()) write_file_atomic(work / "run.json", run.dump(2) + "\n");
     return run_into(c, work, target, episodes, houses, run, started);
