@@ -18,20 +18,14 @@
 
 #include "agent/distributed.h"
 #include "sim/error.h"
+#include "tests/sim/fixtures.h"
 
 namespace unscene {
 namespace {
 
 using namespace std::chrono_literals;
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using testing::error_of;
 
 bool starts_with(const std::string& s, const std::string& prefix) {
   return s.rfind(prefix, 0) == 0;

@@ -34,14 +34,7 @@ nets::MapperConfig small_mapper(const std::string& variant) {
   return c;
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using testing::error_of;
 
 // FastConv2d is Conv2d computed by oneDNN: the same outputs and gradients for the shapes the
 // nets use (strides, dilations, 1 x 1 and 4 x 4 kernels, batch 1 and more, channels-last or

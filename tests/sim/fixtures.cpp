@@ -65,6 +65,7 @@ HousePlan two_room_plan() {
 
 #include <filesystem>
 
+#include "sim/error.h"
 #include "sim/io.h"
 
 namespace unscene::testing {
@@ -92,6 +93,15 @@ std::string write_plans(const std::string& name, const std::vector<HousePlan>& p
   const std::filesystem::path dir = scratch_dir("plans-" + name);
   for (const HousePlan& plan : plans) save_house_plan(plan, dir / (plan.id + ".house.json"));
   return dir.string();
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
 }
 
 }  // namespace unscene::testing

@@ -1,6 +1,7 @@
 // Small hand-made plans for tests, built inline.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -27,5 +28,8 @@ std::string scratch_dir(const std::string& name);
 
 // Writes `plans` into a fresh directory under the test scratch area and returns it.
 std::string write_plans(const std::string& name, const std::vector<HousePlan>& plans);
+
+// The message of the unscene::Error that `f` throws, or "" when it throws none.
+std::string error_of(const std::function<void()>& f);
 
 }  // namespace unscene::testing
