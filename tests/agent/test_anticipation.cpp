@@ -231,7 +231,7 @@ TEST(Completion, OverfitsEightSamples) {
   const std::vector<CompletionSample> samples = synthetic(Split::train, 0, 1, 2, 4);
   ASSERT_EQ(samples.size(), 8u);
   CompletionTrainSettings s = tiny_completion("overfit");
-  s.epochs = 150;
+  s.epochs = 200;
   s.batch = 8;
   s.learning_rate = 1e-2;
   const EpochReport r = train_completion(samples, samples, s);

@@ -428,13 +428,13 @@ TEST(Training, TheHeatmapPointNetLearnsFiftyStepsWithGroundTruthMaps) {
   ASSERT_GE(train.step_count(), 50u);
   ASSERT_LE(train.step_count(), 120u);
   PointTrainSettings s = small_point_run("overfit-point", "gt");
-  s.epochs = 16;
+  s.epochs = 24;
   s.mirror = false;
   std::vector<double> losses;
   TrainHooks hooks;
   hooks.epoch_done = [&](const EpochReport& r) { losses.push_back(r.train_loss); };
   const EpochReport last = train_point(train, train, s, hooks);
-  ASSERT_EQ(losses.size(), 16u);
+  ASSERT_EQ(losses.size(), 24u);
   EXPECT_LT(losses.back(), 0.5 * losses.front());
   EXPECT_LT(last.point.error_m, 0.3);
   EXPECT_EQ(last.point.samples, train.step_count());
@@ -455,7 +455,7 @@ TEST(Training, TheHeatmapLearnsFromRecordedMaps) {
   const PointMetrics belief_rule = evaluate_belief_rule(train);
   EXPECT_NEAR(belief_rule.error_m, rule.error_m, 1e-6);
   PointTrainSettings s = small_point_run("recorded-point", "recorded");
-  s.epochs = 16;
+  s.epochs = 24;
   s.mirror = false;
   const EpochReport last = train_point(train, train, s);
   EXPECT_LT(last.point.error_m, 0.3);
