@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -93,9 +94,37 @@ std::vector<fs::path> temporaries(const fs::path& run) {
   return found;
 }
 
+// The whole fragments at the top level of an MP4's bytes: "moof" boxes followed by a "mdat"
+// box that ends inside the file. A write that a kill cut short leaves a fragment whose mdat
+// runs past the end (libav writes in 32 KB pieces), and that one is not counted.
+int whole_fragments(const std::string& bytes) {
+  const auto u32 = [&](size_t at) {
+    uint32_t v = 0;
+    for (size_t i = 0; i < 4; ++i) v = v << 8 | static_cast<unsigned char>(bytes[at + i]);
+    return uint64_t{v};
+  };
+  int fragments = 0;
+  bool after_moof = false;
+  for (size_t at = 0; at + 8 <= bytes.size();) {
+    uint64_t size = u32(at);
+    const std::string type = bytes.substr(at + 4, 4);
+    if (size == 1) {  // a 64-bit size follows the type
+      if (at + 16 > bytes.size()) break;
+      size = u32(at + 8) << 32 | u32(at + 12);
+    } else if (size == 0) {  // the box runs to the end of the file
+      size = bytes.size() - at;
+    }
+    if (size < 8 || size > bytes.size() - at) break;  // cut short
+    if (type == "mdat" && after_moof) ++fragments;
+    after_moof = type == "moof";
+    at += size;
+  }
+  return fragments;
+}
+
 // A video being encoded when the process died: a header at once (never the bare 28-byte
-// ftyp), then whole fragments; once a fragment is there, a decoder reads frames from it.
-// Returns the frames decoded.
+// ftyp), then fragments, the last of them perhaps cut short; once a whole fragment is
+// there, a decoder reads frames from it. Returns the frames decoded.
 int expect_plays_to_last_fragment(const fs::path& video) {
   const std::string bytes = read_file(video);
   if (bytes.empty()) return 0;  // killed between creating the file and writing the header
@@ -108,18 +137,19 @@ int expect_plays_to_last_fragment(const fs::path& video) {
     return 0;
   }
   EXPECT_EQ(info.codec, "h264");
-  if (bytes.find("moof") != std::string::npos) {
-    EXPECT_GT(info.frames, 0) << video << ": a fragment but no frame";
+  const int fragments = whole_fragments(bytes);
+  if (fragments > 0) {
+    EXPECT_GT(info.frames, 0) << video << ": a whole fragment but no frame";
   }
-  std::printf("  in-progress %s: %zu bytes, %d frames decoded\n",
+  std::printf("  in-progress %s: %zu bytes, %d whole fragments, %d frames decoded\n",
               fs::relative(video, video.parent_path().parent_path().parent_path()).c_str(),
-              bytes.size(), info.frames);
+              bytes.size(), fragments, info.frames);
   return info.frames;
 }
 
 // Waits until the run `pid` writes into `run` has a video temporary holding a whole
-// fragment (a "moof" box), or `timeout_s` passes; returns whether it saw one. A kill timed
-// by this watch catches a video being encoded however loaded the machine is.
+// fragment, or `timeout_s` passes; returns whether it saw one. A kill timed by this watch
+// catches a video being encoded however loaded the machine is.
 bool wait_for_a_fragment(const fs::path& run, pid_t pid, double timeout_s) {
   const std::string prefix = "video.mp4.tmp." + std::to_string(pid) + ".mp4";
   const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
@@ -129,7 +159,7 @@ bool wait_for_a_fragment(const fs::path& run, pid_t pid, double timeout_s) {
       for (const auto& entry : fs::directory_iterator(episode.path(), ec))
         if (entry.path().filename().string().rfind(prefix, 0) == 0) {
           try {
-            if (read_file(entry.path()).find("moof") != std::string::npos) return true;
+            if (whole_fragments(read_file(entry.path())) > 0) return true;
           } catch (const std::exception&) {
             // renamed into place between the listing and the read: the next look goes on
           }
