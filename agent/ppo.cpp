@@ -96,11 +96,29 @@ class Trainer {
   PolicyUpdateReport run(const PolicyTrainHooks& hooks);
 
  private:
+  // What this worker's rollout held.
+  struct Tally {
+    int steps = 0;  // collected: the rollout's, or fewer where a straggler was preempted
+    double episodes = 0, successes = 0, spl_sum = 0;  // of the episodes the policy drove
+    double agreed = 0;  // imitation: the steps whose likeliest action was the expert's
+    std::array<double, policy::kNumActions> labels{};  // imitation: the expert's actions
+  };
+  // The means over an update's minibatches.
+  struct Losses {
+    double policy = 0, value = 0, entropy = 0, imitation = 0;
+  };
+
   void start_episode(Slot& slot);
   double distance_now(const Slot& slot) const;
   Action expert_action(Slot& slot) const;
   void step(Slot& slot, Action action);
   void step_all(const std::vector<Action>& actions);
+
+  void set_up();
+  void fill_rows(policy::Inputs& in, int64_t first_row) const;
+  Tally collect(bool imitating, double expert_share);
+  void estimate_advantages(int steps);
+  Losses learn(int steps, bool imitating);
 
   const HouseSet& houses_;
   const std::vector<Episode>& episodes_;
@@ -109,6 +127,21 @@ class Trainer {
   WorldInfo world_;
   GradientGroup group_;
   std::vector<std::unique_ptr<Slot>> slots_;
+
+  // Set up by set_up(): the net, its optimizer, and the progress a checkpoint brought.
+  policy::Config config_;
+  policy::Net net_{nullptr};
+  std::unique_ptr<torch::optim::Adam> optimizer_;
+  int64_t update_ = 0, frames_ = 0;
+  double earlier_seconds_ = 0;
+  Rng rng_{0};  // who drives an episode while imitating
+
+  // The rollout, [T, E] for T steps of E environments (the inputs' rows step-major), and
+  // the recurrent state at its start and at its end.
+  policy::Inputs inputs_, next_inputs_;
+  torch::Tensor masks_, actions_, expert_, old_log_probs_, values_, rewards_, dones_;
+  torch::Tensor returns_, advantages_;  // estimate_advantages(): the advantages normalized
+  policy::State state_, rollout_state_;
 };
 
 void Trainer::start_episode(Slot& slot) {
@@ -240,262 +273,282 @@ void keep_freed_memory() {
 #endif
 }
 
-PolicyUpdateReport Trainer::run(const PolicyTrainHooks& hooks) {
-  keep_freed_memory();
-  torch::set_num_threads(1);  // one intra-op thread a worker (docs/performance.md)
+void Trainer::set_up() {
   torch::manual_seed(mix64(s_.seed + 7919 * world_.rank));
-  const bool root = world_.rank == 0;
-  const int E = s_.envs, T = s_.rollout, B = E / s_.minibatches;
-
-  policy::Config config;
   if (!s_.init.empty()) {
-    config = policy::load(s_.init)->config();
+    config_ = policy::load(s_.init)->config();
   } else {
-    config.task = s_.task;
-    config.rgb = s_.rgb;
-    config.maps = s_.maps != "none";
-    config.width = s_.width;
-    config.feature = s_.feature;
-    config.hidden = s_.hidden;
-    config.layers = s_.layers;
+    config_.task = s_.task;
+    config_.rgb = s_.rgb;
+    config_.maps = s_.maps != "none";
+    config_.width = s_.width;
+    config_.feature = s_.feature;
+    config_.hidden = s_.hidden;
+    config_.layers = s_.layers;
   }
-  if (config.task != s_.task || config.maps != (s_.maps != "none") || config.rgb != s_.rgb)
+  if (config_.task != s_.task || config_.maps != (s_.maps != "none") || config_.rgb != s_.rgb)
     throw Error(s_.init + ": its policy takes other inputs than --task and --inputs give");
-  policy::Net net(config);
+  net_ = policy::Net(config_);
   if (!s_.init.empty()) {
     torch::serialize::InputArchive archive;
     model_file::open(s_.init, policy::kModelKind, archive);
-    model_file::load_into(*net, archive, s_.init);
-    net->to(torch::kFloat);
+    model_file::load_into(*net_, archive, s_.init);
+    net_->to(torch::kFloat);
   }
-  torch::optim::Adam optimizer(net->parameters(),
-                               torch::optim::AdamOptions(s_.learning_rate).eps(1e-5));
+  optimizer_ = std::make_unique<torch::optim::Adam>(
+      net_->parameters(), torch::optim::AdamOptions(s_.learning_rate).eps(1e-5));
   const std::string checkpoint = s_.out + ".ckpt";
-  int64_t update = 0, frames = 0;
-  double earlier_seconds = 0;
   std::error_code ec;
   if (s_.resume && std::filesystem::exists(checkpoint, ec)) {
     std::string extra;
-    update = model_file::load_checkpoint(*net, optimizer, checkpoint, &extra);
+    update_ = model_file::load_checkpoint(*net_, *optimizer_, checkpoint, &extra);
     const json progress = json::parse(extra, nullptr, false);
     if (!progress.is_object()) throw Error(checkpoint + ": no training progress in the checkpoint");
-    frames = progress.value("frames", int64_t{0});
-    earlier_seconds = progress.value("seconds", 0.0);
+    frames_ = progress.value("frames", int64_t{0});
+    earlier_seconds_ = progress.value("seconds", 0.0);
   }
-  group_.broadcast_parameters(*net);
-  net->train();
+  group_.broadcast_parameters(*net_);
+  net_->train();
 
+  const int E = s_.envs, T = s_.rollout;
   for (int e = 0; e < E; ++e) {
     slots_.push_back(
-        std::make_unique<Slot>(mix64(s_.seed * 1000003 + world_.rank * 131 + e + update)));
+        std::make_unique<Slot>(mix64(s_.seed * 1000003 + world_.rank * 131 + e + update_)));
     start_episode(*slots_.back());
   }
-
-  policy::Inputs inputs = policy::Inputs::zeros(config, static_cast<int64_t>(T) * E);
-  policy::Inputs next_inputs = policy::Inputs::zeros(config, E);
+  inputs_ = policy::Inputs::zeros(config_, static_cast<int64_t>(T) * E);
+  next_inputs_ = policy::Inputs::zeros(config_, E);
   const auto long_tensor = [&] { return torch::zeros({T, E}, torch::kInt64); };
-  torch::Tensor masks = torch::zeros({T, E}), actions = long_tensor(), expert = long_tensor();
-  torch::Tensor old_log_probs = torch::zeros({T, E}), values = torch::zeros({T, E});
-  torch::Tensor rewards = torch::zeros({T, E}), dones = torch::zeros({T, E});
-  policy::State state = net->initial_state(E);
-  Rng rng(mix64(s_.seed + 31 * world_.rank));
-  EpisodeWindow window;
-  PolicyUpdateReport report;
-  const auto start = Clock::now();
-  const auto fill_rows = [&](policy::Inputs& in, int64_t first_row) {
+  masks_ = torch::zeros({T, E}), actions_ = long_tensor(), expert_ = long_tensor();
+  old_log_probs_ = torch::zeros({T, E}), values_ = torch::zeros({T, E});
+  rewards_ = torch::zeros({T, E}), dones_ = torch::zeros({T, E});
+  state_ = net_->initial_state(E);
+  rng_ = Rng(mix64(s_.seed + 31 * world_.rank));
+}
+
+void Trainer::fill_rows(policy::Inputs& in, int64_t first_row) const {
+  for (size_t e = 0; e < slots_.size(); ++e) {
+    const Slot& slot = *slots_[e];
+    in.fill(first_row + static_cast<int64_t>(e), config_, slot.observation,
+            config_.task == "pointnav" ? std::optional<Eigen::Vector2d>(slot.goal) : std::nullopt,
+            slot.beliefs ? &*slot.beliefs : nullptr);
+  }
+}
+
+Trainer::Tally Trainer::collect(bool imitating, double expert_share) {
+  torch::NoGradGuard no_grad;
+  const int E = s_.envs, T = s_.rollout;
+  rollout_state_ = {std::get<0>(state_).detach(), std::get<1>(state_).detach()};
+  Tally tally;
+  tally.steps = T;
+  std::vector<Action> chosen(E);
+  for (int t = 0; t < T; ++t) {
+    fill_rows(inputs_, static_cast<int64_t>(t) * E);
+    for (int e = 0; e < E; ++e) {
+      Slot& slot = *slots_[e];
+      masks_[t][e] = slot.first ? 0.0f : 1.0f;
+      if (slot.first) slot.expert_drives = imitating && rng_.bernoulli(expert_share);
+      if (imitating) expert_[t][e] = static_cast<int64_t>(expert_action(slot));
+    }
+    const policy::Output out = net_->forward(inputs_.select(torch::arange(t * E, (t + 1) * E)), 1,
+                                             E, masks_[t].view({1, E}), state_);
+    state_ = out.state;
+    const torch::Tensor log_probs = torch::log_softmax(out.logits[0], -1);
+    const torch::Tensor sampled = torch::multinomial(log_probs.exp(), 1).view({E});
+    const torch::Tensor likeliest = log_probs.argmax(-1);
+    for (int e = 0; e < E; ++e) {
+      if (imitating) {
+        const int64_t label = expert_[t][e].item<int64_t>();
+        tally.agreed += likeliest[e].item<int64_t>() == label;
+        tally.labels[label] += 1;
+      }
+      // While imitating, the policy drives greedily, as it will at inference: a sampled
+      // STOP ends an episode long before its end (a 2% chance a step ends most of them).
+      const int64_t a = slots_[e]->expert_drives ? expert_[t][e].item<int64_t>()
+                        : imitating              ? likeliest[e].item<int64_t>()
+                                                 : sampled[e].item<int64_t>();
+      chosen[e] = static_cast<Action>(a);
+      actions_[t][e] = a;
+      old_log_probs_[t][e] = log_probs[e][a];
+      values_[t][e] = out.values[0][e];
+    }
+    step_all(chosen);
     for (int e = 0; e < E; ++e) {
       const Slot& slot = *slots_[e];
-      in.fill(first_row + e, config, slot.observation,
-              config.task == "pointnav" ? std::optional<Eigen::Vector2d>(slot.goal) : std::nullopt,
-              slot.beliefs ? &*slot.beliefs : nullptr);
+      rewards_[t][e] = slot.reward;
+      dones_[t][e] = slot.done ? 1.0f : 0.0f;
+      if (slot.done && !slot.expert_drives) {  // the policy's own episodes only
+        tally.episodes += 1;
+        tally.successes += slot.success;
+        tally.spl_sum += slot.spl;
+      }
     }
-  };
+    if (world_.distributed() && t + 1 < T && t + 1 >= s_.min_rollout_share * T &&
+        group_.rollouts_done(update_) >= std::ceil(s_.preempt_share * world_.size)) {
+      tally.steps = t + 1;  // a straggler: the others are done
+      break;
+    }
+  }
+  if (tally.steps == T) group_.rollout_done(update_);
+  return tally;
+}
 
-  for (;;) {
+void Trainer::estimate_advantages(int steps) {
+  torch::NoGradGuard no_grad;
+  const int E = s_.envs;
+  // The value of the state the rollout ends in (a preempted rollout's too), which goes on.
+  fill_rows(next_inputs_, 0);
+  torch::Tensor next_masks = torch::ones({1, E});
+  for (int e = 0; e < E; ++e)
+    if (slots_[e]->first) next_masks[0][e] = 0.0f;
+  const torch::Tensor next_value = net_->forward(next_inputs_, 1, E, next_masks, state_).values[0];
+
+  // GAE over the steps collected.
+  torch::Tensor advantages = torch::zeros({steps, E});
+  torch::Tensor gae = torch::zeros({E});
+  for (int t = steps - 1; t >= 0; --t) {
+    const torch::Tensor following = t == steps - 1 ? next_value : values_[t + 1];
+    const torch::Tensor continues = 1 - dones_[t];
+    const torch::Tensor delta = rewards_[t] + s_.gamma * following * continues - values_[t];
+    gae = delta + s_.gamma * s_.tau * continues * gae;
+    advantages[t] = gae;
+  }
+  returns_ = advantages + values_.slice(0, 0, steps);
+  advantages_ = (advantages - advantages.mean()) / (advantages.std() + 1e-5);
+}
+
+// Epochs of minibatches of whole environments' sequences: the clipped PPO objective, or the
+// expert's labels while imitating; the value head learns the returns either way.
+Trainer::Losses Trainer::learn(int steps, bool imitating) {
+  const int E = s_.envs, B = E / s_.minibatches;
+  for (auto& group : optimizer_->param_groups())
+    static_cast<torch::optim::AdamOptions&>(group.options())
+        .lr(imitating ? s_.imitation_learning_rate : s_.learning_rate);
+  Losses sums;
+  int passes = 0;
+  const int epochs = imitating ? s_.imitation_epochs : s_.ppo_epochs;
+  for (int epoch = 0; epoch < epochs; ++epoch) {
+    const torch::Tensor order = torch::randperm(E, torch::kInt64);
+    for (int mb = 0; mb < s_.minibatches; ++mb) {
+      const torch::Tensor envs = order.slice(0, mb * B, (mb + 1) * B);
+      const torch::Tensor rows =
+          (torch::arange(steps, torch::kInt64).unsqueeze(1) * E + envs.unsqueeze(0)).view({-1});
+      const auto pick = [&](const torch::Tensor& t) {
+        return t.slice(0, 0, steps).index_select(1, envs);
+      };
+      const policy::State h0 = {std::get<0>(rollout_state_).index_select(1, envs),
+                                std::get<1>(rollout_state_).index_select(1, envs)};
+      const policy::Output out = net_->forward(inputs_.select(rows), steps, B, pick(masks_), h0);
+      const torch::Tensor log_probs = torch::log_softmax(out.logits, -1);
+      const torch::Tensor taken = log_probs.gather(-1, pick(actions_).unsqueeze(-1)).squeeze(-1);
+      const torch::Tensor entropy = -(log_probs.exp() * log_probs).sum(-1).mean();
+      const torch::Tensor value_loss = 0.5 * (pick(returns_) - out.values).pow(2).mean();
+      torch::Tensor loss;
+      if (imitating) {
+        const torch::Tensor il =
+            torch::nll_loss(log_probs.view({-1, policy::kNumActions}), pick(expert_).reshape({-1}));
+        loss = il + s_.value_coef * value_loss;
+        sums.imitation += il.item<double>();
+      } else {
+        const torch::Tensor adv = pick(advantages_);
+        const torch::Tensor ratio = (taken - pick(old_log_probs_)).exp();
+        const torch::Tensor surrogate =
+            torch::min(ratio * adv, ratio.clamp(1 - s_.clip, 1 + s_.clip) * adv).mean();
+        loss = -surrogate + s_.value_coef * value_loss - s_.entropy_coef * entropy;
+        sums.policy += -surrogate.item<double>();
+      }
+      sums.value += value_loss.item<double>();
+      sums.entropy += entropy.item<double>();
+      ++passes;
+      optimizer_->zero_grad();
+      loss.backward();
+      group_.average_gradients(*net_);
+      torch::nn::utils::clip_grad_norm_(net_->parameters(), s_.max_grad_norm);
+      optimizer_->step();
+    }
+  }
+  return {sums.policy / passes, sums.value / passes, sums.entropy / passes,
+          sums.imitation / passes};
+}
+
+PolicyUpdateReport Trainer::run(const PolicyTrainHooks& hooks) {
+  keep_freed_memory();
+  torch::set_num_threads(1);  // one intra-op thread a worker (docs/performance.md)
+  set_up();
+  const bool root = world_.rank == 0;
+  const auto out_of_budget = [&](double seconds) {
+    return frames_ >= s_.frames || (s_.max_minutes > 0 && seconds >= 60 * s_.max_minutes);
+  };
+  PolicyUpdateReport report;
+  report.update = update_, report.frames = report.resumed_frames = frames_;
+  report.seconds = earlier_seconds_;
+  report.workers = world_.size;
+  // A finished run resumed trains nothing (every rank read the same checkpoint).
+  bool stop = out_of_budget(earlier_seconds_);
+  const int64_t resumed_frames = frames_;
+  EpisodeWindow window;
+  const auto start = Clock::now();
+  while (!stop) {
     const auto update_start = Clock::now();
-    const bool imitating = frames < s_.imitation_frames;
-    const int stage = imitating ? static_cast<int>(frames * (s_.dagger_rounds + 1) /
+    const bool imitating = frames_ < s_.imitation_frames;
+    const int stage = imitating ? static_cast<int>(frames_ * (s_.dagger_rounds + 1) /
                                                    std::max<int64_t>(s_.imitation_frames, 1))
                                 : 0;
     // Whole episodes are the expert's with this probability, the rest the policy's (whose
     // episodes measure it): all of them while cloning, then 1/2, 1/4, ... in the DAgger rounds.
     const double expert_share = imitating ? std::ldexp(1.0, -stage) : 0;
 
-    // Collect the rollout.
-    const policy::State rollout_state = {std::get<0>(state).detach(), std::get<1>(state).detach()};
-    int steps = T;
-    double episodes = 0, successes = 0, spl_sum = 0;
-    double agreed = 0;  // imitation: the policy's likeliest action is the expert's
-    std::array<double, policy::kNumActions> label_counts{};  // the expert's actions
-    torch::Tensor returns, normalized_advantages;
-    {
-      torch::NoGradGuard no_grad;
-      std::vector<Action> chosen(E);
-      for (int t = 0; t < T; ++t) {
-        fill_rows(inputs, static_cast<int64_t>(t) * E);
-        for (int e = 0; e < E; ++e) {
-          Slot& slot = *slots_[e];
-          masks[t][e] = slot.first ? 0.0f : 1.0f;
-          if (slot.first) slot.expert_drives = imitating && rng.bernoulli(expert_share);
-          if (imitating) expert[t][e] = static_cast<int64_t>(expert_action(slot));
-        }
-        const policy::Output out = net->forward(inputs.select(torch::arange(t * E, (t + 1) * E)), 1,
-                                                E, masks[t].view({1, E}), state);
-        state = out.state;
-        const torch::Tensor log_probs = torch::log_softmax(out.logits[0], -1);
-        const torch::Tensor sampled = torch::multinomial(log_probs.exp(), 1).view({E});
-        const torch::Tensor likeliest = log_probs.argmax(-1);
-        for (int e = 0; e < E; ++e) {
-          if (imitating) {
-            const int64_t label = expert[t][e].item<int64_t>();
-            agreed += likeliest[e].item<int64_t>() == label;
-            label_counts[label] += 1;
-          }
-          // While imitating, the policy drives greedily, as it will at inference: a sampled
-          // STOP ends an episode long before its end (a 2% chance a step ends most of them).
-          const int64_t a = slots_[e]->expert_drives ? expert[t][e].item<int64_t>()
-                            : imitating              ? likeliest[e].item<int64_t>()
-                                                     : sampled[e].item<int64_t>();
-          chosen[e] = static_cast<Action>(a);
-          actions[t][e] = a;
-          old_log_probs[t][e] = log_probs[e][a];
-          values[t][e] = out.values[0][e];
-        }
-        step_all(chosen);
-        for (int e = 0; e < E; ++e) {
-          const Slot& slot = *slots_[e];
-          rewards[t][e] = slot.reward;
-          dones[t][e] = slot.done ? 1.0f : 0.0f;
-          if (slot.done && !slot.expert_drives) {  // the policy's own episodes only
-            episodes += 1;
-            successes += slot.success;
-            spl_sum += slot.spl;
-          }
-        }
-        if (world_.distributed() && t + 1 < T && t + 1 >= s_.min_rollout_share * T &&
-            group_.rollouts_done(update) >= std::ceil(s_.preempt_share * world_.size)) {
-          steps = t + 1;  // a straggler: the others are done
-          break;
-        }
-      }
-      if (steps == T) group_.rollout_done(update);
-      // The rollout's last state goes on; a preempted rollout's too.
-      fill_rows(next_inputs, 0);
-      torch::Tensor next_masks = torch::ones({1, E});
-      for (int e = 0; e < E; ++e)
-        if (slots_[e]->first) next_masks[0][e] = 0.0f;
-      const torch::Tensor next_value = net->forward(next_inputs, 1, E, next_masks, state).values[0];
-
-      // GAE over the steps collected.
-      torch::Tensor advantages = torch::zeros({steps, E});
-      torch::Tensor gae = torch::zeros({E});
-      for (int t = steps - 1; t >= 0; --t) {
-        const torch::Tensor following = t == steps - 1 ? next_value : values[t + 1];
-        const torch::Tensor continues = 1 - dones[t];
-        const torch::Tensor delta = rewards[t] + s_.gamma * following * continues - values[t];
-        gae = delta + s_.gamma * s_.tau * continues * gae;
-        advantages[t] = gae;
-      }
-      returns = advantages + values.slice(0, 0, steps);
-      normalized_advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-5);
-    }
-
-    // Learn from it: epochs of minibatches of whole environments' sequences.
-    double policy_loss = 0, value_loss = 0, entropy = 0, imitation_loss = 0;
-    int passes = 0;
-    for (auto& group : optimizer.param_groups())
-      static_cast<torch::optim::AdamOptions&>(group.options())
-          .lr(imitating ? s_.imitation_learning_rate : s_.learning_rate);
-    const int epochs = imitating ? s_.imitation_epochs : s_.ppo_epochs;
-    for (int epoch = 0; epoch < epochs; ++epoch) {
-      const torch::Tensor order = torch::randperm(E, torch::kInt64);
-      for (int mb = 0; mb < s_.minibatches; ++mb) {
-        const torch::Tensor envs = order.slice(0, mb * B, (mb + 1) * B);
-        const torch::Tensor rows =
-            (torch::arange(steps, torch::kInt64).unsqueeze(1) * E + envs.unsqueeze(0)).view({-1});
-        const auto pick = [&](const torch::Tensor& t) {
-          return t.slice(0, 0, steps).index_select(1, envs);
-        };
-        const policy::State h0 = {std::get<0>(rollout_state).index_select(1, envs),
-                                  std::get<1>(rollout_state).index_select(1, envs)};
-        const policy::Output out = net->forward(inputs.select(rows), steps, B, pick(masks), h0);
-        const torch::Tensor log_probs = torch::log_softmax(out.logits, -1);
-        const torch::Tensor taken = log_probs.gather(-1, pick(actions).unsqueeze(-1)).squeeze(-1);
-        const torch::Tensor mb_entropy = -(log_probs.exp() * log_probs).sum(-1).mean();
-        const torch::Tensor mb_value_loss = 0.5 * (pick(returns) - out.values).pow(2).mean();
-        torch::Tensor loss;
-        if (imitating) {
-          const torch::Tensor il = torch::nll_loss(log_probs.view({-1, policy::kNumActions}),
-                                                   pick(expert).reshape({-1}));
-          loss = il + s_.value_coef * mb_value_loss;
-          imitation_loss += il.item<double>();
-        } else {
-          const torch::Tensor adv = pick(normalized_advantages);
-          const torch::Tensor ratio = (taken - pick(old_log_probs)).exp();
-          const torch::Tensor surrogate =
-              torch::min(ratio * adv, ratio.clamp(1 - s_.clip, 1 + s_.clip) * adv).mean();
-          loss = -surrogate + s_.value_coef * mb_value_loss - s_.entropy_coef * mb_entropy;
-          policy_loss += -surrogate.item<double>();
-        }
-        value_loss += mb_value_loss.item<double>();
-        entropy += mb_entropy.item<double>();
-        ++passes;
-        optimizer.zero_grad();
-        loss.backward();
-        group_.average_gradients(*net);
-        torch::nn::utils::clip_grad_norm_(net->parameters(), s_.max_grad_norm);
-        optimizer.step();
-      }
-    }
+    const Tally tally = collect(imitating, expert_share);
+    estimate_advantages(tally.steps);
+    const Losses losses = learn(tally.steps, imitating);
 
     // The world's totals, and whether to stop (rank 0 decides for all).
-    const double seconds_now =
-        earlier_seconds + std::chrono::duration<double>(Clock::now() - start).count();
-    const double local_frames = static_cast<double>(steps) * E;
-    double reward_sum = rewards.slice(0, 0, steps).sum().item<double>();
-    const std::vector<double> totals = group_.sum(
-        {local_frames, episodes, successes, spl_sum, reward_sum, static_cast<double>(steps), agreed,
-         label_counts[0], label_counts[1], label_counts[2], label_counts[3]});
-    ++update;
-    frames += static_cast<int64_t>(totals[0]);
+    const double seconds =
+        earlier_seconds_ + std::chrono::duration<double>(Clock::now() - start).count();
+    const double reward_sum = rewards_.slice(0, 0, tally.steps).sum().item<double>();
+    const std::vector<double> totals =
+        group_.sum({static_cast<double>(tally.steps) * s_.envs, tally.episodes, tally.successes,
+                    tally.spl_sum, reward_sum, static_cast<double>(tally.steps), tally.agreed,
+                    tally.labels[0], tally.labels[1], tally.labels[2], tally.labels[3]});
+    const double frames = totals[0];
+    ++update_;
+    frames_ += static_cast<int64_t>(frames);
     window.add(totals[1], totals[2], totals[3]);
-    const bool out_of_budget =
-        frames >= s_.frames || (s_.max_minutes > 0 && seconds_now >= 60 * s_.max_minutes);
-    const bool stop = group_.sum({root && out_of_budget ? 1.0 : 0.0})[0] > 0;
+    stop = group_.sum({root && out_of_budget(seconds) ? 1.0 : 0.0})[0] > 0;
 
-    report.update = update;
-    report.frames = frames;
-    report.seconds = seconds_now;
+    report = {};
+    report.resumed_frames = resumed_frames;
+    report.update = update_;
+    report.frames = frames_;
+    report.seconds = seconds;
     report.frames_per_second =
-        totals[0] /
-        std::max(1e-9, std::chrono::duration<double>(Clock::now() - update_start).count());
+        frames / std::max(1e-9, std::chrono::duration<double>(Clock::now() - update_start).count());
     report.phase = imitating ? "imitation" : "ppo";
     report.expert_share = expert_share;
-    report.reward = totals[4] / std::max(1.0, totals[0]);
+    if (imitating) {
+      report.expert_agreement = totals[6] / std::max(1.0, frames);
+      report.expert_majority =
+          *std::max_element(totals.begin() + 7, totals.end()) / std::max(1.0, frames);
+    }
+    report.reward = totals[4] / std::max(1.0, frames);
     report.episodes = static_cast<int>(totals[1]);
     report.success = window.success();
     report.spl = window.spl();
     report.window_episodes = window.episodes();
-    report.policy_loss = policy_loss / passes;
-    report.value_loss = value_loss / passes;
-    report.entropy = entropy / passes;
-    report.imitation_loss = imitation_loss / passes;
-    if (imitating) {
-      report.expert_agreement = totals[6] / std::max(1.0, totals[0]);
-      report.expert_majority =
-          *std::max_element(totals.begin() + 7, totals.end()) / std::max(1.0, totals[0]);
-    }
+    report.policy_loss = losses.policy;
+    report.value_loss = losses.value;
+    report.entropy = losses.entropy;
+    report.imitation_loss = losses.imitation;
     report.workers = world_.size;
-    report.rollout_share = totals[5] / (static_cast<double>(T) * world_.size);
+    report.rollout_share = totals[5] / (static_cast<double>(s_.rollout) * world_.size);
     if (root) {
-      if (stop || update % s_.checkpoint_every == 0)
-        model_file::save_checkpoint(*net, optimizer, static_cast<int>(update), checkpoint,
-                                    json{{"frames", frames}, {"seconds", seconds_now}}.dump());
+      if (stop || update_ % s_.checkpoint_every == 0)
+        model_file::save_checkpoint(*net_, *optimizer_, static_cast<int>(update_), s_.out + ".ckpt",
+                                    json{{"frames", frames_}, {"seconds", seconds}}.dump());
       if (hooks.update_done) hooks.update_done(report);
     }
-    if (stop) break;
   }
-  if (root) policy::save(net, s_.out, {{"frames", frames}, {"updates", update}});
+  if (root) policy::save(net_, s_.out, {{"frames", frames_}, {"updates", update_}});
   group_.barrier();
   return report;
 }

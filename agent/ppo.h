@@ -69,6 +69,7 @@ struct PolicyTrainSettings {
 struct PolicyUpdateReport {
   int64_t update = 0;
   int64_t frames = 0;            // so far, resumed runs' included
+  int64_t resumed_frames = 0;    // the checkpoint's, where a --resume began (0: a fresh run)
   double seconds = 0;            // so far
   double frames_per_second = 0;  // of this update
   std::string phase;             // "imitation" or "ppo"
@@ -94,7 +95,8 @@ struct PolicyTrainHooks {
 using SensorFactory = std::function<std::unique_ptr<Sensors>(const House&)>;
 
 // Trains on `episodes` (drawn at random, seeded) of `houses`; returns the last update's
-// report. Inside a DD-PPO world (agent/distributed.h's world_from_environment) only rank 0
+// report (a resumed run that had finished its budget trains nothing: its report has no
+// phase). Inside a DD-PPO world (agent/distributed.h's world_from_environment) only rank 0
 // writes files and calls hooks. Throws Error for bad settings.
 PolicyUpdateReport train_policy(const HouseSet& houses, const std::vector<Episode>& episodes,
                                 const SensorFactory& make_sensors,

@@ -159,7 +159,18 @@ TEST(PolicyTraining, ImitationLearnsTheExpertsActionsAndResumes) {
   ASSERT_EQ(reports.size(), 2u);
   EXPECT_EQ(reports.front().update, 31);
   EXPECT_EQ(reports.front().phase, "ppo");
+  EXPECT_EQ(reports.front().resumed_frames, 32 * 2 * 30);
+  EXPECT_EQ(reports.front().expert_agreement, 0) << "PPO has no expert";
   EXPECT_TRUE(std::isfinite(reports.back().policy_loss));
+
+  // Resumed once more with its budget spent: it trains nothing, and its report says so.
+  reports.clear();
+  const PolicyUpdateReport finished = train_policy(houses, episodes, sensors, s, hooks);
+  EXPECT_TRUE(reports.empty());
+  EXPECT_TRUE(finished.phase.empty());
+  EXPECT_EQ(finished.update, 32);
+  EXPECT_EQ(finished.frames, s.frames);
+  EXPECT_EQ(finished.resumed_frames, s.frames);
 
   // The trained file drives the point-goal presets' navigator.
   AgentOptions agent("gtpoint+pointnav", "policy");

@@ -203,9 +203,19 @@ void train_policy_command(PolicyCommand c, const std::string& command) {
              {"workers", r.workers},
              {"rollout_share", r.rollout_share}});
   };
-  const PolicyUpdateReport last = train_policy(houses, episodes, make_sensors, s, hooks);
+  const json before = log.last();  // a resumed run's last update
+  PolicyUpdateReport last = train_policy(houses, episodes, make_sensors, s, hooks);
   bar.finish();
   if (!root) return;
+  const bool resumed = last.resumed_frames > 0;
+  if (last.phase.empty() && resumed) {
+    // A finished run resumed trained nothing: its training episodes are its log's.
+    std::printf("train policy: %s had finished its budget; nothing to train\n", s.out.c_str());
+    last.spl = before.value("spl", 0.0);
+    last.success = before.value("success", 0.0);
+    last.window_episodes = before.value("window_episodes", 0);
+    last.workers = before.value("workers", last.workers);
+  }
   std::printf("trained: %lld frames in %.0f s; training episodes: SPL %.3f, success %.3f\n",
               static_cast<long long>(last.frames), last.seconds, last.spl, last.success);
 
@@ -222,14 +232,19 @@ void train_policy_command(PolicyCommand c, const std::string& command) {
       std::snprintf(line, sizeof line, "| %s | %.3f | %.3f |\n", name.c_str(), v.success, v.spl);
       return std::string(line);
     };
+    char verdict[128];
+    std::snprintf(verdict, sizeof verdict,
+                  "The policy %s its prior on these episodes (SPL %.3f against %.3f).",
+                  mine.spl > base.spl ? "beats" : "does not beat", mine.spl, base.spl);
     metrics << "Validation: " << val.size() << " episodes (seed 1) in the val houses of `" << c.val
             << "`, sensors " << c.resolution << " px (" << c.renderer << ").\n\n"
             << "| agent | success | SPL |\n|---|---|---|\n"
             << row("this policy: `" + policy.preset + "` with it", mine)
-            << row("baseline without learning: `" + baseline.preset + "`" +
+            << row("prior, the baseline without learning: `" + baseline.preset + "`" +
                        (s.task == "pointnav" ? " with the depth planner" : ""),
                    base)
-            << "\n";
+            << "\n"
+            << verdict << "\n\n";
     std::printf(
         "validation (%zu episodes): this policy SPL %.3f success %.3f; %s SPL %.3f "
         "success %.3f\n",
@@ -261,6 +276,10 @@ void train_policy_command(PolicyCommand c, const std::string& command) {
      << s.imitation_learning_rate << "), then PPO at " << s.learning_rate << "\n"
      << "- Training time: " << static_cast<int>(last.seconds / 60 + 0.5) << " min on this machine ("
      << std::thread::hardware_concurrency() << " hardware threads), one LibTorch thread a worker\n"
+     << (resumed ? "- Resumed (`--resume`) from its checkpoint at " +
+                       std::to_string(last.resumed_frames) +
+                       " frames; the log beside the model holds every update of every run\n"
+                 : "")
      << "- File: " << fs::file_size(s.out) << " bytes (half-precision weights)\n\n"
      << "## Metrics\n\n"
      << metrics.str();
