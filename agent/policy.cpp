@@ -266,7 +266,7 @@ PolicyInputs check_policy_model(const std::string& path, const std::string& task
   const policy::Config& c = net->config();
   if (!task.empty() && c.task != task)
     throw Error(path + ": a " + c.task + " policy, but a " + task + " policy is needed");
-  return {c.task, c.rgb, c.maps};
+  return {c.task, c.rgb, c.maps, c.width, c.feature, c.hidden, c.layers};
 }
 
 struct PolicyNavigator::Impl {

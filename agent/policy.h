@@ -21,7 +21,8 @@ namespace unscene {
 struct PolicyInputs {
   std::string task;  // "pointnav" (a goal vector) or "roomnav" (the target type)
   bool rgb = false;
-  bool maps = false;  // the target type's three belief-map classes
+  bool maps = false;                                   // the target type's three belief-map classes
+  int width = 0, feature = 0, hidden = 0, layers = 0;  // the net's sizes (agent/policy_net.h)
 };
 
 // Throws Error naming the file unless it holds a policy model for `task` (any if empty).

@@ -41,6 +41,11 @@ void check(const PolicyTrainSettings& s, size_t episodes) {
     throw UsageError("maps must be none, predicted or gt, not '" + s.maps + "'");
   if (s.task == "pointnav" && s.maps != "none")
     throw UsageError("a point-goal policy takes no maps");
+  if (!s.finetune_on.empty() && s.task != "pointnav")
+    throw UsageError("--finetune-on trains a point-goal policy: --task must be pointnav");
+  if (!s.finetune_on.empty() && !preset_uses_navigator(s.finetune_on))
+    throw UsageError("--finetune-on: " + s.finetune_on +
+                     " predicts no point (a RoomNav preset with a navigator is needed)");
   if (s.maps == "predicted" && s.mapper.empty()) throw UsageError("predicted maps need --mapper");
   if (s.envs < 1 || s.rollout < 2 || s.ppo_epochs < 1 || s.imitation_epochs < 1 ||
       !(s.imitation_learning_rate > 0) || s.minibatches < 1 || s.envs % s.minibatches != 0)
@@ -66,11 +71,13 @@ struct Slot {
   std::unique_ptr<Env> env;
   std::unique_ptr<GeodesicFollower> expert;
   std::unique_ptr<Mapper> mapper;
+  std::unique_ptr<PointTracker> tracker;    // fine-tuning: the preset's predicted points
   std::optional<DistanceField> goal_field;  // pointnav: distances to the aim point
   Observation observation;
-  Eigen::Vector2d goal = Eigen::Vector2d::Zero();  // the aim, episode frame (pointnav)
+  // pointnav: the aim, or the predicted point while fine-tuning (episode frame)
+  Eigen::Vector2d goal = Eigen::Vector2d::Zero();
   std::optional<BeliefMaps> beliefs;
-  double distance = 0;         // to the goal (pointnav) or the target region (roomnav)
+  double distance = 0;         // to the aim point, or to the target region (room_goal())
   double start_distance = 0;   // pointnav: the shortest path's length, for SPL
   bool first = true;           // the observation is its episode's first
   bool expert_drives = false;  // imitation: this episode is the expert's
@@ -96,6 +103,10 @@ class Trainer {
   PolicyUpdateReport run(const PolicyTrainHooks& hooks);
 
  private:
+  // Whether the episodes reward reaching the target room (room navigation, and fine-tuning a
+  // point-goal policy on predicted points), not the aim point.
+  bool room_goal() const { return s_.task == "roomnav" || !s_.finetune_on.empty(); }
+
   // What this worker's rollout held.
   struct Tally {
     int steps = 0;  // collected: the rollout's, or fewer where a straggler was preempted
@@ -159,7 +170,11 @@ void Trainer::start_episode(Slot& slot) {
   slot.observation = slot.env->reset(episode);
   const GroundTruth& truth = slot.env->ground_truth();
   slot.expert = std::make_unique<GeodesicFollower>(truth);
-  if (s_.task == "pointnav") {
+  if (!s_.finetune_on.empty()) {
+    slot.tracker =
+        make_point_tracker(AgentOptions(s_.finetune_on, "planner"), truth, slot.rng.next());
+    slot.goal = slot.tracker->update(slot.observation);
+  } else if (s_.task == "pointnav") {
     slot.goal_field = DistanceField::from_point(house.grid, episode.aim_position);
     slot.goal = EpisodeFrame(episode.start_pose()).from_world(episode.aim_position);
   }
@@ -176,14 +191,14 @@ void Trainer::start_episode(Slot& slot) {
 
 double Trainer::distance_now(const Slot& slot) const {
   const Vec3& p = slot.env->pose().position;
-  const double d = s_.task == "pointnav" ? slot.goal_field->at(p)
-                                         : slot.env->ground_truth().distance_to_target(p);
+  const double d =
+      room_goal() ? slot.env->ground_truth().distance_to_target(p) : slot.goal_field->at(p);
   return std::isfinite(d) ? d : slot.distance;  // off the grid: no change
 }
 
 Action Trainer::expert_action(Slot& slot) const {
   const GroundTruth& truth = slot.env->ground_truth();
-  if (s_.task == "roomnav" && truth.in_target_region(truth.pose().position)) return Action::stop;
+  if (room_goal() && truth.in_target_region(truth.pose().position)) return Action::stop;
   // The follower remembers its own actions (to commit out of left-right dithering); where the
   // policy drives, those were not taken, so its label comes from a follower without memory.
   if (!slot.expert_drives) return GeodesicFollower(truth).next(truth.pose(), truth.aim_position());
@@ -200,16 +215,17 @@ void Trainer::step(Slot& slot, Action action) {
   slot.done = slot.env->done();
   if (!slot.done) {
     if (slot.mapper) slot.beliefs = slot.mapper->update(slot.observation);
+    if (slot.tracker) slot.goal = slot.tracker->update(slot.observation);
     return;
   }
   const EpisodeMetrics m = slot.env->metrics();
-  if (s_.task == "pointnav") {
+  if (room_goal()) {
+    slot.success = m.success;
+    slot.spl = m.spl;
+  } else {
     slot.success = action == Action::stop && d < kPointGoalSuccess;
     slot.spl =
         slot.success ? slot.start_distance / std::max(slot.start_distance, m.path_length) : 0;
-  } else {
-    slot.success = m.success;
-    slot.spl = m.spl;
   }
   if (slot.success) slot.reward += static_cast<float>(s_.success_reward);
   start_episode(slot);

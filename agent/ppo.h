@@ -28,6 +28,10 @@ struct PolicyTrainSettings {
   bool rgb = false;           // the RGB view beside depth
   std::string maps = "none";  // roomnav: none, predicted (by `mapper`) or gt
   std::string mapper;         // the mapper model for maps = predicted
+  // pointnav, fine-tuning (the paper's "+ Fine-tune"): the goal is the point this RoomNav
+  // preset predicts along the episode (agent/presets.h's make_point_tracker), and reward and
+  // success are the room's (the target room's distance; STOP inside it).
+  std::string finetune_on;
   int width = 16, feature = 256, hidden = 256, layers = 2;  // agent/policy_net.h
 
   int envs = 8;  // environments per worker

@@ -127,6 +127,20 @@ void check_any_mapper(const std::string& path) {
     check_model_file(path, "mapper");
 }
 
+// A RoomNav preset's mapper (none, the ground truth's or a model) and point predictor.
+std::unique_ptr<Mapper> preset_mapper(const PresetParts& parts, const PresetModels& models,
+                                      const GroundTruth& truth, uint64_t episode_seed) {
+  if (parts.mapper == "gt") return std::make_unique<GroundTruthMapper>(truth);
+  if (!parts.mapper.empty()) return make_model_mapper(models.mapper, episode_seed);
+  return nullptr;
+}
+std::unique_ptr<PointPredictor> preset_point_predictor(const PresetParts& parts,
+                                                       const PresetModels& models,
+                                                       const GroundTruth& truth) {
+  if (parts.point == "gt") return std::make_unique<OraclePointPredictor>(truth);
+  return std::make_unique<LearnedPointPredictor>(models.point);
+}
+
 }  // namespace
 
 std::vector<std::string> preset_names() {
@@ -232,16 +246,8 @@ std::unique_ptr<Agent> make_agent(const AgentOptions& o, const GroundTruth& trut
                                          PolicyActing{o.policy_sample, episode_seed});
   }
   const PresetParts& parts = *parts_of(o.preset);
-  std::unique_ptr<Mapper> mapper;
-  if (parts.mapper == "gt")
-    mapper = std::make_unique<GroundTruthMapper>(truth);
-  else if (!parts.mapper.empty())
-    mapper = make_model_mapper(models.mapper, episode_seed);
-  std::unique_ptr<PointPredictor> point;
-  if (parts.point == "gt")
-    point = std::make_unique<OraclePointPredictor>(truth);
-  else
-    point = std::make_unique<LearnedPointPredictor>(models.point);
+  std::unique_ptr<Mapper> mapper = preset_mapper(parts, models, truth, episode_seed);
+  std::unique_ptr<PointPredictor> point = preset_point_predictor(parts, models, truth);
   std::unique_ptr<Navigator> nav;
   if (o.nav == "oracle")
     nav = std::make_unique<OracleNavigator>(truth);
@@ -252,6 +258,18 @@ std::unique_ptr<Agent> make_agent(const AgentOptions& o, const GroundTruth& trut
     nav = std::make_unique<DepthPlanner>(parts.planner);
   return std::make_unique<RoomNavAgent>(std::move(mapper), std::move(point), std::move(nav),
                                         parts.schedule, parts.stop_check);
+}
+
+std::unique_ptr<PointTracker> make_point_tracker(const AgentOptions& o, const GroundTruth& truth,
+                                                 uint64_t episode_seed) {
+  const PresetParts* parts = parts_of(o.preset);
+  if (!parts)
+    throw UsageError(o.preset + " predicts no point: a RoomNav preset with a navigator is needed");
+  check_agent_options(o);
+  const PresetModels models = preset_models(o);
+  return std::make_unique<PointTracker>(preset_mapper(*parts, models, truth, episode_seed),
+                                        preset_point_predictor(*parts, models, truth),
+                                        parts->schedule);
 }
 
 std::string paper_label(const std::string& preset) {

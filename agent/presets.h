@@ -29,6 +29,7 @@
 
 #include "agent/agent.h"
 #include "agent/mapper.h"
+#include "agent/room_nav_agent.h"
 #include "sim/ground_truth.h"
 
 namespace unscene {
@@ -70,6 +71,13 @@ bool agent_needs_images(const AgentOptions& options);
 // The mapper a model file holds: the anticipation mapper or the paper's learned mapper
 // (whose first step's random input map `episode_seed` draws).
 std::unique_ptr<Mapper> make_model_mapper(const std::string& path, uint64_t episode_seed);
+// The points a point-predicting RoomNav preset (one with a navigator) gives along one
+// episode, its navigator left out (`train policy --finetune-on`). `truth` is passed to its
+// oracle parts only. Throws UsageError for another preset, Error for a model that does not
+// load.
+std::unique_ptr<PointTracker> make_point_tracker(const AgentOptions& options,
+                                                 const GroundTruth& truth, uint64_t episode_seed);
+
 // One agent for one episode. `truth` is passed to oracle presets and oracle navigators only.
 std::unique_ptr<Agent> make_agent(const AgentOptions& options, const GroundTruth& truth,
                                   uint64_t episode_seed);

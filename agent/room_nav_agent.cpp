@@ -49,6 +49,19 @@ BeliefMaps exclude_places(const BeliefMaps& beliefs, RoomType target, const Eige
   return out;
 }
 
+void PointTracker::reset() {
+  if (mapper_) mapper_->reset();
+  point_.reset();
+  beliefs_.reset();
+}
+
+const Eigen::Vector2d& PointTracker::update(const Observation& o) {
+  if (mapper_) beliefs_ = mapper_->update(o);
+  if (!point_ || schedule_.due(o.step))
+    point_ = predictor_->predict(o, beliefs_ ? &*beliefs_ : nullptr);
+  return *point_;
+}
+
 void RoomNavAgent::reset(const Observation&) {
   if (mapper_) mapper_->reset();
   navigator_->reset();
@@ -66,8 +79,7 @@ Eigen::Vector2d RoomNavAgent::predict(const Observation& o) const {
 
 Action RoomNavAgent::act(const Observation& o) {
   if (mapper_) beliefs_ = mapper_->update(o);
-  const bool due = o.step % schedule_.every == 0 && o.step < schedule_.freeze_after;
-  if (!point_ || due) point_ = predict(o);
+  if (!point_ || schedule_.due(o.step)) point_ = predict(o);
   const bool checks = check_.enabled && beliefs_;
   if (checks && target_belief_here(*beliefs_, o.target) >= check_.stop_above) return Action::stop;
   Action action = navigator_->act(o, *point_);

@@ -21,6 +21,8 @@ namespace unscene {
 struct PointSchedule {
   int every = 6;
   int freeze_after = 60;
+  // Whether the point is predicted again at `step`.
+  bool due(int step) const { return step % every == 0 && step < freeze_after; }
 };
 
 struct StopCheck {
@@ -45,6 +47,28 @@ float target_belief_here(const BeliefMaps& beliefs, RoomType target);
 BeliefMaps exclude_places(const BeliefMaps& beliefs, RoomType target, const Eigen::Vector2d& gps,
                           double compass, const std::vector<Eigen::Vector2d>& places,
                           double radius);
+
+// The points a RoomNav agent walks to, without its navigator: the mapper's maps every step,
+// and the point predicted from them on the schedule (and at the first step). `train policy
+// --finetune-on` trains a point-goal policy on them (agent/ppo.h). Stop checks are the
+// agent's, not the tracker's.
+class PointTracker {
+ public:
+  PointTracker(std::unique_ptr<Mapper> mapper, std::unique_ptr<PointPredictor> predictor,
+               PointSchedule schedule = {})
+      : mapper_(std::move(mapper)), predictor_(std::move(predictor)), schedule_(schedule) {}
+
+  void reset();
+  // After observation `o`: the point to walk to (episode frame).
+  const Eigen::Vector2d& update(const Observation& o);
+
+ private:
+  std::unique_ptr<Mapper> mapper_;
+  std::unique_ptr<PointPredictor> predictor_;
+  PointSchedule schedule_;
+  std::optional<Eigen::Vector2d> point_;
+  std::optional<BeliefMaps> beliefs_;
+};
 
 class RoomNavAgent : public Agent {
  public:

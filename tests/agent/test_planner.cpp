@@ -142,6 +142,28 @@ TEST(RoomNavAgent, PredictsEverySixStepsAndFreezesAfterSixty) {
   EXPECT_FALSE(agent.debug().beliefs.has_value());
 }
 
+// The tracker keeps the agent's schedule without a navigator, and its point is the latest
+// prediction; a reset starts the schedule again.
+TEST(PointTracker, PredictsOnTheAgentsScheduleAndResetsWithTheEpisode) {
+  auto predictor = std::make_unique<CountingPredictor>();
+  CountingPredictor* counter = predictor.get();
+  PointTracker tracker(nullptr, std::move(predictor), PointSchedule{4, 10});
+  Observation o;
+  tracker.reset();
+  std::vector<double> points;
+  for (int t = 1; t < 16; ++t) {  // starting at 1: the first update predicts whatever the step
+    o.step = t;
+    points.push_back(tracker.update(o).x());
+  }
+  EXPECT_EQ(counter->steps, (std::vector<int>{1, 4, 8}));
+  EXPECT_EQ(points.front(), 1);
+  EXPECT_EQ(points[3], 2);  // step 4
+  EXPECT_EQ(points.back(), 3);
+  tracker.reset();
+  o.step = 13;
+  EXPECT_EQ(tracker.update(o).x(), 4) << "a reset forgets the point";
+}
+
 // Maps that give every type's room class `room` in every cell, the rest to class 1.
 BeliefMaps uniform_maps(float room) {
   BeliefMaps b(64);

@@ -186,6 +186,54 @@ TEST(PolicyTraining, ImitationLearnsTheExpertsActionsAndResumes) {
   EXPECT_LT(static_cast<int>(a), 4);
 }
 
+// Fine-tuning (--finetune-on): a point-goal policy starts from --init and walks to the
+// points a RoomNav preset predicts (here the oracle of the ground-truth point), for the
+// room's reward; the trained file drives that preset's navigator.
+TEST(PolicyTraining, FineTuningStartsFromItsPolicyAndDrivesThePresetsNavigator) {
+  const fs::path dir = testing::scratch_dir("policy-finetune");
+  const HouseSet houses(testing::write_plans("policy-ft-houses", {testing::three_room_plan()}));
+  const std::vector<Episode> episodes = generate_episodes(houses, houses.ids(), 2, 3);
+  ASSERT_FALSE(episodes.empty());
+  CameraSettings camera;
+  camera.width = camera.height = 64;
+  const SensorFactory sensors = [camera](const House& house) -> std::unique_ptr<Sensors> {
+    return std::make_unique<RendererSensors>(make_renderer("embree", house.scene, camera));
+  };
+  policy::Net start(small_config("pointnav"));
+  const std::string init = (dir / "start.pt").string();
+  policy::save(start, init);
+
+  PolicyTrainSettings s;
+  s.out = (dir / "tuned.pt").string();
+  s.init = init;
+  s.finetune_on = "gtpoint+pointnav";
+  s.envs = 2;
+  s.minibatches = 1;
+  s.rollout = 32;
+  s.frames = 32 * 2 * 3;
+  std::vector<PolicyUpdateReport> reports;
+  PolicyTrainHooks hooks;
+  hooks.update_done = [&](const PolicyUpdateReport& r) { reports.push_back(r); };
+  train_policy(houses, episodes, sensors, s, hooks);
+  ASSERT_EQ(reports.size(), 3u);
+  EXPECT_EQ(reports.back().phase, "ppo");
+  EXPECT_TRUE(std::isfinite(reports.back().value_loss));
+  // The init's net, not the settings' default sizes.
+  const policy::Net tuned = policy::load(s.out);
+  EXPECT_EQ(tuned->config().width, 8);
+  EXPECT_EQ(tuned->config().hidden, 32);
+  AgentOptions agent("gtpoint+pointnav", "policy");
+  agent.policy = s.out;
+  EXPECT_NO_THROW(check_agent_options(agent));
+
+  // Only point-predicting presets, and only point-goal policies.
+  s.finetune_on = "vanilla-policy";
+  EXPECT_THROW(train_policy(houses, episodes, sensors, s), UsageError);
+  s.finetune_on = "gtpoint+pointnav";
+  s.task = "roomnav";
+  EXPECT_THROW(train_policy(houses, episodes, sensors, s), UsageError);
+}
+
 TEST(PolicyTraining, BadSettingsAreUsageErrors) {
   const HouseSet houses(testing::write_plans("policy-bad", {testing::two_room_plan()}));
   const std::vector<Episode> episodes = generate_episodes(houses, houses.ids(), 1, 1);

@@ -8,10 +8,12 @@
 #include <exception>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
 #include "agent/distributed.h"
+#include "agent/policy.h"
 #include "agent/ppo.h"
 #include "agent/presets.h"
 #include "render/renderer.h"
@@ -124,10 +126,22 @@ Score score(const HouseSet& houses, const std::vector<Episode>& episodes, const 
   return s;
 }
 
-// The preset a trained policy is measured as, and the baseline that needs no learning.
-std::pair<AgentOptions, AgentOptions> card_presets(const PolicyTrainSettings& s) {
+// The agents a card compares: the preset a trained policy is measured as, the baseline that
+// needs no learning (its prior), and, for a fine-tuned policy, the policy it started from.
+struct CardAgents {
+  AgentOptions policy, prior;
+  std::optional<AgentOptions> started_from;
+};
+
+CardAgents card_agents(const PolicyTrainSettings& s) {
   AgentOptions policy, baseline;
-  if (s.task == "pointnav") {
+  std::optional<AgentOptions> started_from;
+  if (!s.finetune_on.empty()) {
+    policy = {s.finetune_on, "policy"};
+    baseline = {s.finetune_on, "planner"};
+    started_from = policy;
+    started_from->policy = s.init;
+  } else if (s.task == "pointnav") {
     policy = {"gtpoint+pointnav", "policy"};
     baseline = {"gtpoint+pointnav", "planner"};
   } else {
@@ -139,7 +153,7 @@ std::pair<AgentOptions, AgentOptions> card_presets(const PolicyTrainSettings& s)
   }
   policy.policy = s.out;
   if (s.maps == "predicted") policy.mapper = s.mapper;
-  return {policy, baseline};
+  return {policy, baseline, started_from};
 }
 
 std::vector<std::string> own_arguments() {
@@ -163,6 +177,8 @@ void train_policy_command(PolicyCommand c, const std::string& command) {
   const bool root = world.rank == 0;
   apply_inputs(c);
   PolicyTrainSettings& s = c.train;
+  if (!s.finetune_on.empty() && s.init.empty())
+    s.init = default_models_dir() + "/policy-pointnav.pt";
   const HouseSet houses(c.houses);
   const std::vector<std::string> ids = split_ids(houses, c.houses, c.split);
   const std::vector<Episode> episodes = generate_episodes(houses, ids, c.episodes, s.seed);
@@ -224,9 +240,12 @@ void train_policy_command(PolicyCommand c, const std::string& command) {
     const HouseSet val_houses(c.val);
     const std::vector<Episode> val =
         generate_episodes(val_houses, split_ids(val_houses, c.val, "val"), c.val_episodes, 1);
-    const auto [policy, baseline] = card_presets(s);
+    const CardAgents agents = card_agents(s);
+    const AgentOptions &policy = agents.policy, &baseline = agents.prior;
     const Score mine = score(val_houses, val, policy, make_sensors);
     const Score base = score(val_houses, val, baseline, make_sensors);
+    std::optional<Score> before;
+    if (agents.started_from) before = score(val_houses, val, *agents.started_from, make_sensors);
     const auto row = [](const std::string& name, const Score& v) {
       char line[256];
       std::snprintf(line, sizeof line, "| %s | %.3f | %.3f |\n", name.c_str(), v.success, v.spl);
@@ -240,11 +259,15 @@ void train_policy_command(PolicyCommand c, const std::string& command) {
             << "`, sensors " << c.resolution << " px (" << c.renderer << ").\n\n"
             << "| agent | success | SPL |\n|---|---|---|\n"
             << row("this policy: `" + policy.preset + "` with it", mine)
+            << (before ? row("the policy it was fine-tuned from, `" + s.init + "`", *before) : "")
             << row("prior, the baseline without learning: `" + baseline.preset + "`" +
                        (s.task == "pointnav" ? " with the depth planner" : ""),
                    base)
             << "\n"
             << verdict << "\n\n";
+    if (before)
+      metrics << "Fine-tuning " << (mine.spl > before->spl ? "improved" : "did not improve")
+              << " the policy on these episodes.\n\n";
     std::printf(
         "validation (%zu episodes): this policy SPL %.3f success %.3f; %s SPL %.3f "
         "success %.3f\n",
@@ -258,17 +281,22 @@ void train_policy_command(PolicyCommand c, const std::string& command) {
                 static_cast<long long>(last.update), last.workers);
   metrics << tail;
 
+  const PolicyInputs net = check_policy_model(s.out);  // --init's sizes, where given
   std::ostringstream md;
   md << "# Policy: " << fs::path(s.out).filename().string() << "\n\n"
      << "Written by `unscene train policy` when it finished; do not edit by hand.\n\n"
      << "- Command: `" << command << "`\n"
-     << "- Task: " << s.task << "; inputs: depth" << (s.rgb ? ", RGB" : "")
+     << "- Task: " << s.task
+     << (s.finetune_on.empty() ? ""
+                               : ", fine-tuned from `" + s.init + "` on the points `" +
+                                     s.finetune_on + "` predicts, rewarded for the target room")
+     << "; inputs: depth" << (s.rgb ? ", RGB" : "")
      << (s.maps == "gt"          ? ", ground-truth maps"
          : s.maps == "predicted" ? ", predicted maps (" + s.mapper + ")"
                                  : "")
      << (s.task == "pointnav" ? ", goal vector" : ", target type") << ", previous action\n"
-     << "- Net: encoder width " << s.width << ", feature " << s.feature << ", LSTM " << s.layers
-     << " x " << s.hidden << " (agent/policy_net.h)\n"
+     << "- Net: encoder width " << net.width << ", feature " << net.feature << ", LSTM "
+     << net.layers << " x " << net.hidden << " (agent/policy_net.h)\n"
      << "- Training: seed " << s.seed << "; " << c.episodes << " episodes of the " << c.split
      << " houses of `" << c.houses << "`; " << s.envs << " environments a worker, rollouts of "
      << s.rollout << "; imitation for " << s.imitation_frames << " frames (" << s.dagger_rounds
@@ -276,10 +304,13 @@ void train_policy_command(PolicyCommand c, const std::string& command) {
      << s.imitation_learning_rate << "), then PPO at " << s.learning_rate << "\n"
      << "- Training time: " << static_cast<int>(last.seconds / 60 + 0.5) << " min on this machine ("
      << std::thread::hardware_concurrency() << " hardware threads), one LibTorch thread a worker\n"
-     << (resumed ? "- Resumed (`--resume`) from its checkpoint at " +
-                       std::to_string(last.resumed_frames) +
-                       " frames; the log beside the model holds every update of every run\n"
-                 : "")
+     << (!resumed ? ""
+         : last.phase.empty()
+             ? "- Resumed (`--resume`) with its budget spent: nothing trained, this card was "
+               "written again\n"
+             : "- Resumed (`--resume`) from its checkpoint at " +
+                   std::to_string(last.resumed_frames) +
+                   " frames; the log beside the model holds every update of every run\n")
      << "- File: " << fs::file_size(s.out) << " bytes (half-precision weights)\n\n"
      << "## Metrics\n\n"
      << metrics.str();
@@ -307,6 +338,9 @@ void add_policy_train_command(CLI::App* train, const std::string& command_line) 
                   "(pointnav) or rgb,depth (roomnav)");
   cmd->add_option("--mapper", s.mapper, "the mapper model of --inputs maps");
   cmd->add_option("--init", s.init, "a policy model file to start from (fine-tuning)");
+  cmd->add_option("--finetune-on", s.finetune_on,
+                  "pointnav: fine-tune on the points this RoomNav preset predicts, rewarded for "
+                  "the target room (--init: the shipped policy-pointnav.pt unless given)");
   cmd->add_option("--frames", s.frames, "frames to train on, over every worker")
       ->capture_default_str();
   cmd->add_option("--max-minutes", s.max_minutes, "wall-time budget (0: none)")
