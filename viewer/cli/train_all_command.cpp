@@ -61,8 +61,9 @@ std::vector<Stage> stages(const std::string& dir) {
     s.args.insert(s.args.end(), extra.begin(), extra.end());
     return s;
   };
-  // The policies (docs/cli.md, `train policy`): two DD-PPO workers, imitation first; the card
-  // measures each on the held-out houses.
+  // The policies (docs/cli.md, `train policy`): two DD-PPO workers, imitation first, each
+  // stopped by its minutes (no policy reaches the frames); the card measures each on the
+  // held-out houses.
   auto policy = [&](const std::string& file, const std::string& task, const std::string& inputs,
                     const std::string& episodes, const std::string& minutes,
                     const std::string& imitation, const std::string& val_episodes,
@@ -81,7 +82,7 @@ std::vector<Stage> stages(const std::string& dir) {
              "--out",
              models + "/" + file + ".pt",
              "--frames",
-             "1300000",
+             "3000000",
              "--max-minutes",
              minutes,
              "--imitation-frames",
@@ -142,7 +143,7 @@ std::vector<Stage> stages(const std::string& dir) {
       point("predicted", "point-predmaps",
             {"--mapper", models + "/mapper-lstm.pt", "--epochs", "2", "--max-minutes", "10"},
             data_point, val_point),
-      policy("policy-pointnav", "pointnav", "depth", "2000", "28", "400000", "50"),
+      policy("policy-pointnav", "pointnav", "depth", "2000", "60", "400000", "50"),
       // Narrower, so that every shipped model together stays under 20 MB.
       policy("policy-vanilla", "roomnav", "rgb,depth", "1000", "8", "150000", "30", small),
       policy("policy-gtmaps", "roomnav", "depth,gtmaps", "1000", "8", "150000", "30", small),
