@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <map>
-#include <mutex>
 
 #include "agent/model_file.h"
 #include "agent/nets.h"
@@ -213,11 +212,12 @@ void save(Net& net, const std::string& path, const json& extra) {
 namespace unscene {
 namespace {
 
-// One loaded copy of each policy file per process, shared read-only by the episodes.
+// One loaded copy of each policy file per thread, shared by the episodes that thread runs.
+// One copy shared by every thread made results depend on which thread ran an episode: two
+// identical 2-thread evals of the shipped point-goal policy differed in 3 of 16 episodes;
+// with a copy per thread they match each other and the 1-thread run.
 policy::Net cached_policy(const std::string& path) {
-  static std::mutex mutex;
-  static std::map<std::string, policy::Net> loaded;
-  std::lock_guard<std::mutex> lock(mutex);
+  thread_local std::map<std::string, policy::Net> loaded;
   auto it = loaded.find(path);
   if (it == loaded.end()) {
     torch::set_num_threads(1);  // episodes run on the run's threads, each inference on its own
