@@ -37,6 +37,24 @@ Observation blank_observation(int side) {
   return o;
 }
 
+SensorFactory embree_sensors(int side) {
+  CameraSettings camera;
+  camera.width = camera.height = side;
+  return [camera](const House& house) -> std::unique_ptr<Sensors> {
+    return std::make_unique<RendererSensors>(make_renderer("embree", house.scene, camera));
+  };
+}
+
+// A tiny run's settings: two environments, one minibatch, rollouts of 32 steps.
+PolicyTrainSettings tiny_run(const fs::path& out) {
+  PolicyTrainSettings s;
+  s.out = out.string();
+  s.envs = 2;
+  s.minibatches = 1;
+  s.rollout = 32;
+  return s;
+}
+
 TEST(Policy, InputsAverageTheImagesAndPutTheGoalInTheAgentsFrame) {
   policy::Config c = small_config("pointnav");
   policy::Inputs in = policy::Inputs::zeros(c, 1);
@@ -115,16 +133,8 @@ TEST(PolicyTraining, ImitationLearnsTheExpertsActionsAndResumes) {
   const HouseSet houses(houses_dir);
   const std::vector<Episode> episodes = generate_episodes(houses, {houses.ids().back()}, 2, 3);
   ASSERT_FALSE(episodes.empty());
-  CameraSettings camera;
-  camera.width = camera.height = 64;
-  const SensorFactory sensors = [camera](const House& house) -> std::unique_ptr<Sensors> {
-    return std::make_unique<RendererSensors>(make_renderer("embree", house.scene, camera));
-  };
-  PolicyTrainSettings s;
-  s.out = (dir / "tiny.pt").string();
-  s.envs = 2;
-  s.minibatches = 1;
-  s.rollout = 32;
+  const SensorFactory sensors = embree_sensors(64);
+  PolicyTrainSettings s = tiny_run(dir / "tiny.pt");
   s.imitation_epochs = 8;
   s.frames = 32 * 2 * 30;
   s.imitation_frames = s.frames;
@@ -194,22 +204,14 @@ TEST(PolicyTraining, FineTuningStartsFromItsPolicyAndDrivesThePresetsNavigator) 
   const HouseSet houses(testing::write_plans("policy-ft-houses", {testing::three_room_plan()}));
   const std::vector<Episode> episodes = generate_episodes(houses, houses.ids(), 2, 3);
   ASSERT_FALSE(episodes.empty());
-  CameraSettings camera;
-  camera.width = camera.height = 64;
-  const SensorFactory sensors = [camera](const House& house) -> std::unique_ptr<Sensors> {
-    return std::make_unique<RendererSensors>(make_renderer("embree", house.scene, camera));
-  };
+  const SensorFactory sensors = embree_sensors(64);
   policy::Net start(small_config("pointnav"));
   const std::string init = (dir / "start.pt").string();
   policy::save(start, init);
 
-  PolicyTrainSettings s;
-  s.out = (dir / "tuned.pt").string();
+  PolicyTrainSettings s = tiny_run(dir / "tuned.pt");
   s.init = init;
   s.finetune_on = "gtpoint+pointnav";
-  s.envs = 2;
-  s.minibatches = 1;
-  s.rollout = 32;
   s.frames = 32 * 2 * 3;
   std::vector<PolicyUpdateReport> reports;
   PolicyTrainHooks hooks;

@@ -26,6 +26,7 @@ struct EvalOptions {
   std::string presets;
   std::string out;
   std::string nav = "planner";
+  std::string policy;  // a policy model file in place of the presets' (a fine-tuned one)
   bool policy_sample = false;
   std::string renderer = "auto";
   int threads = 1;
@@ -85,6 +86,7 @@ void evaluate(const EvalOptions& o, const std::string& command_line) {
     c.houses = o.houses;
     c.episodes = o.episodes;
     c.agent = {preset, o.nav};
+    c.agent.policy = o.policy;
     c.agent.policy_sample = o.policy_sample;
     c.agent.exec_timeout_s = o.agent_timeout_s;
     c.renderer = o.renderer;
@@ -113,7 +115,8 @@ void evaluate(const EvalOptions& o, const std::string& command_line) {
   // Table 1: SPL and success, overall and per target type.
   Table overall;
   overall.caption = "RoomNav SPL and success on `" + o.episodes +
-                    "` (mean [95% bootstrap CI] over episodes; `--nav " + o.nav + "`).";
+                    "` (mean [95% bootstrap CI] over episodes; `--nav " + o.nav + "`" +
+                    (o.policy.empty() ? "" : ", `--policy " + o.policy + "`") + ").";
   overall.header = {"Model", "Episodes", "SPL", "Success"};
   Table types;
   types.caption = "RoomNav SPL per target type (mean [95% bootstrap CI] over episodes).";
@@ -226,6 +229,9 @@ void add_eval_command(CLI::App& app, const std::string& command_line) {
   cmd->add_option("--episodes", o->episodes, "episode file, FILE.json.gz")->required();
   cmd->add_option("--presets", o->presets, "comma-separated agent presets")->required();
   cmd->add_option("--out", o->out, "output directory: runs/<preset>/ and the tables")->required();
+  cmd->add_option("--policy", o->policy,
+                  "policy model file in place of every preset's or --nav policy's (a "
+                  "fine-tuned one, `train policy --finetune-on`)");
   cmd->add_flag("--policy-sample", o->policy_sample,
                 "policies draw their action (seeded by the episode) instead of taking the "
                 "likeliest");
