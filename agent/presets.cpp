@@ -127,13 +127,14 @@ void check_any_mapper(const std::string& path) {
     check_model_file(path, "mapper");
 }
 
-// A RoomNav preset's mapper (none, the ground truth's or a model) and point predictor.
-std::unique_ptr<Mapper> preset_mapper(const PresetParts& parts, const PresetModels& models,
+// A preset's mapper: none, the ground truth's (`spec` "gt") or the model of `models`.
+std::unique_ptr<Mapper> preset_mapper(const std::string& spec, const PresetModels& models,
                                       const GroundTruth& truth, uint64_t episode_seed) {
-  if (parts.mapper == "gt") return std::make_unique<GroundTruthMapper>(truth);
-  if (!parts.mapper.empty()) return make_model_mapper(models.mapper, episode_seed);
+  if (spec == "gt") return std::make_unique<GroundTruthMapper>(truth);
+  if (!models.mapper.empty()) return make_model_mapper(models.mapper, episode_seed);
   return nullptr;
 }
+// A RoomNav preset's point predictor.
 std::unique_ptr<PointPredictor> preset_point_predictor(const PresetParts& parts,
                                                        const PresetModels& models,
                                                        const GroundTruth& truth) {
@@ -237,16 +238,12 @@ std::unique_ptr<Agent> make_agent(const AgentOptions& o, const GroundTruth& trut
                                        truth.episode().episode_id, truth.episode().scene_id);
   const PresetModels models = preset_models(o);
   if (const PolicyParts* policy = policy_parts_of(o.preset)) {
-    std::unique_ptr<Mapper> mapper;
-    if (policy->mapper == "gt")
-      mapper = std::make_unique<GroundTruthMapper>(truth);
-    else if (!models.mapper.empty())
-      mapper = make_model_mapper(models.mapper, episode_seed);
-    return std::make_unique<PolicyAgent>(models.policy, std::move(mapper),
+    return std::make_unique<PolicyAgent>(models.policy,
+                                         preset_mapper(policy->mapper, models, truth, episode_seed),
                                          PolicyActing{o.policy_sample, episode_seed});
   }
   const PresetParts& parts = *parts_of(o.preset);
-  std::unique_ptr<Mapper> mapper = preset_mapper(parts, models, truth, episode_seed);
+  std::unique_ptr<Mapper> mapper = preset_mapper(parts.mapper, models, truth, episode_seed);
   std::unique_ptr<PointPredictor> point = preset_point_predictor(parts, models, truth);
   std::unique_ptr<Navigator> nav;
   if (o.nav == "oracle")
@@ -267,7 +264,7 @@ std::unique_ptr<PointTracker> make_point_tracker(const AgentOptions& o, const Gr
     throw UsageError(o.preset + " predicts no point: a RoomNav preset with a navigator is needed");
   check_agent_options(o);
   const PresetModels models = preset_models(o);
-  return std::make_unique<PointTracker>(preset_mapper(*parts, models, truth, episode_seed),
+  return std::make_unique<PointTracker>(preset_mapper(parts->mapper, models, truth, episode_seed),
                                         preset_point_predictor(*parts, models, truth),
                                         parts->schedule);
 }
