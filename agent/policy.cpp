@@ -170,7 +170,7 @@ State NetImpl::initial_state(int64_t batch) const {
 }
 
 Output NetImpl::forward(const Inputs& in, int64_t steps, int64_t batch, const torch::Tensor& masks,
-                        State state) {
+                        State state, bool critic_trains_trunk) {
   std::vector<torch::Tensor> parts = {encoder->forward(in.visual),
                                       previous_embedding->forward(in.previous)};
   if (config_.maps) parts.push_back(map_encoder->forward(in.maps));
@@ -188,7 +188,8 @@ Output NetImpl::forward(const Inputs& in, int64_t steps, int64_t batch, const to
     outputs.push_back(out[0]);
   }
   const torch::Tensor y = torch::stack(outputs);  // [T, B, hidden]
-  return {actor->forward(y), critic->forward(y).squeeze(-1), State{h, c}};
+  const torch::Tensor critic_input = critic_trains_trunk ? y : y.detach();
+  return {actor->forward(y), critic->forward(critic_input).squeeze(-1), State{h, c}};
 }
 
 Net load(const std::string& path) {

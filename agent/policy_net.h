@@ -68,9 +68,10 @@ class NetImpl : public torch::nn::Module {
  public:
   explicit NetImpl(const Config& config);
   // T steps of B episodes, inputs row t * B + b. masks [T, B]: 0 where an episode begins,
-  // whose state is reset to zeros before that step.
+  // whose state is reset to zeros before that step. With `critic_trains_trunk` false the
+  // value head reads the LSTM's outputs detached: its loss then trains the head alone.
   Output forward(const Inputs& inputs, int64_t steps, int64_t batch, const torch::Tensor& masks,
-                 State state);
+                 State state, bool critic_trains_trunk = true);
   State initial_state(int64_t batch) const;
   const Config& config() const { return config_; }
 

@@ -434,7 +434,10 @@ void Trainer::estimate_advantages(int steps) {
 }
 
 // Epochs of minibatches of whole environments' sequences: the clipped PPO objective, or the
-// expert's labels while imitating; the value head learns the returns either way.
+// expert's labels while imitating; the value head learns the returns either way. While
+// imitating, the value loss trains the value head alone: through the shared encoder and
+// LSTM its gradient, the larger while returns are unknown, took most of the clipped norm
+// and kept the room-navigation policies at the expert's commonest action (docs/results.md).
 Trainer::Losses Trainer::learn(int steps, bool imitating) {
   const int E = s_.envs, B = E / s_.minibatches;
   for (auto& group : optimizer_->param_groups())
@@ -454,7 +457,8 @@ Trainer::Losses Trainer::learn(int steps, bool imitating) {
       };
       const policy::State h0 = {std::get<0>(rollout_state_).index_select(1, envs),
                                 std::get<1>(rollout_state_).index_select(1, envs)};
-      const policy::Output out = net_->forward(inputs_.select(rows), steps, B, pick(masks_), h0);
+      const policy::Output out =
+          net_->forward(inputs_.select(rows), steps, B, pick(masks_), h0, !imitating);
       const torch::Tensor log_probs = torch::log_softmax(out.logits, -1);
       const torch::Tensor taken = log_probs.gather(-1, pick(actions_).unsqueeze(-1)).squeeze(-1);
       const torch::Tensor entropy = -(log_probs.exp() * log_probs).sum(-1).mean();

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include "agent/policy.h"
 #include "agent/policy_net.h"
@@ -89,6 +90,38 @@ TEST(Policy, AResetMaskForgetsTheEpisodeBefore) {
   EXPECT_TRUE(torch::allclose(two.logits[1], one.logits[0]));
   const policy::Output carried = net->forward(in, 2, 1, torch::ones({2, 1}), net->initial_state(1));
   EXPECT_FALSE(torch::allclose(carried.logits[1], one.logits[0]));
+}
+
+// Imitation trains the value head on detached features: the value loss must not reach the
+// encoders and the LSTM, which then learn from the expert's labels alone.
+TEST(Policy, ADetachedCriticTrainsTheValueHeadAlone) {
+  torch::manual_seed(4);
+  policy::Config config = small_config("roomnav");
+  config.maps = true;
+  policy::Net net(config);
+  policy::Inputs in = policy::Inputs::zeros(config, 3);
+  in.visual.uniform_();
+  in.maps.uniform_();
+  const auto value_gradients = [&](bool critic_trains_trunk) {
+    net->zero_grad();
+    const policy::Output out =
+        net->forward(in, 3, 1, torch::ones({3, 1}), net->initial_state(1), critic_trains_trunk);
+    out.values.sum().backward();
+    std::map<std::string, double> norms;
+    for (const auto& p : net->named_parameters()) {
+      const std::string group = p.key().substr(0, p.key().find('.'));
+      const torch::Tensor g = p.value().grad();
+      norms[group] += g.defined() ? g.norm().item<double>() : 0.0;
+    }
+    return norms;
+  };
+  const std::map<std::string, double> detached = value_gradients(false);
+  EXPECT_GT(detached.at("critic"), 0);
+  for (const char* trunk : {"encoder", "map_encoder", "lstm", "target_embedding"})
+    EXPECT_EQ(detached.at(trunk), 0) << trunk;
+  EXPECT_EQ(detached.at("actor"), 0);
+  const std::map<std::string, double> shared = value_gradients(true);
+  for (const char* trunk : {"encoder", "map_encoder", "lstm"}) EXPECT_GT(shared.at(trunk), 0);
 }
 
 TEST(Policy, SavedModelsActAsTheyDidAndBadFilesNameThemselves) {
