@@ -145,9 +145,9 @@ std::vector<Stage> stages(const std::string& dir) {
             data_point, val_point),
       policy("policy-pointnav", "pointnav", "depth", "2000", "60", "400000", "50"),
       // Narrower, so that every shipped model together stays under 20 MB.
-      policy("policy-vanilla", "roomnav", "rgb,depth", "1000", "8", "150000", "30", small),
-      policy("policy-gtmaps", "roomnav", "depth,gtmaps", "1000", "8", "150000", "30", small),
-      policy("policy-mapgen", "roomnav", "depth,maps", "1000", "10", "150000", "30",
+      policy("policy-vanilla", "roomnav", "rgb,depth", "1000", "30", "400000", "30", small),
+      policy("policy-gtmaps", "roomnav", "depth,gtmaps", "1000", "30", "400000", "30", small),
+      policy("policy-mapgen", "roomnav", "depth,maps", "1000", "30", "400000", "30",
              with(small, {"--mapper", models + "/mapper-anticipation.pt"})),
   };
 }
