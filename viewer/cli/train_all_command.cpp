@@ -147,7 +147,7 @@ std::vector<Stage> stages(const std::string& dir) {
       // Narrower, so that every shipped model together stays under 20 MB.
       policy("policy-vanilla", "roomnav", "rgb,depth", "1000", "30", "400000", "30", small),
       policy("policy-gtmaps", "roomnav", "depth,gtmaps", "1000", "30", "400000", "30", small),
-      policy("policy-mapgen", "roomnav", "depth,maps", "1000", "30", "400000", "30",
+      policy("policy-mapgen", "roomnav", "depth,maps", "1000", "50", "400000", "30",
              with(small, {"--mapper", models + "/mapper-anticipation.pt"})),
   };
 }
