@@ -116,6 +116,10 @@ TEST(Cli, EvalWritesTablesAndARerunReusesItsRuns) {
   EXPECT_NE(csv.find(",\"1.00 [1.00, 1.00]\"\n"), std::string::npos) << csv;
   EXPECT_NE(tex.find("\\toprule"), std::string::npos);
   EXPECT_NE(tex.find("Baseline: Random & 10 & 0.00"), std::string::npos) << tex;
+  // Neither preset walks to a point, so the caption names no navigator.
+  const std::string md = read_file(dir / "out" / "table1.md");
+  EXPECT_NE(md.find("over episodes)."), std::string::npos) << md;
+  EXPECT_EQ(md.find("--nav"), std::string::npos) << md;
   // Every CSV row of the long table has its nine fields: 2 presets x (all + 5 types).
   const std::string long_csv = read_file(dir / "out" / "table1_long.csv");
   int rows = 0;

@@ -2,9 +2,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <sstream>
 
+#include "agent/presets.h"
 #include "sim/error.h"
 #include "sim/io.h"
 #include "sim/metrics.h"
@@ -114,9 +116,14 @@ void evaluate(const EvalOptions& o, const std::string& command_line) {
 
   // Table 1: SPL and success, overall and per target type.
   Table overall;
+  // `--nav` steers the point-goal presets alone: a room-navigation policy walks by its net.
+  const bool navigated = std::any_of(configs.begin(), configs.end(), [](const RunConfig& c) {
+    return preset_uses_navigator(c.agent.preset);
+  });
   overall.caption = "RoomNav SPL and success on `" + o.episodes +
-                    "` (mean [95% bootstrap CI] over episodes; `--nav " + o.nav + "`" +
-                    (o.policy.empty() ? "" : ", `--policy " + o.policy + "`") + ").";
+                    "` (mean [95% bootstrap CI] over episodes" +
+                    (navigated ? "; `--nav " + o.nav + "`" : std::string()) +
+                    (o.policy.empty() ? "" : "; `--policy " + o.policy + "`") + ").";
   overall.header = {"Model", "Episodes", "SPL", "Success"};
   Table types;
   types.caption = "RoomNav SPL per target type (mean [95% bootstrap CI] over episodes).";
