@@ -349,7 +349,7 @@ void add_policy_train_command(CLI::App* train, const std::string& command_line) 
                   "frames of behaviour cloning and DAgger on the shortest-path follower first")
       ->capture_default_str();
   cmd->add_option("--dagger-rounds", s.dagger_rounds,
-                  "DAgger rounds after cloning; the expert drives 1/2, 1/4, ... of the steps")
+                  "DAgger rounds after cloning; the expert drives 1/2, 1/4, ... of the episodes")
       ->capture_default_str();
   cmd->add_option("--imitation-epochs", s.imitation_epochs, "passes over each imitation rollout")
       ->capture_default_str();
