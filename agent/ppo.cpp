@@ -32,6 +32,7 @@ using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
 constexpr double kPointGoalSuccess = 0.2;  // Habitat PointNav's success distance, metres
+constexpr double kProgress = 0.1;          // metres nearer the goal that count as progress
 
 void check(const PolicyTrainSettings& s, size_t episodes) {
   if (s.out.empty()) throw UsageError("--out is required");
@@ -52,8 +53,9 @@ void check(const PolicyTrainSettings& s, size_t episodes) {
     throw UsageError("--envs must be a positive multiple of --minibatches, --rollout at least 2");
   if (s.env_threads < 1) throw UsageError("--env-threads must be at least 1");
   if (s.frames < 1) throw UsageError("--frames must be at least 1");
-  if (s.imitation_frames < 0 || s.dagger_rounds < 0)
-    throw UsageError("--imitation-frames and --dagger-rounds must not be negative");
+  if (s.imitation_frames < 0 || s.dagger_rounds < 0 || s.dagger_patience < 0)
+    throw UsageError(
+        "--imitation-frames, --dagger-rounds and --dagger-patience must not be negative");
   if (!(s.learning_rate > 0)) throw UsageError("--lr must be positive");
   if (!(s.preempt_share > 0 && s.preempt_share <= 1 && s.min_rollout_share > 0 &&
         s.min_rollout_share <= 1))
@@ -79,6 +81,8 @@ struct Slot {
   std::optional<BeliefMaps> beliefs;
   double distance = 0;         // to the aim point, or to the target region (room_goal())
   double start_distance = 0;   // pointnav: the shortest path's length, for SPL
+  double nearest = 0;          // the least distance yet this episode
+  int stalled = 0;             // steps since the distance last fell below nearest
   bool first = true;           // the observation is its episode's first
   bool expert_drives = false;  // imitation: this episode is the expert's
 
@@ -111,7 +115,8 @@ class Trainer {
   struct Tally {
     int steps = 0;  // collected: the rollout's, or fewer where a straggler was preempted
     double episodes = 0, successes = 0, spl_sum = 0;  // of the episodes the policy drove
-    double agreed = 0;  // imitation: the steps whose likeliest action was the expert's
+    double takeovers = 0;  // DAgger: the policy's episodes the expert took over
+    double agreed = 0;     // imitation: the steps whose likeliest action was the expert's
     std::array<double, policy::kNumActions> labels{};  // imitation: the expert's actions
   };
   // The means over an update's minibatches.
@@ -122,6 +127,8 @@ class Trainer {
   void start_episode(Slot& slot);
   double distance_now(const Slot& slot) const;
   Action expert_action(Slot& slot) const;
+  // DAgger: the expert drives the rest of a policy's episode that has stalled.
+  void take_over(Slot& slot) const;
   void step(Slot& slot, Action action);
   void step_all(const std::vector<Action>& actions);
 
@@ -185,7 +192,8 @@ void Trainer::start_episode(Slot& slot) {
     slot.mapper->reset();
     slot.beliefs = slot.mapper->update(slot.observation);
   }
-  slot.distance = slot.start_distance = distance_now(slot);
+  slot.distance = slot.start_distance = slot.nearest = distance_now(slot);
+  slot.stalled = 0;
   slot.first = true;
 }
 
@@ -194,6 +202,11 @@ double Trainer::distance_now(const Slot& slot) const {
   const double d =
       room_goal() ? slot.env->ground_truth().distance_to_target(p) : slot.goal_field->at(p);
   return std::isfinite(d) ? d : slot.distance;  // off the grid: no change
+}
+
+void Trainer::take_over(Slot& slot) const {
+  slot.expert_drives = true;
+  slot.expert = std::make_unique<GeodesicFollower>(slot.env->ground_truth());
 }
 
 Action Trainer::expert_action(Slot& slot) const {
@@ -212,6 +225,12 @@ void Trainer::step(Slot& slot, Action action) {
   // A step moves 0.25 m; a larger change is the grid's snapping, not progress.
   slot.reward = static_cast<float>(-std::clamp(d - slot.distance, -0.5, 0.5) - s_.slack_reward);
   slot.distance = d;
+  if (d < slot.nearest - kProgress) {
+    slot.nearest = d;
+    slot.stalled = 0;
+  } else {
+    ++slot.stalled;
+  }
   slot.done = slot.env->done();
   if (!slot.done) {
     if (slot.mapper) slot.beliefs = slot.mapper->update(slot.observation);
@@ -399,6 +418,13 @@ Trainer::Tally Trainer::collect(bool imitating, double expert_share) {
         tally.spl_sum += slot.spl;
       }
     }
+    if (imitating && s_.dagger_patience > 0)
+      for (auto& slot : slots_)
+        if (!slot->first && !slot->expert_drives && slot->stalled >= s_.dagger_patience) {
+          take_over(*slot);
+          tally.episodes += 1;  // the policy's episode, failed
+          tally.takeovers += 1;
+        }
     if (world_.distributed() && t + 1 < T && t + 1 >= s_.min_rollout_share * T &&
         group_.rollouts_done(update_) >= std::ceil(s_.preempt_share * world_.size)) {
       tally.steps = t + 1;  // a straggler: the others are done
@@ -526,10 +552,10 @@ PolicyUpdateReport Trainer::run(const PolicyTrainHooks& hooks) {
     const double seconds =
         earlier_seconds_ + std::chrono::duration<double>(Clock::now() - start).count();
     const double reward_sum = rewards_.slice(0, 0, tally.steps).sum().item<double>();
-    const std::vector<double> totals =
-        group_.sum({static_cast<double>(tally.steps) * s_.envs, tally.episodes, tally.successes,
-                    tally.spl_sum, reward_sum, static_cast<double>(tally.steps), tally.agreed,
-                    tally.labels[0], tally.labels[1], tally.labels[2], tally.labels[3]});
+    const std::vector<double> totals = group_.sum(
+        {static_cast<double>(tally.steps) * s_.envs, tally.episodes, tally.successes, tally.spl_sum,
+         reward_sum, static_cast<double>(tally.steps), tally.agreed, tally.labels[0],
+         tally.labels[1], tally.labels[2], tally.labels[3], tally.takeovers});
     const double frames = totals[0];
     ++update_;
     frames_ += static_cast<int64_t>(frames);
@@ -548,10 +574,11 @@ PolicyUpdateReport Trainer::run(const PolicyTrainHooks& hooks) {
     if (imitating) {
       report.expert_agreement = totals[6] / std::max(1.0, frames);
       report.expert_majority =
-          *std::max_element(totals.begin() + 7, totals.end()) / std::max(1.0, frames);
+          *std::max_element(totals.begin() + 7, totals.begin() + 11) / std::max(1.0, frames);
     }
     report.reward = totals[4] / std::max(1.0, frames);
     report.episodes = static_cast<int>(totals[1]);
+    report.takeovers = static_cast<int>(totals[11]);
     report.success = window.success();
     report.spl = window.spl();
     report.window_episodes = window.episodes();

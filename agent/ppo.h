@@ -54,6 +54,11 @@ struct PolicyTrainSettings {
   // episodes greedily then, as at inference; PPO samples its actions.
   int64_t imitation_frames = 0;
   int dagger_rounds = 3;
+  // In the DAgger rounds the expert takes over a policy's episode that has come no nearer
+  // its goal in this many steps (0: never), so that the steps of an episode the policy has
+  // lost (turning in place, pushing at a wall) fill no more of a rollout than this; the
+  // policy's episode counts as a failure.
+  int dagger_patience = 40;
   // Imitation learns from labels, not from a noisy advantage: more passes over each rollout
   // at a larger step than PPO's.
   int imitation_epochs = 4;
@@ -83,6 +88,7 @@ struct PolicyUpdateReport {
   double expert_agreement = 0, expert_majority = 0;
   double reward = 0;  // mean reward a step
   int episodes = 0;   // the policy drove to their end this update
+  int takeovers = 0;  // DAgger: of those, the ones the expert took over (failures)
   // Over the latest episodes the policy drove (at least 100, or all there are).
   double success = 0, spl = 0;
   int window_episodes = 0;

@@ -156,6 +156,42 @@ TEST(Policy, SavedModelsActAsTheyDidAndBadFilesNameThemselves) {
   }
 }
 
+// DAgger rounds: the untrained policy drives half the episodes greedily and soon stalls; the
+// expert takes those over after --dagger-patience steps, each a failure of the policy's, and
+// never with a patience of 0.
+TEST(PolicyTraining, TheExpertTakesOverAStalledEpisodeInTheDaggerRounds) {
+  const fs::path dir = testing::scratch_dir("policy-dagger");
+  const std::string houses_dir =
+      testing::write_plans("policy-houses", {testing::three_room_plan(), testing::two_room_plan()});
+  const HouseSet houses(houses_dir);
+  const std::vector<Episode> episodes = generate_episodes(houses, {houses.ids().back()}, 2, 3);
+  ASSERT_FALSE(episodes.empty());
+  const SensorFactory sensors = embree_sensors(64);
+  const auto run = [&](int patience) {
+    PolicyTrainSettings s = tiny_run(dir / ("patience-" + std::to_string(patience) + ".pt"));
+    s.envs = 4;
+    s.frames = s.imitation_frames = 32 * 4 * 6;
+    s.dagger_rounds = 1;  // three updates of cloning, then three with half the episodes
+    s.dagger_patience = patience;
+    int takeovers = 0, episodes_in_rounds = 0;
+    PolicyTrainHooks hooks;
+    hooks.update_done = [&](const PolicyUpdateReport& r) {
+      EXPECT_LE(r.takeovers, r.episodes);
+      if (r.expert_share == 1.0) {
+        EXPECT_EQ(r.takeovers, 0) << "cloning has no policy episodes";
+      }
+      takeovers += r.takeovers;
+      if (r.expert_share < 1.0) episodes_in_rounds += r.episodes;
+    };
+    train_policy(houses, episodes, sensors, s, hooks);
+    return std::pair(takeovers, episodes_in_rounds);
+  };
+  const auto [taken, ended] = run(10);
+  EXPECT_GT(taken, 0) << "an untrained policy never stalled for 10 steps";
+  EXPECT_GE(ended, taken);
+  EXPECT_EQ(run(0).first, 0);
+}
+
 // A tiny seeded run: two episodes, cloning of the shortest-path follower. The policy must
 // learn to copy it: its likeliest action agrees with the expert's on more steps than the
 // expert's commonest action does (what ignoring the inputs gives), and checkpoints resume.

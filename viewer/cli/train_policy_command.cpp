@@ -209,6 +209,7 @@ void train_policy_command(PolicyCommand c, const std::string& command) {
              {"expert_majority", r.expert_majority},
              {"reward", r.reward},
              {"episodes", r.episodes},
+             {"takeovers", r.takeovers},
              {"success", r.success},
              {"spl", r.spl},
              {"window_episodes", r.window_episodes},
@@ -300,8 +301,13 @@ void train_policy_command(PolicyCommand c, const std::string& command) {
      << "- Training: seed " << s.seed << "; " << c.episodes << " episodes of the " << c.split
      << " houses of `" << c.houses << "`; " << s.envs << " environments a worker, rollouts of "
      << s.rollout << "; imitation for " << s.imitation_frames << " frames (" << s.dagger_rounds
-     << " DAgger rounds, " << s.imitation_epochs << " epochs a rollout at learning rate "
-     << s.imitation_learning_rate << "), then PPO at " << s.learning_rate << "\n"
+     << " DAgger rounds, "
+     << (s.dagger_rounds > 0 && s.dagger_patience > 0
+             ? "the expert taking over after " + std::to_string(s.dagger_patience) +
+                   " steps without progress, "
+             : "")
+     << s.imitation_epochs << " epochs a rollout at learning rate " << s.imitation_learning_rate
+     << "), then PPO at " << s.learning_rate << "\n"
      << "- Training time: " << static_cast<int>(last.seconds / 60 + 0.5) << " min on this machine ("
      << std::thread::hardware_concurrency() << " hardware threads), one LibTorch thread a worker\n"
      << (!resumed ? ""
@@ -350,6 +356,10 @@ void add_policy_train_command(CLI::App* train, const std::string& command_line) 
       ->capture_default_str();
   cmd->add_option("--dagger-rounds", s.dagger_rounds,
                   "DAgger rounds after cloning; the expert drives 1/2, 1/4, ... of the episodes")
+      ->capture_default_str();
+  cmd->add_option("--dagger-patience", s.dagger_patience,
+                  "DAgger: steps a policy's episode may go without getting nearer before the "
+                  "expert takes it over (0: never)")
       ->capture_default_str();
   cmd->add_option("--imitation-epochs", s.imitation_epochs, "passes over each imitation rollout")
       ->capture_default_str();
