@@ -143,9 +143,9 @@ std::vector<Stage> stages(const std::string& dir) {
       point("predicted", "point-predmaps",
             {"--mapper", models + "/mapper-lstm.pt", "--epochs", "2", "--max-minutes", "10"},
             data_point, val_point),
-      // Cloning alone: the DAgger rounds, as built, lowered its own episodes' SPL (results.md).
-      policy("policy-pointnav", "pointnav", "depth", "2000", "60", "200000", "50",
-             {"--dagger-rounds", "0"}),
+      // Cloning, then two DAgger rounds in which the expert takes over stalled episodes.
+      policy("policy-pointnav", "pointnav", "depth", "2000", "60", "300000", "50",
+             {"--dagger-rounds", "2"}),
       // Narrower, so that every shipped model together stays under 20 MB.
       policy("policy-vanilla", "roomnav", "rgb,depth", "1000", "30", "400000", "30", small),
       policy("policy-gtmaps", "roomnav", "depth,gtmaps", "1000", "30", "400000", "30", small),
