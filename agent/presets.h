@@ -41,11 +41,13 @@ struct AgentOptions {
 
   std::string preset;
   std::string nav = "planner";
-  std::string models_dir;      // the shipped weights (assets/models) unless overridden
-  std::string mapper;          // a mapper model file in place of the preset's
-  std::string point;           // a point model file in place of the preset's
-  std::string policy;          // a policy model file in place of the preset's (or --nav policy's)
-  bool policy_sample = false;  // policies draw their action instead of taking the likeliest
+  std::string models_dir;  // the shipped weights (assets/models) unless overridden
+  std::string mapper;      // a mapper model file in place of the preset's
+  std::string point;       // a point model file in place of the preset's
+  std::string policy;      // a policy model file in place of the preset's (or --nav policy's)
+  // Policies draw their action, seeded by the episode, as habitat-baselines evaluates; false:
+  // they take the likeliest (`--policy-greedy`).
+  bool policy_sample = true;
   double exec_timeout_s = 30;  // exec:COMMAND agents: the longest wait for one reply
 };
 

@@ -56,6 +56,15 @@ PolicyTrainSettings tiny_run(const fs::path& out) {
   return s;
 }
 
+// Two episodes in the second of two generated houses, and 64 px sensors: the tiny training
+// runs.
+struct TinyTrainingSet {
+  HouseSet houses{testing::write_plans("policy-houses",
+                                       {testing::three_room_plan(), testing::two_room_plan()})};
+  std::vector<Episode> episodes = generate_episodes(houses, {houses.ids().back()}, 2, 3);
+  SensorFactory sensors = embree_sensors(64);
+};
+
 TEST(Policy, InputsAverageTheImagesAndPutTheGoalInTheAgentsFrame) {
   policy::Config c = small_config("pointnav");
   policy::Inputs in = policy::Inputs::zeros(c, 1);
@@ -161,12 +170,11 @@ TEST(Policy, SavedModelsActAsTheyDidAndBadFilesNameThemselves) {
 // never with a patience of 0.
 TEST(PolicyTraining, TheExpertTakesOverAStalledEpisodeInTheDaggerRounds) {
   const fs::path dir = testing::scratch_dir("policy-dagger");
-  const std::string houses_dir =
-      testing::write_plans("policy-houses", {testing::three_room_plan(), testing::two_room_plan()});
-  const HouseSet houses(houses_dir);
-  const std::vector<Episode> episodes = generate_episodes(houses, {houses.ids().back()}, 2, 3);
+  const TinyTrainingSet set;
+  const HouseSet& houses = set.houses;
+  const std::vector<Episode>& episodes = set.episodes;
   ASSERT_FALSE(episodes.empty());
-  const SensorFactory sensors = embree_sensors(64);
+  const SensorFactory& sensors = set.sensors;
   const auto run = [&](int patience) {
     PolicyTrainSettings s = tiny_run(dir / ("patience-" + std::to_string(patience) + ".pt"));
     s.envs = 4;
@@ -197,12 +205,11 @@ TEST(PolicyTraining, TheExpertTakesOverAStalledEpisodeInTheDaggerRounds) {
 // expert's commonest action does (what ignoring the inputs gives), and checkpoints resume.
 TEST(PolicyTraining, ImitationLearnsTheExpertsActionsAndResumes) {
   const fs::path dir = testing::scratch_dir("policy-training");
-  const std::string houses_dir =
-      testing::write_plans("policy-houses", {testing::three_room_plan(), testing::two_room_plan()});
-  const HouseSet houses(houses_dir);
-  const std::vector<Episode> episodes = generate_episodes(houses, {houses.ids().back()}, 2, 3);
+  const TinyTrainingSet set;
+  const HouseSet& houses = set.houses;
+  const std::vector<Episode>& episodes = set.episodes;
   ASSERT_FALSE(episodes.empty());
-  const SensorFactory sensors = embree_sensors(64);
+  const SensorFactory& sensors = set.sensors;
   PolicyTrainSettings s = tiny_run(dir / "tiny.pt");
   s.imitation_epochs = 8;
   s.frames = 32 * 2 * 30;

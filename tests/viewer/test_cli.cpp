@@ -731,5 +731,40 @@ TEST(Cli, BadRecordsAreRefusedInOneLineNamingTheFileAndLine) {
             0);
 }
 
+// A policy draws its actions unless --policy-greedy says otherwise (habitat-baselines
+// evaluates so); the caption says which, and the two are separate runs.
+TEST(Cli, EvalSaysHowThePoliciesActAndKeepsTheirRunsApart) {
+  const fs::path dir = scratch("eval-policy");
+  const fs::path houses = dir / "houses";
+  ASSERT_EQ(run("houses --split val --count 1 --seed 5 --out " + houses.string()).status, 0);
+  const fs::path episodes = dir / "val.json.gz";
+  ASSERT_EQ(run("episodes --houses " + houses.string() + " --split val --count 1 --seed 2 --out " +
+                episodes.string())
+                .status,
+            0);
+  const std::string eval = "eval --houses " + houses.string() + " --episodes " + episodes.string() +
+                           " --presets gtpoint+pointnav --nav policy --out " +
+                           (dir / "out").string();
+  const Outcome sampled = run(eval);
+  ASSERT_EQ(sampled.status, 0) << sampled.output;
+  const std::string md = read_file(dir / "out" / "table1.md");
+  EXPECT_NE(md.find("; policies sample their actions)."), std::string::npos) << md;
+  const Outcome greedy = run(eval + " --policy-greedy");
+  ASSERT_EQ(greedy.status, 0) << greedy.output;
+  const std::string greedy_md = read_file(dir / "out" / "table1.md");
+  EXPECT_NE(greedy_md.find("likeliest action (`--policy-greedy`)"), std::string::npos) << greedy_md;
+  int runs = 0;
+  for (const auto& entry : fs::directory_iterator(dir / "out" / "runs"))
+    runs += fs::exists(entry.path() / "summary.md");
+  EXPECT_EQ(runs, 2) << "the greedy run reused the sampled one";
+  // The planner acts by no policy: the caption says nothing of one.
+  ASSERT_EQ(run("eval --houses " + houses.string() + " --episodes " + episodes.string() +
+                " --presets gtpoint+pointnav --out " + (dir / "planner").string())
+                .status,
+            0);
+  const std::string planner_md = read_file(dir / "planner" / "table1.md");
+  EXPECT_EQ(planner_md.find("; policies"), std::string::npos) << planner_md;
+}
+
 }  // namespace
 }  // namespace unscene

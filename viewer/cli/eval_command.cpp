@@ -28,8 +28,8 @@ struct EvalOptions {
   std::string presets;
   std::string out;
   std::string nav = "planner";
-  std::string policy;  // a policy model file in place of the presets' (a fine-tuned one)
-  bool policy_sample = false;
+  std::string policy;         // a policy model file in place of the presets' (a fine-tuned one)
+  bool policy_sample = true;  // --policy-greedy: false
   std::string renderer = "auto";
   int threads = 1;
   int max_episodes = -1;
@@ -120,10 +120,17 @@ void evaluate(const EvalOptions& o, const std::string& command_line) {
   const bool navigated = std::any_of(configs.begin(), configs.end(), [](const RunConfig& c) {
     return preset_uses_navigator(c.agent.preset);
   });
-  overall.caption = "RoomNav SPL and success on `" + o.episodes +
-                    "` (mean [95% bootstrap CI] over episodes" +
-                    (navigated ? "; `--nav " + o.nav + "`" : std::string()) +
-                    (o.policy.empty() ? "" : "; `--policy " + o.policy + "`") + ").";
+  const bool policy_acts = std::any_of(configs.begin(), configs.end(), [](const RunConfig& c) {
+    return !preset_models(c.agent).policy.empty();
+  });
+  overall.caption =
+      "RoomNav SPL and success on `" + o.episodes + "` (mean [95% bootstrap CI] over episodes" +
+      (navigated ? "; `--nav " + o.nav + "`" : std::string()) +
+      (o.policy.empty() ? "" : "; `--policy " + o.policy + "`") +
+      (!policy_acts      ? ""
+       : o.policy_sample ? "; policies sample their actions"
+                         : "; policies take their likeliest action (`--policy-greedy`)") +
+      ").";
   overall.header = {"Model", "Episodes", "SPL", "Success"};
   Table types;
   types.caption = "RoomNav SPL per target type (mean [95% bootstrap CI] over episodes).";
@@ -239,9 +246,9 @@ void add_eval_command(CLI::App& app, const std::string& command_line) {
   cmd->add_option("--policy", o->policy,
                   "policy model file in place of every preset's or --nav policy's (a "
                   "fine-tuned one, `train policy --finetune-on`)");
-  cmd->add_flag("--policy-sample", o->policy_sample,
-                "policies draw their action (seeded by the episode) instead of taking the "
-                "likeliest");
+  cmd->add_flag("--policy-sample,!--policy-greedy", o->policy_sample,
+                "policies draw their action, seeded by the episode (the default, as "
+                "habitat-baselines evaluates), or take the likeliest (--policy-greedy)");
   cmd->add_option("--nav", o->nav, "point navigator for every preset: planner, policy or oracle")
       ->capture_default_str();
   cmd->add_option("--renderer", o->renderer, "sensors: auto, gl or embree")->capture_default_str();

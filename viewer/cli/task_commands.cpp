@@ -150,9 +150,9 @@ void add_run_command(CLI::App& app, const std::string& command_line) {
   cmd->add_option("--point", c->agent.point, "point model file in place of the preset's");
   cmd->add_option("--policy", c->agent.policy,
                   "policy model file in place of the preset's or --nav policy's");
-  cmd->add_flag("--policy-sample", c->agent.policy_sample,
-                "policies draw their action (seeded by the episode) instead of taking the "
-                "likeliest");
+  cmd->add_flag("--policy-sample,!--policy-greedy", c->agent.policy_sample,
+                "policies draw their action, seeded by the episode (the default, as "
+                "habitat-baselines evaluates), or take the likeliest (--policy-greedy)");
   cmd->add_option("--out", *out, "run directory")->required();
   cmd->add_option("--max-episodes", c->max_episodes, "run only the first N episodes of the file")
       ->check(at_least(1));

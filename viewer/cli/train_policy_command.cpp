@@ -257,7 +257,10 @@ void train_policy_command(PolicyCommand c, const std::string& command) {
                   "The policy %s its prior on these episodes (SPL %.3f against %.3f).",
                   mine.spl > base.spl ? "beats" : "does not beat", mine.spl, base.spl);
     metrics << "Validation: " << val.size() << " episodes (seed 1) in the val houses of `" << c.val
-            << "`, sensors " << c.resolution << " px (" << c.renderer << ").\n\n"
+            << "`, sensors " << c.resolution << " px (" << c.renderer << "); the policy "
+            << (policy.policy_sample ? "draws its actions (seeded per episode)"
+                                     : "takes its likeliest actions")
+            << ".\n\n"
             << "| agent | success | SPL |\n|---|---|---|\n"
             << row("this policy: `" + policy.preset + "` with it", mine)
             << (before ? row("the policy it was fine-tuned from, `" + s.init + "`", *before) : "")
