@@ -99,7 +99,9 @@ std::vector<Stage> stages(const std::string& dir) {
     s.args.insert(s.args.end(), extra.begin(), extra.end());
     return s;
   };
-  const std::vector<std::string> small = {"--width", "8", "--feature", "64", "--hidden", "64"};
+  // The room-navigation policies as shipped: narrow, and trained before the DAgger takeovers.
+  const std::vector<std::string> room_policy_flags = {"--width",  "8",  "--feature",         "64",
+                                                      "--hidden", "64", "--dagger-patience", "0"};
   const auto with = [](std::vector<std::string> a, const std::vector<std::string>& b) {
     a.insert(a.end(), b.begin(), b.end());
     return a;
@@ -147,10 +149,12 @@ std::vector<Stage> stages(const std::string& dir) {
       policy("policy-pointnav", "pointnav", "depth", "2000", "60", "300000", "50",
              {"--dagger-rounds", "2"}),
       // Narrower, so that every shipped model together stays under 20 MB.
-      policy("policy-vanilla", "roomnav", "rgb,depth", "1000", "30", "400000", "30", small),
-      policy("policy-gtmaps", "roomnav", "depth,gtmaps", "1000", "30", "400000", "30", small),
+      policy("policy-vanilla", "roomnav", "rgb,depth", "1000", "30", "400000", "30",
+             room_policy_flags),
+      policy("policy-gtmaps", "roomnav", "depth,gtmaps", "1000", "30", "400000", "30",
+             room_policy_flags),
       policy("policy-mapgen", "roomnav", "depth,maps", "1000", "50", "400000", "30",
-             with(small, {"--mapper", models + "/mapper-anticipation.pt"})),
+             with(room_policy_flags, {"--mapper", models + "/mapper-anticipation.pt"})),
   };
 }
 
