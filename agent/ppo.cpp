@@ -82,7 +82,7 @@ struct Slot {
   double distance = 0;         // to the aim point, or to the target region (room_goal())
   double start_distance = 0;   // pointnav: the shortest path's length, for SPL
   double nearest = 0;          // the least distance yet this episode
-  int stalled = 0;             // steps since the distance last fell below nearest
+  int stalled = 0;             // steps since it last came kProgress nearer than nearest
   bool first = true;           // the observation is its episode's first
   bool expert_drives = false;  // imitation: this episode is the expert's
 

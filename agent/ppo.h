@@ -87,8 +87,8 @@ struct PolicyUpdateReport {
   // its commonest action (what a policy that ignores its inputs would agree on).
   double expert_agreement = 0, expert_majority = 0;
   double reward = 0;  // mean reward a step
-  int episodes = 0;   // the policy drove to their end this update
-  int takeovers = 0;  // DAgger: of those, the ones the expert took over (failures)
+  int episodes = 0;   // the policy's that ended this update, the ones taken over included
+  int takeovers = 0;  // DAgger: the policy's episodes the expert took over (failures)
   // Over the latest episodes the policy drove (at least 100, or all there are).
   double success = 0, spl = 0;
   int window_episodes = 0;
