@@ -137,6 +137,8 @@ class Trainer {
   Tally collect(bool imitating, double expert_share);
   void estimate_advantages(int steps);
   Losses learn(int steps, bool imitating);
+  // 1 less the larger share spent, of the frames or of the minutes (1 without --linear-decay).
+  double remaining_budget(double seconds) const;
 
   const HouseSet& houses_;
   const std::vector<Episode>& episodes_;
@@ -152,6 +154,9 @@ class Trainer {
   std::unique_ptr<torch::optim::Adam> optimizer_;
   int64_t update_ = 0, frames_ = 0;
   double earlier_seconds_ = 0;
+  // The share of the budget still to spend, by which --linear-decay scales PPO's learning
+  // rate and clip range; every rank holds rank 0's.
+  double remaining_ = 1;
   Rng rng_{0};  // who drives an episode while imitating
 
   // The rollout, [T, E] for T steps of E environments (the inputs' rows step-major), and
@@ -342,6 +347,7 @@ void Trainer::set_up() {
     frames_ = progress.value("frames", int64_t{0});
     earlier_seconds_ = progress.value("seconds", 0.0);
   }
+  remaining_ = remaining_budget(earlier_seconds_);
   group_.broadcast_parameters(*net_);
   net_->train();
 
@@ -459,6 +465,13 @@ void Trainer::estimate_advantages(int steps) {
   advantages_ = (advantages - advantages.mean()) / (advantages.std() + 1e-5);
 }
 
+double Trainer::remaining_budget(double seconds) const {
+  if (!s_.linear_decay) return 1;
+  double spent = static_cast<double>(frames_) / static_cast<double>(s_.frames);
+  if (s_.max_minutes > 0) spent = std::max(spent, seconds / (60 * s_.max_minutes));
+  return std::clamp(1 - spent, 0.0, 1.0);
+}
+
 // Epochs of minibatches of whole environments' sequences: the clipped PPO objective, or the
 // expert's labels while imitating; the value head learns the returns either way. While
 // imitating, the value loss trains the value head alone: through the shared encoder and
@@ -468,7 +481,8 @@ Trainer::Losses Trainer::learn(int steps, bool imitating) {
   const int E = s_.envs, B = E / s_.minibatches;
   for (auto& group : optimizer_->param_groups())
     static_cast<torch::optim::AdamOptions&>(group.options())
-        .lr(imitating ? s_.imitation_learning_rate : s_.learning_rate);
+        .lr(imitating ? s_.imitation_learning_rate : s_.learning_rate * remaining_);
+  const double clip = s_.clip * remaining_;
   Losses sums;
   int passes = 0;
   const int epochs = imitating ? s_.imitation_epochs : s_.ppo_epochs;
@@ -499,7 +513,7 @@ Trainer::Losses Trainer::learn(int steps, bool imitating) {
         const torch::Tensor adv = pick(advantages_);
         const torch::Tensor ratio = (taken - pick(old_log_probs_)).exp();
         const torch::Tensor surrogate =
-            torch::min(ratio * adv, ratio.clamp(1 - s_.clip, 1 + s_.clip) * adv).mean();
+            torch::min(ratio * adv, ratio.clamp(1 - clip, 1 + clip) * adv).mean();
         loss = -surrogate + s_.value_coef * value_loss - s_.entropy_coef * entropy;
         sums.policy += -surrogate.item<double>();
       }
@@ -560,7 +574,13 @@ PolicyUpdateReport Trainer::run(const PolicyTrainHooks& hooks) {
     ++update_;
     frames_ += static_cast<int64_t>(frames);
     window.add(totals[1], totals[2], totals[3]);
-    stop = group_.sum({root && out_of_budget(seconds) ? 1.0 : 0.0})[0] > 0;
+    // Rank 0's clock decides for all, so that every rank steps at the same rate.
+    const std::vector<double> verdict =
+        group_.sum({root && out_of_budget(seconds) ? 1.0 : 0.0, root ? seconds : 0.0});
+    stop = verdict[0] > 0;
+    const double learning_rate =
+        imitating ? s_.imitation_learning_rate : s_.learning_rate * remaining_;
+    remaining_ = remaining_budget(verdict[1]);
 
     report = {};
     report.resumed_frames = resumed_frames;
@@ -586,6 +606,7 @@ PolicyUpdateReport Trainer::run(const PolicyTrainHooks& hooks) {
     report.value_loss = losses.value;
     report.entropy = losses.entropy;
     report.imitation_loss = losses.imitation;
+    report.learning_rate = learning_rate;
     report.workers = world_.size;
     report.rollout_share = totals[5] / (static_cast<double>(s_.rollout) * world_.size);
     if (root) {

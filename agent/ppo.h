@@ -43,6 +43,10 @@ struct PolicyTrainSettings {
   double clip = 0.2;
   double value_coef = 0.5, entropy_coef = 0.01;
   double max_grad_norm = 0.5;
+  // PPO's learning rate and clip range fall linearly to zero over the budget (the larger share
+  // spent, of its frames or of its minutes), as habitat-baselines' PPO does with
+  // use_linear_lr_decay and use_linear_clip_decay; imitation keeps its own rate.
+  bool linear_decay = false;
   double success_reward = 2.5, slack_reward = 0.01;
   int max_steps = 500;  // the episode's step limit
 
@@ -93,6 +97,7 @@ struct PolicyUpdateReport {
   double success = 0, spl = 0;
   int window_episodes = 0;
   double policy_loss = 0, value_loss = 0, entropy = 0, imitation_loss = 0;
+  double learning_rate = 0;  // this update's
   int workers = 1;
   double rollout_share = 1;  // of the rollout steps collected, over the workers (preemption)
 };

@@ -200,6 +200,40 @@ TEST(PolicyTraining, TheExpertTakesOverAStalledEpisodeInTheDaggerRounds) {
   EXPECT_EQ(run(0).first, 0);
 }
 
+// --linear-decay: imitation keeps its rate; PPO's update k of a budget of n frames steps at
+// the rate times the share still to spend before it, down to 1/n of it in the last update,
+// and a run without the flag steps at the rate throughout.
+TEST(PolicyTraining, LinearDecayTakesPposLearningRateTowardsZeroOverTheBudget) {
+  const fs::path dir = testing::scratch_dir("policy-decay");
+  const TinyTrainingSet set;
+  const auto rates = [&](bool decay) {
+    PolicyTrainSettings s = tiny_run(dir / (decay ? "decay.pt" : "constant.pt"));
+    const int64_t per_update = s.rollout * s.envs;
+    s.frames = 8 * per_update;
+    s.imitation_frames = 2 * per_update;
+    s.dagger_rounds = 0;
+    s.linear_decay = decay;
+    std::vector<double> lr;
+    PolicyTrainHooks hooks;
+    hooks.update_done = [&](const PolicyUpdateReport& r) {
+      EXPECT_EQ(r.phase, lr.size() < 2 ? "imitation" : "ppo");
+      lr.push_back(r.learning_rate);
+    };
+    train_policy(set.houses, set.episodes, set.sensors, s, hooks);
+    return std::pair(lr, s);
+  };
+  const auto [decayed, s] = rates(true);
+  ASSERT_EQ(decayed.size(), 8u);
+  for (size_t k = 0; k < decayed.size(); ++k) {
+    const double expected =
+        k < 2 ? s.imitation_learning_rate : s.learning_rate * (1 - static_cast<double>(k) / 8);
+    EXPECT_NEAR(decayed[k], expected, 1e-12) << "update " << k;
+  }
+  const auto [constant, unused] = rates(false);
+  ASSERT_EQ(constant.size(), 8u);
+  EXPECT_DOUBLE_EQ(constant.back(), s.learning_rate);
+}
+
 // A tiny seeded run: two episodes, cloning of the shortest-path follower. The policy must
 // learn to copy it: its likeliest action agrees with the expert's on more steps than the
 // expert's commonest action does (what ignoring the inputs gives), and checkpoints resume.

@@ -217,6 +217,7 @@ void train_policy_command(PolicyCommand c, const std::string& command) {
              {"value_loss", r.value_loss},
              {"entropy", r.entropy},
              {"imitation_loss", r.imitation_loss},
+             {"learning_rate", r.learning_rate},
              {"workers", r.workers},
              {"rollout_share", r.rollout_share}});
   };
@@ -310,7 +311,9 @@ void train_policy_command(PolicyCommand c, const std::string& command) {
                    " steps without progress, "
              : "")
      << s.imitation_epochs << " epochs a rollout at learning rate " << s.imitation_learning_rate
-     << "), then PPO at " << s.learning_rate << "\n"
+     << "), then PPO at " << s.learning_rate
+     << (s.linear_decay ? ", falling linearly to zero over the budget with the clip range" : "")
+     << "\n"
      << "- Training time: " << static_cast<int>(last.seconds / 60 + 0.5) << " min on this machine ("
      << std::thread::hardware_concurrency() << " hardware threads), one LibTorch thread a worker\n"
      << (!resumed ? ""
@@ -371,6 +374,9 @@ void add_policy_train_command(CLI::App* train, const std::string& command_line) 
   cmd->add_option("--envs", s.envs, "environments a worker")->capture_default_str();
   cmd->add_option("--rollout", s.rollout, "steps a rollout")->capture_default_str();
   cmd->add_option("--lr", s.learning_rate, "Adam learning rate")->capture_default_str();
+  cmd->add_flag("--linear-decay", s.linear_decay,
+                "PPO's learning rate and clip range fall linearly to zero over the budget "
+                "(habitat-baselines' use_linear_lr_decay, use_linear_clip_decay)");
   cmd->add_option("--entropy", s.entropy_coef, "entropy bonus")->capture_default_str();
   cmd->add_option("--width", s.width, "encoder's first-layer channels")->capture_default_str();
   cmd->add_option("--feature", s.feature, "visual feature size")->capture_default_str();
