@@ -145,9 +145,10 @@ std::vector<Stage> stages(const std::string& dir) {
       point("predicted", "point-predmaps",
             {"--mapper", models + "/mapper-lstm.pt", "--epochs", "2", "--max-minutes", "10"},
             data_point, val_point),
-      // Cloning, then two DAgger rounds in which the expert takes over stalled episodes.
+      // Cloning, then two DAgger rounds in which the expert takes over stalled episodes; then
+      // PPO, its rate falling to zero over the hour.
       policy("policy-pointnav", "pointnav", "depth", "2000", "60", "300000", "50",
-             {"--dagger-rounds", "2"}),
+             {"--dagger-rounds", "2", "--linear-decay"}),
       // Narrower, so that every shipped model together stays under 20 MB.
       policy("policy-vanilla", "roomnav", "rgb,depth", "1000", "30", "400000", "30",
              room_policy_flags),
