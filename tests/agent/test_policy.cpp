@@ -200,10 +200,10 @@ TEST(PolicyTraining, TheExpertTakesOverAStalledEpisodeInTheDaggerRounds) {
   EXPECT_EQ(run(0).first, 0);
 }
 
-// --linear-decay: imitation keeps its rate; PPO's update k of a budget of n frames steps at
-// the rate times the share still to spend before it, down to 1/n of it in the last update,
-// and a run without the flag steps at the rate throughout.
-TEST(PolicyTraining, LinearDecayTakesPposLearningRateTowardsZeroOverTheBudget) {
+// --linear-decay: imitation keeps its rate; in a budget of 8 updates, PPO's update k (from 0)
+// steps at the rate times the share still to spend before it, 1 - k/8, down to 1/8 of it in
+// the last, and a run without the flag steps at the rate throughout.
+TEST(PolicyTraining, LinearDecayTakesThePpoLearningRateTowardsZero) {
   const fs::path dir = testing::scratch_dir("policy-decay");
   const TinyTrainingSet set;
   const auto rates = [&](bool decay) {
@@ -229,7 +229,7 @@ TEST(PolicyTraining, LinearDecayTakesPposLearningRateTowardsZeroOverTheBudget) {
         k < 2 ? s.imitation_learning_rate : s.learning_rate * (1 - static_cast<double>(k) / 8);
     EXPECT_NEAR(decayed[k], expected, 1e-12) << "update " << k;
   }
-  const auto [constant, unused] = rates(false);
+  const std::vector<double> constant = rates(false).first;
   ASSERT_EQ(constant.size(), 8u);
   EXPECT_DOUBLE_EQ(constant.back(), s.learning_rate);
 }
