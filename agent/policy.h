@@ -30,9 +30,8 @@ PolicyInputs check_policy_model(const std::string& path, const std::string& task
 
 // How a policy picks its action: its likeliest (PolicyActing{}'s), or drawn from its
 // distribution, seeded (`sample`, as PPO trains it and habitat-baselines evaluates: the
-// presets' default, AgentOptions::policy_sample). Which does better depends on the policy:
-// a 28-minute point-goal policy reached SPL 0.50 greedy and 0.45 sampled on the first 60 val
-// episodes, the shipped one 0.64 and 0.68 on the 200 (docs/results.md).
+// presets' default, AgentOptions::policy_sample). Which does better depends on the policy
+// (docs/results.md, "The learned navigation policies").
 struct PolicyActing {
   bool sample = false;
   uint64_t seed = 1;

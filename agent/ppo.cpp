@@ -139,6 +139,10 @@ class Trainer {
   Losses learn(int steps, bool imitating);
   // 1 less the larger share spent, of the frames or of the minutes (1 without --linear-decay).
   double remaining_budget(double seconds) const;
+  // This update's Adam step: imitation's, or PPO's scaled by the budget still to spend.
+  double learning_rate(bool imitating) const {
+    return imitating ? s_.imitation_learning_rate : s_.learning_rate * remaining_;
+  }
 
   const HouseSet& houses_;
   const std::vector<Episode>& episodes_;
@@ -480,8 +484,7 @@ double Trainer::remaining_budget(double seconds) const {
 Trainer::Losses Trainer::learn(int steps, bool imitating) {
   const int E = s_.envs, B = E / s_.minibatches;
   for (auto& group : optimizer_->param_groups())
-    static_cast<torch::optim::AdamOptions&>(group.options())
-        .lr(imitating ? s_.imitation_learning_rate : s_.learning_rate * remaining_);
+    static_cast<torch::optim::AdamOptions&>(group.options()).lr(learning_rate(imitating));
   const double clip = s_.clip * remaining_;
   Losses sums;
   int passes = 0;
@@ -578,8 +581,7 @@ PolicyUpdateReport Trainer::run(const PolicyTrainHooks& hooks) {
     const std::vector<double> verdict =
         group_.sum({root && out_of_budget(seconds) ? 1.0 : 0.0, root ? seconds : 0.0});
     stop = verdict[0] > 0;
-    const double learning_rate =
-        imitating ? s_.imitation_learning_rate : s_.learning_rate * remaining_;
+    const double rate = learning_rate(imitating);  // the step just taken
     remaining_ = remaining_budget(verdict[1]);
 
     report = {};
@@ -606,7 +608,7 @@ PolicyUpdateReport Trainer::run(const PolicyTrainHooks& hooks) {
     report.value_loss = losses.value;
     report.entropy = losses.entropy;
     report.imitation_loss = losses.imitation;
-    report.learning_rate = learning_rate;
+    report.learning_rate = rate;
     report.workers = world_.size;
     report.rollout_share = totals[5] / (static_cast<double>(s_.rollout) * world_.size);
     if (root) {
