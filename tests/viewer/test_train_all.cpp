@@ -68,6 +68,10 @@ TEST(TrainAll, ListsEveryShippedModelInDependencyOrder) {
   // The predicted-maps policy reads the fine-tuned anticipation mapper's maps.
   EXPECT_LT(o.output.find("--out /tmp/x/models/mapper-anticipation.pt"),
             o.output.find("--inputs depth,maps"));
+  // ... and starts from the GT-maps policy, trained before it.
+  const size_t init = o.output.find("--init /tmp/x/models/policy-gtmaps.pt");
+  ASSERT_NE(init, std::string::npos);
+  EXPECT_LT(o.output.find("--out /tmp/x/models/policy-gtmaps.pt"), init);
   EXPECT_NE(o.output.find("--seed 8 --out /tmp/x/houses-val"), std::string::npos)
       << "validation houses must not be the evaluation houses (seed 7)";
 }

@@ -99,9 +99,10 @@ std::vector<Stage> stages(const std::string& dir) {
     s.args.insert(s.args.end(), extra.begin(), extra.end());
     return s;
   };
-  // The room-navigation policies as shipped: narrow, and trained before the DAgger takeovers.
-  const std::vector<std::string> room_policy_flags = {"--width",  "8",  "--feature",         "64",
-                                                      "--hidden", "64", "--dagger-patience", "0"};
+  // The room-navigation policies: narrow, so that every shipped model together stays under
+  // 20 MB.
+  const std::vector<std::string> room_policy_flags = {"--width", "8",        "--feature",
+                                                      "64",      "--hidden", "64"};
   const auto with = [](std::vector<std::string> a, const std::vector<std::string>& b) {
     a.insert(a.end(), b.begin(), b.end());
     return a;
@@ -149,13 +150,20 @@ std::vector<Stage> stages(const std::string& dir) {
       // PPO, its rate falling to zero over the hour.
       policy("policy-pointnav", "pointnav", "depth", "2000", "60", "300000", "50",
              {"--dagger-rounds", "2", "--linear-decay"}),
-      // Narrower, so that every shipped model together stays under 20 MB.
-      policy("policy-vanilla", "roomnav", "rgb,depth", "1000", "30", "400000", "30",
-             room_policy_flags),
+      // Cloning, three DAgger rounds with takeovers, then PPO at a falling rate, for the hour
+      // that the predicted-maps policy has in all (its own 30 minutes and the GT-maps
+      // policy's it starts from).
+      policy("policy-vanilla", "roomnav", "rgb,depth", "1000", "60", "400000", "30",
+             with(room_policy_flags, {"--linear-decay"})),
+      // Trained before the DAgger takeovers and the falling rate, as shipped.
       policy("policy-gtmaps", "roomnav", "depth,gtmaps", "1000", "30", "400000", "30",
-             room_policy_flags),
-      policy("policy-mapgen", "roomnav", "depth,maps", "1000", "50", "400000", "30",
-             with(room_policy_flags, {"--mapper", models + "/mapper-anticipation.pt"})),
+             with(room_policy_flags, {"--dagger-patience", "0"})),
+      // The anticipation mapper runs at every step, which leaves the predicted-maps policy a
+      // quarter of the others' frames: it starts from the GT-maps policy, whose inputs have
+      // the same form, and learns the predicted maps by PPO alone (30 + 30 minutes).
+      policy("policy-mapgen", "roomnav", "depth,maps", "1000", "30", "0", "30",
+             with(room_policy_flags, {"--mapper", models + "/mapper-anticipation.pt", "--init",
+                                      models + "/policy-gtmaps.pt", "--linear-decay"})),
   };
 }
 

@@ -164,6 +164,21 @@ std::vector<std::string> own_arguments() {
   return args;
 }
 
+// The card's account of the imitation phase, up to the PPO that follows it.
+std::string imitation_phrase(const PolicyTrainSettings& s) {
+  if (s.imitation_frames == 0) return "no imitation; ";
+  std::ostringstream out;
+  out << "imitation for " << s.imitation_frames << " frames (" << s.dagger_rounds
+      << " DAgger rounds, "
+      << (s.dagger_rounds > 0 && s.dagger_patience > 0
+              ? "the expert taking over after " + std::to_string(s.dagger_patience) +
+                    " steps without progress, "
+              : "")
+      << s.imitation_epochs << " epochs a rollout at learning rate " << s.imitation_learning_rate
+      << "), then ";
+  return out.str();
+}
+
 void train_policy_command(PolicyCommand c, const std::string& command) {
   if (c.workers < 1) throw UsageError("--workers must be at least 1");
   const WorldInfo world = world_from_environment();
@@ -304,14 +319,11 @@ void train_policy_command(PolicyCommand c, const std::string& command) {
      << net.layers << " x " << net.hidden << " (agent/policy_net.h)\n"
      << "- Training: seed " << s.seed << "; " << c.episodes << " episodes of the " << c.split
      << " houses of `" << c.houses << "`; " << s.envs << " environments a worker, rollouts of "
-     << s.rollout << "; imitation for " << s.imitation_frames << " frames (" << s.dagger_rounds
-     << " DAgger rounds, "
-     << (s.dagger_rounds > 0 && s.dagger_patience > 0
-             ? "the expert taking over after " + std::to_string(s.dagger_patience) +
-                   " steps without progress, "
-             : "")
-     << s.imitation_epochs << " epochs a rollout at learning rate " << s.imitation_learning_rate
-     << "), then PPO at " << s.learning_rate
+     << s.rollout << "; "
+     << (s.init.empty() || !s.finetune_on.empty()
+             ? ""
+             : "started from the policy `" + s.init + "` (its card says how it was trained); ")
+     << imitation_phrase(s) << "PPO at " << s.learning_rate
      << (s.linear_decay ? ", falling linearly to zero over the budget with the clip range" : "")
      << "\n"
      << "- Training time: " << static_cast<int>(last.seconds / 60 + 0.5) << " min on this machine ("
