@@ -99,10 +99,9 @@ std::vector<Stage> stages(const std::string& dir) {
     s.args.insert(s.args.end(), extra.begin(), extra.end());
     return s;
   };
-  // The room-navigation policies: narrow, so that every shipped model together stays under
-  // 20 MB.
-  const std::vector<std::string> room_policy_flags = {"--width", "8",        "--feature",
-                                                      "64",      "--hidden", "64"};
+  // The room-navigation policies' sizes: narrow, so that every shipped model together stays
+  // under 20 MB.
+  const std::vector<std::string> narrow = {"--width", "8", "--feature", "64", "--hidden", "64"};
   const auto with = [](std::vector<std::string> a, const std::vector<std::string>& b) {
     a.insert(a.end(), b.begin(), b.end());
     return a;
@@ -154,16 +153,16 @@ std::vector<Stage> stages(const std::string& dir) {
       // that the predicted-maps policy has in all (its own 30 minutes and the GT-maps
       // policy's it starts from).
       policy("policy-vanilla", "roomnav", "rgb,depth", "1000", "60", "400000", "30",
-             with(room_policy_flags, {"--linear-decay"})),
+             with(narrow, {"--linear-decay"})),
       // Trained before the DAgger takeovers and the falling rate, as shipped.
       policy("policy-gtmaps", "roomnav", "depth,gtmaps", "1000", "30", "400000", "30",
-             with(room_policy_flags, {"--dagger-patience", "0"})),
+             with(narrow, {"--dagger-patience", "0"})),
       // The anticipation mapper runs at every step, which leaves the predicted-maps policy a
       // quarter of the others' frames: it starts from the GT-maps policy, whose inputs have
       // the same form, and learns the predicted maps by PPO alone (30 + 30 minutes).
       policy("policy-mapgen", "roomnav", "depth,maps", "1000", "30", "0", "30",
-             with(room_policy_flags, {"--mapper", models + "/mapper-anticipation.pt", "--init",
-                                      models + "/policy-gtmaps.pt", "--linear-decay"})),
+             with(narrow, {"--mapper", models + "/mapper-anticipation.pt", "--init",
+                           models + "/policy-gtmaps.pt", "--linear-decay"})),
   };
 }
 
