@@ -10,6 +10,7 @@
 #include "agent/presets.h"
 #include "sim/env.h"
 #include "sim/episode_frame.h"
+#include "sim/episode_generator.h"
 #include "sim/error.h"
 #include "sim/gzip.h"
 #include "sim/io.h"
@@ -17,7 +18,8 @@
 namespace unscene {
 namespace {
 
-constexpr char kMagic[] = "USTRAJ3\n";
+constexpr char kMagic[] = "USTRAJ4\n";         // format 3 with every step's P_GT and aim point
+constexpr char kFormat3Magic[] = "USTRAJ3\n";  // the points the trajectory's alone
 constexpr char kFormat2Magic[] = "USTRAJ2\n";  // no geometry
 constexpr char kOldMagic[] = "USTRAJ1\n";
 constexpr size_t kMapBytes = 3 * kCropCells * kCropCells;
@@ -119,6 +121,45 @@ std::vector<uint8_t> model_image(const Observation& o) {
   return out;
 }
 
+namespace {
+
+// The start of a trajectory of `e`: its ids, target and the start's P_GT and aim point.
+Trajectory trajectory_of(const Episode& e) {
+  Trajectory t;
+  t.house_id = e.scene_id;
+  t.episode_id = e.episode_id;
+  t.target = e.target;
+  t.goal = EpisodeFrame(e.start_pose()).from_world(e.goal_position());
+  t.aim = EpisodeFrame(e.start_pose()).from_world(e.aim_position);
+  return t;
+}
+
+// What the models see at one step, and its ground-truth crops.
+TrainingStep model_step(const Observation& o, const Env& env) {
+  TrainingStep s;
+  s.rgb = model_image(o);
+  s.previous_action = o.previous_action ? static_cast<int>(*o.previous_action) : -1;
+  s.gps = o.gps;
+  s.compass = o.compass;
+  s.crops = env.ground_truth().ego_crops(env.pose());
+  ViewCells view = project_view(o.rgb, o.depth, o.width, o.height, kCropCells);
+  s.geometry = std::move(view.geometry);
+  s.colour = std::move(view.colour);
+  return s;
+}
+
+// The target type's belief maps, as probabilities scaled to 0..255.
+std::vector<uint8_t> target_maps(const BeliefMaps& maps, RoomType target) {
+  require(maps.size == kCropCells, "the mapper's belief maps are not 64 x 64");
+  std::vector<uint8_t> out(kMapBytes);
+  const float* p = maps.probability.data() + static_cast<size_t>(index_of(target)) * kMapBytes;
+  for (size_t i = 0; i < kMapBytes; ++i)
+    out[i] = static_cast<uint8_t>(std::lround(std::clamp(p[i], 0.f, 1.f) * 255));
+  return out;
+}
+
+}  // namespace
+
 Trajectory record_shortest_path(const House& house, const Episode& e, Sensors& sensors,
                                 Mapper* mapper) {
   Env env(house, &sensors);
@@ -126,33 +167,41 @@ Trajectory record_shortest_path(const House& house, const Episode& e, Sensors& s
   auto agent = make_agent({"shortest-path", "oracle"}, env.ground_truth(), 0);
   agent->reset(o);
   if (mapper) mapper->reset();
-  Trajectory t;
-  t.house_id = e.scene_id;
-  t.episode_id = e.episode_id;
-  t.target = e.target;
-  t.goal = EpisodeFrame(e.start_pose()).from_world(e.goal_position());
-  t.aim = EpisodeFrame(e.start_pose()).from_world(e.aim_position);
-  const int target = index_of(e.target);
+  Trajectory t = trajectory_of(e);
   while (!env.done()) {
-    TrainingStep s;
-    s.rgb = model_image(o);
-    s.previous_action = o.previous_action ? static_cast<int>(*o.previous_action) : -1;
-    s.gps = o.gps;
-    s.compass = o.compass;
-    s.crops = env.ground_truth().ego_crops(env.pose());
-    ViewCells view = project_view(o.rgb, o.depth, o.width, o.height, kCropCells);
-    s.geometry = std::move(view.geometry);
-    s.colour = std::move(view.colour);
-    if (mapper) {
-      const BeliefMaps maps = mapper->update(o);
-      require(maps.size == kCropCells, "the mapper's belief maps are not 64 x 64");
-      s.maps.resize(kMapBytes);
-      const float* p = maps.probability.data() + static_cast<size_t>(target) * kMapBytes;
-      for (size_t i = 0; i < kMapBytes; ++i)
-        s.maps[i] = static_cast<uint8_t>(std::lround(std::clamp(p[i], 0.f, 1.f) * 255));
-    }
+    TrainingStep s = model_step(o, env);
+    if (mapper) s.maps = target_maps(mapper->update(o), e.target);
     t.steps.push_back(std::move(s));
     o = env.step(agent->act(o));
+  }
+  return t;
+}
+
+Trajectory record_agent_episode(const House& house, const Episode& e, Sensors& sensors,
+                                const AgentOptions& options, uint64_t seed, bool record_maps) {
+  Env env(house, &sensors);
+  Observation o = env.reset(e);
+  auto agent = make_agent(options, env.ground_truth(), seed);
+  agent->reset(o);
+  const TargetLocator locator(house, e.target);
+  const EpisodeFrame frame(e.start_pose());
+  Trajectory t = trajectory_of(e);
+  while (!env.done()) {
+    TrainingStep s = model_step(o, env);
+    if (const std::optional<TargetPoints> here = locator.from(env.pose().position)) {
+      s.goal = frame.from_world(here->goal);
+      s.aim = frame.from_world(here->aim);
+    } else {
+      s.goal = t.goal, s.aim = t.aim;  // unreachable from here: the episode's own
+    }
+    const Action action = agent->act(o);
+    if (record_maps) {
+      const AgentDebug debug = agent->debug();  // the maps it acted on, made from `o`
+      require(debug.beliefs.has_value(), options.preset + " has no belief maps to record");
+      s.maps = target_maps(*debug.beliefs, e.target);
+    }
+    t.steps.push_back(std::move(s));
+    o = env.step(action);
   }
   return t;
 }
@@ -160,7 +209,9 @@ Trajectory record_shortest_path(const House& house, const Episode& e, Sensors& s
 void write_training_data(const std::filesystem::path& dir, const TrainingData& data,
                          const std::string& manifest_json) {
   Writer w;
-  w.bytes() = data.has_geometry ? kMagic : kFormat2Magic;
+  require(!data.has_step_points || data.has_geometry,
+          "steps with their own points need their geometry (format 4)");
+  w.bytes() = data.has_step_points ? kMagic : data.has_geometry ? kFormat3Magic : kFormat2Magic;
   w.put<uint8_t>(data.has_maps ? 1 : 0);
   w.put<uint32_t>(static_cast<uint32_t>(data.trajectories.size()));
   for (const Trajectory& t : data.trajectories) {
@@ -179,6 +230,13 @@ void write_training_data(const std::filesystem::path& dir, const TrainingData& d
       w.put<float>(static_cast<float>(s.gps.x()));
       w.put<float>(static_cast<float>(s.gps.y()));
       w.put<float>(static_cast<float>(s.compass));
+      if (data.has_step_points) {
+        require(s.goal && s.aim, "a step without its own P_GT and aim point");
+        for (const Eigen::Vector2d& p : {*s.goal, *s.aim}) {
+          w.put<float>(static_cast<float>(p.x()));
+          w.put<float>(static_cast<float>(p.y()));
+        }
+      }
       w.put(s.rgb.data(), s.rgb.size());
       for (const auto& crop : s.crops) pack_crop(crop, w);
       if (data.has_geometry) {
@@ -213,9 +271,10 @@ TrainingData read_training_data(const std::filesystem::path& dir) {
     r.fail(
         "trajectories of format 1 (no aim point): collect them again with `unscene train collect`");
   TrainingData data;
-  data.has_geometry = bytes.compare(0, sizeof kMagic - 1, kMagic) == 0;
-  if (!data.has_geometry && bytes.compare(0, sizeof kFormat2Magic - 1, kFormat2Magic) != 0)
-    r.fail("not an unscene trajectory file");
+  const auto starts_with = [&](const char* magic) { return bytes.compare(0, 8, magic) == 0; };
+  data.has_step_points = starts_with(kMagic);
+  data.has_geometry = data.has_step_points || starts_with(kFormat3Magic);
+  if (!data.has_geometry && !starts_with(kFormat2Magic)) r.fail("not an unscene trajectory file");
   r.take(sizeof kMagic - 1);
   const uint8_t has_maps = r.get<uint8_t>();
   if (has_maps > 1) r.fail("a maps flag other than 0 or 1");
@@ -242,6 +301,13 @@ TrainingData read_training_data(const std::filesystem::path& dir) {
       s.gps.x() = r.get<float>();
       s.gps.y() = r.get<float>();
       s.compass = r.get<float>();
+      if (data.has_step_points) {
+        for (std::optional<Eigen::Vector2d>* p : {&s.goal, &s.aim}) {
+          const float x = r.get<float>(), y = r.get<float>();
+          *p = Eigen::Vector2d(x, y);
+        }
+        if (!s.goal->allFinite() || !s.aim->allFinite()) r.fail("a point that is not finite");
+      }
       const size_t n = kModelImageSize * kModelImageSize * 3;
       const char* rgb = r.take(n);
       s.rgb.assign(rgb, rgb + n);

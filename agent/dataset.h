@@ -16,6 +16,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,12 @@ struct TrainingStep {
   // The mapper's belief maps of the target type, 3 x kCropCells^2 probabilities scaled to
   // 0..255; empty when no mapper rode along.
   std::vector<uint8_t> maps;
+  // P_GT and the aim point in the episode frame as seen from this step: where the nearest
+  // room of the type is from here, recorded when an agent drove (`train collect --agent`),
+  // which may leave the shortest path and come nearer to another room of the type. Without
+  // them a step has its trajectory's (on the shortest path the nearest room stays the one
+  // nearest the start).
+  std::optional<Eigen::Vector2d> goal, aim;
 };
 
 struct Trajectory {
@@ -52,16 +59,20 @@ struct Trajectory {
   Eigen::Vector2d goal = Eigen::Vector2d::Zero();  // P_GT in the episode frame
   Eigen::Vector2d aim = Eigen::Vector2d::Zero();   // the aim point (P_GT 0.5 m inside)
   std::vector<TrainingStep> steps;
+  Eigen::Vector2d goal_at(const TrainingStep& s) const { return s.goal.value_or(goal); }
+  Eigen::Vector2d aim_at(const TrainingStep& s) const { return s.aim.value_or(aim); }
 };
 
 struct TrainingData {
   std::vector<Trajectory> trajectories;
-  bool has_maps = false;      // every step carries `maps`
-  bool has_geometry = false;  // every step carries `geometry` and `colour` (format 3)
+  bool has_maps = false;         // every step carries `maps`
+  bool has_geometry = false;     // every step carries `geometry` and `colour` (format 3)
+  bool has_step_points = false;  // every step carries `goal` and `aim` (format 4, with geometry)
   size_t step_count() const;
 };
 
 class Mapper;
+struct AgentOptions;
 
 // The models' RGB input: a box-filtered downsample of an observation's image.
 std::vector<uint8_t> model_image(const Observation& observation);
@@ -70,6 +81,13 @@ std::vector<uint8_t> model_image(const Observation& observation);
 // `mapper`, also the target type's belief maps it gives at every step.
 Trajectory record_shortest_path(const House& house, const Episode& episode, Sensors& sensors,
                                 Mapper* mapper = nullptr);
+
+// One episode walked by an agent preset (`train collect --agent`; `seed` as `unscene run`
+// seeds the episode), recorded as the models see it, each step with the P_GT and aim point
+// of where it stands (sim/episode_generator.h, TargetLocator) and, with `record_maps`, the
+// agent's own belief maps of the target type it acted on.
+Trajectory record_agent_episode(const House& house, const Episode& episode, Sensors& sensors,
+                                const AgentOptions& options, uint64_t seed, bool record_maps);
 
 // Writes DIR/trajectories.bin.gz and DIR/manifest.json (with `manifest` merged in) atomically.
 void write_training_data(const std::filesystem::path& dir, const TrainingData& data,

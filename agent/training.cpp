@@ -80,9 +80,9 @@ Tensors to_tensors(const TrainingData& data, const std::string& label = "goal") 
       t.poses[i][0] = static_cast<float>(s.gps.x());
       t.poses[i][1] = static_cast<float>(s.gps.y());
       t.poses[i][2] = static_cast<float>(s.compass);
-      const Eigen::Vector2d goal = to_agent_frame(s.gps, s.compass, traj.goal);
+      const Eigen::Vector2d goal = to_agent_frame(s.gps, s.compass, traj.goal_at(s));
       const Eigen::Vector2d point =
-          label == "aim" ? to_agent_frame(s.gps, s.compass, traj.aim) : goal;
+          label == "aim" ? to_agent_frame(s.gps, s.compass, traj.aim_at(s)) : goal;
       t.points[i][0] = static_cast<float>(point.x() / nets::kPointScale);
       t.points[i][1] = static_cast<float>(point.y() / nets::kPointScale);
       t.goals[i][0] = static_cast<float>(goal.x());

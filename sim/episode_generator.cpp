@@ -95,6 +95,16 @@ std::optional<TargetGoals> target_goals(const House& house, const std::vector<Ro
 
 }  // namespace
 
+TargetLocator::TargetLocator(const House& house, RoomType target, const EpisodeSettings& settings)
+    : house_(house), target_(target), settings_(settings), cells_(room_cells(house)) {}
+
+std::optional<TargetPoints> TargetLocator::from(const Vec3& position) const {
+  const DistanceField field = DistanceField::from_point(house_.grid, position);
+  const std::optional<TargetGoals> found = target_goals(house_, cells_, field, target_, settings_);
+  if (!found) return std::nullopt;
+  return TargetPoints{found->goals.front().position, found->aim};
+}
+
 Episode make_episode(const House& house, const Vec3& start, double yaw, RoomType target,
                      const std::string& episode_id, const EpisodeSettings& s) {
   const auto& rooms = house.plan().rooms;

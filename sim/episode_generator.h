@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,27 @@ struct RoomCells {
   std::vector<float> margin;
 };
 std::vector<RoomCells> room_cells(const House& house);
+
+// P_GT and the aim point as seen from any navigable point, by the generator's rules: where
+// the nearest room of the target type is from where an agent stands now. An agent that
+// leaves the shortest path may come nearer to another room of the type than the one its
+// episode names; `train collect --agent` labels each of its steps this way.
+struct TargetPoints {
+  Vec3 goal;  // P_GT: the nearest point at least the success margin inside a room of the type
+  Vec3 aim;   // the aim point in that room
+};
+class TargetLocator {
+ public:
+  TargetLocator(const House& house, RoomType target, const EpisodeSettings& settings = {});
+  // nullopt when no room of the type is reachable from `position`.
+  std::optional<TargetPoints> from(const Vec3& position) const;
+
+ private:
+  const House& house_;
+  RoomType target_;
+  EpisodeSettings settings_;
+  std::vector<RoomCells> cells_;
+};
 
 // One episode from a chosen start pose and target type (the web viewer's live episodes, made
 // by a click on the map), under the generator's rules: the start on the navmesh (within 5 cm

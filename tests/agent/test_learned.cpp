@@ -224,6 +224,67 @@ TEST(Dataset, RecordsARidingMappersMapsAndTheAimPoint) {
   EXPECT_NEAR((back.trajectories[0].aim - t.aim).norm(), 0, 1e-5);
 }
 
+// An agent that leaves the shortest path has each step labelled with the room of the type
+// nearest where it stands, which may not be the episode's; the labels survive a file (format
+// 4). On the shortest path they stay the episode's own.
+TEST(Dataset, AnAgentsStepsCarryThePointsOfWhereTheyStand) {
+  const std::string dir = testing::write_plans("agent-driven", {testing::three_room_plan()});
+  const HouseSet houses(dir);
+  EpisodeSettings settings;
+  settings.straight_ratio = 0;
+  const auto episodes = generate_episodes(houses, houses.ids(), 40, 3, settings);
+  CameraSettings camera;
+  camera.width = camera.height = 64;
+  TrainingData data;
+  data.has_geometry = data.has_step_points = true;
+  for (const Episode& e : episodes) {
+    if (e.target != RoomType::bedroom) continue;
+    const House& house = houses.get(e.scene_id);
+    RendererSensors sensors(make_renderer("embree", house.scene, camera));
+    const std::string preset = data.trajectories.empty() ? "shortest-path" : "random";
+    data.trajectories.push_back(
+        record_agent_episode(house, e, sensors, {preset, "planner"}, 7, false));
+    if (data.trajectories.size() == 4) break;
+  }
+  ASSERT_EQ(data.trajectories.size(), 4u);
+  for (const TrainingStep& s : data.trajectories[0].steps) {
+    EXPECT_NEAR((data.trajectories[0].goal_at(s) - data.trajectories[0].goal).norm(), 0, 0.3);
+    EXPECT_TRUE(s.maps.empty());
+  }
+  int steps = 0;
+  for (const Trajectory& t : data.trajectories) {
+    const Episode& e = *std::find_if(episodes.begin(), episodes.end(), [&](const Episode& x) {
+      return x.episode_id == t.episode_id;
+    });
+    const EpisodeFrame frame(e.start_pose());
+    const House& house = houses.get(e.scene_id);
+    for (const TrainingStep& s : t.steps) {
+      ASSERT_TRUE(s.goal && s.aim);
+      const Vec3 p = frame.to_world(s.gps);
+      const double to_own = house.navmesh.geodesic_distance(p, frame.to_world(*s.goal));
+      EXPECT_LE(to_own, house.navmesh.geodesic_distance(p, e.goal_position()) + 0.3);
+      EXPECT_TRUE(house.scene.in_room_of_type(frame.to_world(*s.aim), e.target, 0.4));
+      ++steps;
+    }
+  }
+  EXPECT_GT(steps, 100);
+  const std::string out = testing::scratch_dir("dataset-agent-driven");
+  write_training_data(out, data, "{}\n");
+  const TrainingData back = read_training_data(out);
+  EXPECT_TRUE(back.has_step_points);
+  const TrainingStep &a = data.trajectories[3].steps.back(), &b = back.trajectories[3].steps.back();
+  EXPECT_NEAR((*a.goal - *b.goal).norm(), 0, 1e-5);
+  EXPECT_NEAR((*a.aim - *b.aim).norm(), 0, 1e-5);
+  // Data of format 3 carries no step points; each step has its trajectory's.
+  data.has_step_points = false;
+  write_training_data(out, data, "{}\n");
+  const TrainingData old = read_training_data(out);
+  EXPECT_FALSE(old.has_step_points);
+  EXPECT_FALSE(old.trajectories[3].steps.back().goal.has_value());
+  EXPECT_EQ(old.trajectories[3].goal_at(old.trajectories[3].steps.back()),
+            old.trajectories[3].goal);
+}
+
 // Data whose recorded maps are the true crops (one-hot): training on them is training on
 // ground-truth maps, and the belief-map rule is the nearest-cell rule.
 TrainingData with_true_crops_recorded(TrainingData data) {

@@ -130,6 +130,37 @@ TEST(EpisodeGoal, PicksTheNearerOfTwoBedrooms) {
   EXPECT_GT(bedroom_episodes, 5);
 }
 
+// From the start the locator gives the episode's own points; from the living room's other
+// side, the other bedroom's.
+TEST(TargetLocator, GivesTheNearestRoomOfTheTypeFromWhereTheAgentStands) {
+  const std::string dir = testing::write_plans("locator", {testing::three_room_plan()});
+  const HouseSet houses(dir);
+  EpisodeSettings settings;
+  settings.straight_ratio = 0;
+  const auto episodes = generate_episodes(houses, houses.ids(), 80, 3, settings);
+  int checked = 0;
+  for (const Episode& e : episodes) {
+    if (e.target != RoomType::bedroom || std::abs(e.start_position.x() - 10) < 1) continue;
+    const House& house = houses.get(e.scene_id);
+    const TargetLocator locator(house, e.target);
+    const std::optional<TargetPoints> here = locator.from(e.start_position);
+    ASSERT_TRUE(here.has_value());
+    EXPECT_NEAR((here->goal - e.goal_position()).norm(), 0, 1e-6) << e.episode_id;
+    EXPECT_NEAR((here->aim - e.aim_position).norm(), 0, 1e-6) << e.episode_id;
+    // The mirror image of the start across the living room's middle (x = 10) is nearer the
+    // other bedroom: its points lie on that side, the aim inside the bedroom (x < 4 or > 16).
+    const Vec3 mirrored(20 - e.start_position.x(), e.start_position.y(), e.start_position.z());
+    const std::optional<TargetPoints> there = locator.from(mirrored);
+    ASSERT_TRUE(there.has_value());
+    const bool left = e.start_position.x() < 10;
+    EXPECT_EQ(here->goal.x() < 10, left) << e.episode_id;
+    EXPECT_EQ(there->goal.x() < 10, !left) << e.episode_id;
+    EXPECT_TRUE(there->aim.x() < 4 || there->aim.x() > 16) << e.episode_id;
+    ++checked;
+  }
+  EXPECT_GT(checked, 5);
+}
+
 TEST_F(Episodes, TargetTypesAreBalanced) {
   std::array<int, kNumTargetTypes> counts{};
   for (const Episode& e : *episodes_) ++counts[index_of(e.target)];

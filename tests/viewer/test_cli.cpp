@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "agent/presets.h"
 #include "sim/io.h"
 #include "tests/sim/fixtures.h"
 #include "tests/viewer/helpers.h"
@@ -93,6 +94,32 @@ TEST(Cli, FigurePriorsWritesVectorAndRasterDeterministically) {
   EXPECT_EQ(missing.status, 1);
   EXPECT_NE(missing.output.find("none: not a directory"), std::string::npos) << missing.output;
   EXPECT_EQ(std::count(missing.output.begin(), missing.output.end(), '\n'), 1);
+}
+
+// `train collect --agent`: a bad preset, share or mapper is a usage error naming it; a good one
+// records the agent's episodes in format 4 and says how many it drove.
+TEST(Cli, CollectWithAnAgentRecordsItsEpisodesAndRefusesBadOptions) {
+  const fs::path dir = scratch("collect-agent");
+  const fs::path houses = dir / "houses";
+  ASSERT_EQ(run("houses --split train --count 2 --seed 5 --out " + houses.string()).status, 0);
+  const std::string collect = "train collect --houses " + houses.string() +
+                              " --episodes 3 --resolution 64 --renderer embree --out ";
+  const auto refused = [&](const std::string& options, const std::string& why) {
+    const Outcome o = run(collect + (dir / "bad").string() + " " + options);
+    EXPECT_EQ(o.status, 2) << options;  // a usage error: the message, then where help is
+    EXPECT_EQ(o.output.rfind("unscene: usage: " + why, 0), 0u) << o.output;
+    EXPECT_FALSE(fs::exists(dir / "bad"));
+  };
+  refused("--agent nosuch", "unknown agent preset 'nosuch'");
+  refused("--agent random --agent-share 1.5", "--agent-share must lie in [0, 1]");
+  refused("--agent random --mapper " + default_models_dir() + "/mapper-anticipation.pt",
+          "--agent random has no mapper");
+  const Outcome ok = run(collect + (dir / "data").string() + " --agent random --agent-share 1");
+  ASSERT_EQ(ok.status, 0) << ok.output;
+  const auto manifest = nlohmann::json::parse(read_file(dir / "data" / "manifest.json"));
+  EXPECT_EQ(manifest["format"], "unscene-trajectories/4");
+  EXPECT_EQ(manifest["agent"], "random");
+  EXPECT_EQ(manifest["agent_episodes"], 3);
 }
 
 TEST(Cli, EvalWritesTablesAndARerunReusesItsRuns) {

@@ -21,13 +21,13 @@
 #include "sim/house_plan.h"
 #include "sim/io.h"
 #include "sim/random.h"
-#include "viewer/run/mpi_world.h"
 #include "viewer/cli/progress.h"
-#include "viewer/run/run_driver.h"
 #include "viewer/cli/train_all_command.h"
 #include "viewer/cli/train_anticipation_command.h"
 #include "viewer/cli/train_policy_command.h"
 #include "viewer/cli/train_support.h"
+#include "viewer/run/mpi_world.h"
+#include "viewer/run/run_driver.h"
 
 namespace unscene {
 namespace {
@@ -45,7 +45,15 @@ struct CollectOptions {
   int resolution = 256;
   int threads = 1;
   std::string mapper;  // a mapper model whose maps are recorded at every step
+  std::string agent;   // an agent preset that drives `agent_share` of the episodes
+  double agent_share = 0.5;
 };
+
+// Whether the agent drives episode `index` (about `share` of them, spread over the houses).
+bool agent_drives(uint64_t seed, size_t index, double share) {
+  const double u = static_cast<double>(mix64(mix64(seed) ^ index) >> 11) * 0x1.0p-53;
+  return u < share;
+}
 
 void collect(const CollectOptions& o, const std::string& command_line) {
   const auto split = parse_split(o.split);
@@ -64,6 +72,21 @@ void collect(const CollectOptions& o, const std::string& command_line) {
   if (ids.empty()) throw Error(o.houses + ": no " + o.split + " houses");
   const std::vector<Episode> episodes = generate_episodes(houses, ids, o.episodes, o.seed);
   if (!o.mapper.empty()) make_model_mapper(o.mapper, 0);  // a bad file fails before any work
+  const AgentOptions agent(o.agent, "planner");
+  if (!o.agent.empty()) {
+    if (!(o.agent_share >= 0 && o.agent_share <= 1))
+      throw UsageError("--agent-share must lie in [0, 1]");
+    check_agent_options(agent);
+    std::error_code ec;
+    const std::string own = preset_models(agent).mapper;
+    if (!o.mapper.empty() && (own.empty() || !fs::equivalent(own, o.mapper, ec)))
+      throw UsageError("--agent " + o.agent + " has " +
+                       (own.empty() ? "no mapper" : "the mapper " + own) +
+                       ", not the --mapper whose maps the other episodes record, " + o.mapper);
+  }
+  const auto driven = [&](size_t i) {
+    return !o.agent.empty() && agent_drives(o.seed, i, o.agent_share);
+  };
 
   // Under mpirun each rank records 1/N of the episodes, grouped by house (share_out), and hands
   // them to rank 0 through a part file beside the output; rank 0 writes the data one process would.
@@ -76,7 +99,8 @@ void collect(const CollectOptions& o, const std::string& command_line) {
 
   TrainingData data;
   data.has_maps = !o.mapper.empty();
-  data.has_geometry = true;  // record_shortest_path projects every view's depth
+  data.has_geometry = true;  // both recorders project every view's depth
+  data.has_step_points = !o.agent.empty();
   data.trajectories.resize(episodes.size());
   Progress progress("collect", static_cast<long>(episodes.size()), world.root());
   std::atomic<size_t> next{0};
@@ -88,9 +112,17 @@ void collect(const CollectOptions& o, const std::string& command_line) {
         const size_t i = mine[k];
         const House& house = houses.get(episodes[i].scene_id);
         RendererSensors sensors(make_renderer(o.renderer, house.scene, camera));
-        std::unique_ptr<Mapper> mapper;
-        if (!o.mapper.empty()) mapper = make_model_mapper(o.mapper, mix64(o.seed + i));
-        data.trajectories[i] = record_shortest_path(house, episodes[i], sensors, mapper.get());
+        if (driven(i)) {
+          data.trajectories[i] = record_agent_episode(house, episodes[i], sensors, agent,
+                                                      mix64(o.seed + i), data.has_maps);
+        } else {
+          std::unique_ptr<Mapper> mapper;
+          if (!o.mapper.empty()) mapper = make_model_mapper(o.mapper, mix64(o.seed + i));
+          Trajectory t = record_shortest_path(house, episodes[i], sensors, mapper.get());
+          if (data.has_step_points)
+            for (TrainingStep& step : t.steps) step.goal = t.goal, step.aim = t.aim;
+          data.trajectories[i] = std::move(t);
+        }
         progress.advance(world.size());
       }
     } catch (...) {
@@ -107,6 +139,7 @@ void collect(const CollectOptions& o, const std::string& command_line) {
       TrainingData part;
       part.has_maps = data.has_maps;
       part.has_geometry = data.has_geometry;
+      part.has_step_points = data.has_step_points;
       for (size_t i : mine) part.trajectories.push_back(std::move(data.trajectories[i]));
       write_training_data(part_dir(world.rank()), part, "{}");
     } catch (...) {
@@ -126,18 +159,26 @@ void collect(const CollectOptions& o, const std::string& command_line) {
   }
   progress.finish();
 
-  json manifest = {{"format", "unscene-trajectories/3"},
-                   {"command", command_line},
-                   {"houses", fs::absolute(o.houses).string()},
-                   {"house_ids", ids},
-                   {"split", o.split},
-                   {"episodes", episodes.size()},
-                   {"steps", data.step_count()},
-                   {"seed", o.seed},
-                   {"renderer", o.renderer},
-                   {"resolution", o.resolution},
-                   {"image_size", kModelImageSize},
-                   {"crop_cells", kCropCells}};
+  json manifest = {
+      {"format", data.has_step_points ? "unscene-trajectories/4" : "unscene-trajectories/3"},
+      {"command", command_line},
+      {"houses", fs::absolute(o.houses).string()},
+      {"house_ids", ids},
+      {"split", o.split},
+      {"episodes", episodes.size()},
+      {"steps", data.step_count()},
+      {"seed", o.seed},
+      {"renderer", o.renderer},
+      {"resolution", o.resolution},
+      {"image_size", kModelImageSize},
+      {"crop_cells", kCropCells}};
+  if (!o.agent.empty()) {
+    size_t count = 0;
+    for (size_t i = 0; i < episodes.size(); ++i) count += driven(i) ? 1 : 0;
+    manifest["agent"] = o.agent;
+    manifest["agent_share"] = o.agent_share;
+    manifest["agent_episodes"] = count;
+  }
   if (!o.mapper.empty()) {
     manifest["mapper"] = fs::absolute(o.mapper).string();
     manifest["mapper_sha256"] = sha256_hex(read_file(o.mapper));
@@ -178,6 +219,15 @@ void add_common(CLI::App* cmd, TrainCommon& c, TrainSettings& s) {
   cmd->add_flag("--resume", s.resume, "continue from MODEL.pt.ckpt if it exists");
 }
 
+// "600 shortest-path episodes", or with `collect --agent`, "600 episodes, 300 of them driven
+// by PRESET and the rest on the shortest path".
+std::string episodes_phrase(const json& data) {
+  const std::string episodes = std::to_string(data.value("episodes", 0));
+  if (!data.contains("agent")) return episodes + " shortest-path episodes";
+  return episodes + " episodes, " + std::to_string(data.value("agent_episodes", 0)) +
+         " of them driven by " + data.value("agent", "") + " and the rest on the shortest path";
+}
+
 // The model card, MODEL.md: written by the command that trained the model.
 void write_model_card(const std::string& model, const std::string& title,
                       const std::string& command, const json& settings, const json& data,
@@ -187,9 +237,9 @@ void write_model_card(const std::string& model, const std::string& title,
      << "Written by `unscene train` when it finished; do not edit by hand.\n\n"
      << "- Command: `" << command << "`\n"
      << "- Settings: `" << settings.dump() << "`\n"
-     << "- Training data: " << data.value("episodes", 0) << " shortest-path episodes, "
-     << data.value("steps", 0) << " steps, in " << data["house_ids"].size() << " "
-     << data.value("split", "") << " houses (`" << data.value("command", "") << "`)\n"
+     << "- Training data: " << episodes_phrase(data) << ", " << data.value("steps", 0)
+     << " steps, in " << data["house_ids"].size() << " " << data.value("split", "") << " houses (`"
+     << data.value("command", "") << "`)\n"
      << "- Validation data: " << val.value("episodes", 0) << " episodes, " << val.value("steps", 0)
      << " steps, in " << val["house_ids"].size() << " " << val.value("split", "") << " houses (`"
      << val.value("command", "") << "`)\n"
@@ -382,7 +432,9 @@ void add_train_command(CLI::App& app, const std::string& command_line) {
 
   auto co = std::make_shared<CollectOptions>();
   CLI::App* collect_cmd = train->add_subcommand(
-      "collect", "Record shortest-path trajectories (RGB, actions, GT crops, P_GT)");
+      "collect",
+      "Record trajectories on the shortest path or driven by an --agent (RGB, actions, GT "
+      "crops, P_GT)");
   collect_cmd->add_option("--houses", co->houses, "directory of *.house.json plans")->required();
   collect_cmd->add_option("--split", co->split, "use the houses of this split: train, val or test")
       ->capture_default_str();
@@ -398,6 +450,14 @@ void add_train_command(CLI::App& app, const std::string& command_line) {
   collect_cmd->add_option("--mapper", co->mapper,
                           "a mapper model whose belief maps of the target are recorded at "
                           "every step (for `train point --maps recorded`)");
+  collect_cmd->add_option("--agent", co->agent,
+                          "an agent preset that drives --agent-share of the episodes, each step "
+                          "labelled with the nearest room of the type from where it stands "
+                          "(DAgger's data; with --mapper, it must have that mapper)");
+  collect_cmd
+      ->add_option("--agent-share", co->agent_share,
+                   "the share of the episodes the --agent drives; the shortest path the rest")
+      ->capture_default_str();
   collect_cmd->callback([co, command_line] { collect(*co, command_line); });
 
   auto mc = std::make_shared<TrainCommon>();
