@@ -112,6 +112,8 @@ TEST(Cli, CollectWithAnAgentRecordsItsEpisodesAndRefusesBadOptions) {
   };
   refused("--agent nosuch", "unknown agent preset 'nosuch'");
   refused("--agent random --agent-share 1.5", "--agent-share must lie in [0, 1]");
+  refused("--point " + default_models_dir() + "/point-nomaps.pt",
+          "--models and --point are the --agent's");
   refused("--agent random --mapper " + default_models_dir() + "/mapper-anticipation.pt",
           "--agent random has no mapper");
   const Outcome ok = run(collect + (dir / "data").string() + " --agent random --agent-share 1");

@@ -47,6 +47,8 @@ struct CollectOptions {
   std::string mapper;  // a mapper model whose maps are recorded at every step
   std::string agent;   // an agent preset that drives `agent_share` of the episodes
   double agent_share = 0.5;
+  std::string models;  // the directory the agent's models come from (assets/models)
+  std::string point;   // a point model file in place of the agent preset's
 };
 
 // Whether the agent drives episode `index` (about `share` of them, spread over the houses).
@@ -72,7 +74,11 @@ void collect(const CollectOptions& o, const std::string& command_line) {
   if (ids.empty()) throw Error(o.houses + ": no " + o.split + " houses");
   const std::vector<Episode> episodes = generate_episodes(houses, ids, o.episodes, o.seed);
   if (!o.mapper.empty()) make_model_mapper(o.mapper, 0);  // a bad file fails before any work
-  const AgentOptions agent(o.agent, "planner");
+  AgentOptions agent(o.agent, "planner");
+  agent.models_dir = o.models;
+  agent.point = o.point;
+  if (o.agent.empty() && !(o.models.empty() && o.point.empty()))
+    throw UsageError("--models and --point are the --agent's: give an --agent");
   if (!o.agent.empty()) {
     if (!(o.agent_share >= 0 && o.agent_share <= 1))
       throw UsageError("--agent-share must lie in [0, 1]");
@@ -177,6 +183,10 @@ void collect(const CollectOptions& o, const std::string& command_line) {
     for (size_t i = 0; i < episodes.size(); ++i) count += driven(i) ? 1 : 0;
     manifest["agent"] = o.agent;
     manifest["agent_share"] = o.agent_share;
+    const PresetModels models = preset_models(agent);
+    for (const auto& [key, file] :
+         {std::pair{"agent_mapper", models.mapper}, {"agent_point", models.point}})
+      if (!file.empty()) manifest[key] = fs::absolute(file).string();
     manifest["agent_episodes"] = count;
   }
   if (!o.mapper.empty()) {
@@ -458,6 +468,11 @@ void add_train_command(CLI::App& app, const std::string& command_line) {
       ->add_option("--agent-share", co->agent_share,
                    "the share of the episodes the --agent drives; the shortest path the rest")
       ->capture_default_str();
+  collect_cmd->add_option("--models", co->models,
+                          "directory of the --agent's model files (default: the shipped "
+                          "assets/models)");
+  collect_cmd->add_option("--point", co->point,
+                          "point model file in place of the --agent preset's");
   collect_cmd->callback([co, command_line] { collect(*co, command_line); });
 
   auto mc = std::make_shared<TrainCommon>();
