@@ -19,7 +19,7 @@ namespace unscene {
 namespace {
 
 constexpr char kMagic[] = "USTRAJ4\n";         // format 3 with every step's P_GT and aim point
-constexpr char kFormat3Magic[] = "USTRAJ3\n";  // the points the trajectory's alone
+constexpr char kFormat3Magic[] = "USTRAJ3\n";  // the points only per trajectory
 constexpr char kFormat2Magic[] = "USTRAJ2\n";  // no geometry
 constexpr char kOldMagic[] = "USTRAJ1\n";
 constexpr size_t kMapBytes = 3 * kCropCells * kCropCells;
@@ -191,8 +191,9 @@ Trajectory record_agent_episode(const House& house, const Episode& e, Sensors& s
     if (const std::optional<TargetPoints> here = locator.from(env.pose().position)) {
       s.goal = frame.from_world(here->goal);
       s.aim = frame.from_world(here->aim);
-    } else {
-      s.goal = t.goal, s.aim = t.aim;  // unreachable from here: the episode's own
+    } else {  // no room of the type reachable from here: the episode's own
+      s.goal = t.goal;
+      s.aim = t.aim;
     }
     const Action action = agent->act(o);
     if (record_maps) {

@@ -126,7 +126,10 @@ void collect(const CollectOptions& o, const std::string& command_line) {
           if (!o.mapper.empty()) mapper = make_model_mapper(o.mapper, mix64(o.seed + i));
           Trajectory t = record_shortest_path(house, episodes[i], sensors, mapper.get());
           if (data.has_step_points)
-            for (TrainingStep& step : t.steps) step.goal = t.goal, step.aim = t.aim;
+            for (TrainingStep& step : t.steps) {
+              step.goal = t.goal;
+              step.aim = t.aim;
+            }
           data.trajectories[i] = std::move(t);
         }
         progress.advance(world.size());
