@@ -231,9 +231,8 @@ void write_training_data(const std::filesystem::path& dir, const TrainingData& d
       w.put<float>(static_cast<float>(s.gps.x()));
       w.put<float>(static_cast<float>(s.gps.y()));
       w.put<float>(static_cast<float>(s.compass));
-      if (data.has_step_points) {
-        require(s.goal && s.aim, "a step without its own P_GT and aim point");
-        for (const Eigen::Vector2d& p : {*s.goal, *s.aim}) {
+      if (data.has_step_points) {  // a step without its own points has its trajectory's
+        for (const Eigen::Vector2d& p : {t.goal_at(s), t.aim_at(s)}) {
           w.put<float>(static_cast<float>(p.x()));
           w.put<float>(static_cast<float>(p.y()));
         }

@@ -67,7 +67,7 @@ struct TrainingData {
   std::vector<Trajectory> trajectories;
   bool has_maps = false;         // every step carries `maps`
   bool has_geometry = false;     // every step carries `geometry` and `colour` (format 3)
-  bool has_step_points = false;  // every step carries `goal` and `aim` (format 4, with geometry)
+  bool has_step_points = false;  // steps are written with their points (format 4, with geometry)
   size_t step_count() const;
 };
 

@@ -62,6 +62,8 @@ void collect(const CollectOptions& o, const std::string& command_line) {
   if (!split) throw UsageError("--split must be train, val or test, not '" + o.split + "'");
   if (o.episodes < 1) throw UsageError("--episodes must be at least 1");
   if (o.threads < 1) throw UsageError("--threads must be at least 1");
+  if (o.agent.empty() && !(o.models.empty() && o.point.empty()))
+    throw UsageError("--models and --point are the --agent's: give an --agent");
   if (o.renderer != "gl" && o.renderer != "embree")
     throw UsageError("--renderer must be gl or embree, not '" + o.renderer + "'");
   CameraSettings camera;
@@ -77,8 +79,6 @@ void collect(const CollectOptions& o, const std::string& command_line) {
   AgentOptions agent(o.agent, "planner");
   agent.models_dir = o.models;
   agent.point = o.point;
-  if (o.agent.empty() && !(o.models.empty() && o.point.empty()))
-    throw UsageError("--models and --point are the --agent's: give an --agent");
   if (!o.agent.empty()) {
     if (!(o.agent_share >= 0 && o.agent_share <= 1))
       throw UsageError("--agent-share must lie in [0, 1]");
@@ -124,13 +124,7 @@ void collect(const CollectOptions& o, const std::string& command_line) {
         } else {
           std::unique_ptr<Mapper> mapper;
           if (!o.mapper.empty()) mapper = make_model_mapper(o.mapper, mix64(o.seed + i));
-          Trajectory t = record_shortest_path(house, episodes[i], sensors, mapper.get());
-          if (data.has_step_points)
-            for (TrainingStep& step : t.steps) {
-              step.goal = t.goal;
-              step.aim = t.aim;
-            }
-          data.trajectories[i] = std::move(t);
+          data.trajectories[i] = record_shortest_path(house, episodes[i], sensors, mapper.get());
         }
         progress.advance(world.size());
       }
