@@ -207,54 +207,93 @@ Trajectory record_agent_episode(const House& house, const Episode& e, Sensors& s
   return t;
 }
 
-void write_training_data(const std::filesystem::path& dir, const TrainingData& data,
-                         const std::string& manifest_json) {
-  Writer w;
-  require(!data.has_step_points || data.has_geometry,
-          "steps with their own points need their geometry (format 4)");
-  w.bytes() = data.has_step_points ? kMagic : data.has_geometry ? kFormat3Magic : kFormat2Magic;
-  w.put<uint8_t>(data.has_maps ? 1 : 0);
-  w.put<uint32_t>(static_cast<uint32_t>(data.trajectories.size()));
-  for (const Trajectory& t : data.trajectories) {
-    w.put(t.house_id);
-    w.put(t.episode_id);
-    w.put<int32_t>(index_of(t.target));
-    w.put<float>(static_cast<float>(t.goal.x()));
-    w.put<float>(static_cast<float>(t.goal.y()));
-    w.put<float>(static_cast<float>(t.aim.x()));
-    w.put<float>(static_cast<float>(t.aim.y()));
-    w.put<uint32_t>(static_cast<uint32_t>(t.steps.size()));
-    for (const TrainingStep& s : t.steps) {
-      require(s.rgb.size() == kModelImageSize * kModelImageSize * 3,
-              "a step's image has the wrong size");
-      w.put<int8_t>(static_cast<int8_t>(s.previous_action));
-      w.put<float>(static_cast<float>(s.gps.x()));
-      w.put<float>(static_cast<float>(s.gps.y()));
-      w.put<float>(static_cast<float>(s.compass));
-      if (data.has_step_points) {  // a step without its own points has its trajectory's
-        for (const Eigen::Vector2d& p : {t.goal_at(s), t.aim_at(s)}) {
-          w.put<float>(static_cast<float>(p.x()));
-          w.put<float>(static_cast<float>(p.y()));
-        }
-      }
-      w.put(s.rgb.data(), s.rgb.size());
-      for (const auto& crop : s.crops) pack_crop(crop, w);
-      if (data.has_geometry) {
-        require(s.geometry.size() == kCropCells * kCropCells && s.colour.size() == kViewColourBytes,
-                "a step's view cells have the wrong size");
-        pack_crop(s.geometry, w);
-        w.put(s.colour.data(), s.colour.size());
-      }
-      if (data.has_maps) {
-        require(s.maps.size() == kMapBytes, "a step's recorded maps have the wrong size");
-        w.put(s.maps.data(), s.maps.size());
-      }
+namespace {
+
+void put_step(const Trajectory& t, const TrainingStep& s, TrainingFlags flags, Writer& w) {
+  require(s.rgb.size() == kModelImageSize * kModelImageSize * 3,
+          "a step's image has the wrong size");
+  w.put<int8_t>(static_cast<int8_t>(s.previous_action));
+  w.put<float>(static_cast<float>(s.gps.x()));
+  w.put<float>(static_cast<float>(s.gps.y()));
+  w.put<float>(static_cast<float>(s.compass));
+  if (flags.has_step_points) {  // a step without its own points has its trajectory's
+    for (const Eigen::Vector2d& p : {t.goal_at(s), t.aim_at(s)}) {
+      w.put<float>(static_cast<float>(p.x()));
+      w.put<float>(static_cast<float>(p.y()));
     }
   }
+  w.put(s.rgb.data(), s.rgb.size());
+  for (const auto& crop : s.crops) pack_crop(crop, w);
+  if (flags.has_geometry) {
+    require(s.geometry.size() == kCropCells * kCropCells && s.colour.size() == kViewColourBytes,
+            "a step's view cells have the wrong size");
+    pack_crop(s.geometry, w);
+    w.put(s.colour.data(), s.colour.size());
+  }
+  if (flags.has_maps) {
+    require(s.maps.size() == kMapBytes, "a step's recorded maps have the wrong size");
+    w.put(s.maps.data(), s.maps.size());
+  }
+}
+
+}  // namespace
+
+TrainingDataWriter::TrainingDataWriter(const std::filesystem::path& dir, TrainingFlags flags,
+                                       size_t trajectories)
+    : dir_(dir), flags_(flags), expected_(trajectories) {
+  require(!flags.has_step_points || flags.has_geometry,
+          "steps with their own points need their geometry (format 4)");
+  require(trajectories <= std::numeric_limits<uint32_t>::max(), "too many trajectories");
+  std::error_code ec;
+  made_dir_ = !std::filesystem::exists(dir, ec);
   make_directories(dir);
-  write_file_atomic(dir / "trajectories.bin.gz", gzip_compress(w.bytes()));
+  file_.emplace(dir / "trajectories.bin.gz");
+  Writer w;
+  w.bytes() = flags.has_step_points ? kMagic : flags.has_geometry ? kFormat3Magic : kFormat2Magic;
+  w.put<uint8_t>(flags.has_maps ? 1 : 0);
+  w.put<uint32_t>(static_cast<uint32_t>(trajectories));
+  file_->write(w.bytes());
+}
+
+TrainingDataWriter::~TrainingDataWriter() {
+  if (!file_) return;  // finished
+  file_.reset();       // removes the temporary file
+  std::error_code ignored;
+  if (made_dir_ && std::filesystem::is_empty(dir_, ignored)) std::filesystem::remove(dir_, ignored);
+}
+
+void TrainingDataWriter::add(const Trajectory& t) {
+  require(file_.has_value(), "a trajectory added after the data was finished");
+  require(added_ < expected_, "more trajectories than the data's header counts");
+  Writer w;
+  w.put(t.house_id);
+  w.put(t.episode_id);
+  w.put<int32_t>(index_of(t.target));
+  w.put<float>(static_cast<float>(t.goal.x()));
+  w.put<float>(static_cast<float>(t.goal.y()));
+  w.put<float>(static_cast<float>(t.aim.x()));
+  w.put<float>(static_cast<float>(t.aim.y()));
+  w.put<uint32_t>(static_cast<uint32_t>(t.steps.size()));
+  for (const TrainingStep& s : t.steps) put_step(t, s, flags_, w);
+  file_->write(w.bytes());
+  ++added_;
+  steps_ += t.steps.size();
+}
+
+void TrainingDataWriter::finish(const std::string& manifest_json) {
+  require(file_.has_value(), "the data was finished twice");
+  require(added_ == expected_, "fewer trajectories than the data's header counts");
+  file_->commit();
+  file_.reset();
   // The manifest last: a directory with one is complete.
-  write_file_atomic(dir / "manifest.json", manifest_json);
+  write_file_atomic(dir_ / "manifest.json", manifest_json);
+}
+
+void write_training_data(const std::filesystem::path& dir, const TrainingData& data,
+                         const std::string& manifest_json) {
+  TrainingDataWriter writer(dir, data.flags(), data.trajectories.size());
+  for (const Trajectory& t : data.trajectories) writer.add(t);
+  writer.finish(manifest_json);
 }
 
 TrainingData read_training_data(const std::filesystem::path& dir) {

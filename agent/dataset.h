@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "sim/episode.h"
+#include "sim/gzip.h"
 #include "sim/house.h"
 #include "sim/observation.h"
 
@@ -63,12 +64,20 @@ struct Trajectory {
   Eigen::Vector2d aim_at(const TrainingStep& s) const { return s.aim.value_or(aim); }
 };
 
+// What every step of a data set carries beyond its view, action, pose and crops.
+struct TrainingFlags {
+  bool has_maps = false;         // `maps`
+  bool has_geometry = false;     // `geometry` and `colour` (format 3)
+  bool has_step_points = false;  // its own points, written (format 4, with geometry)
+};
+
 struct TrainingData {
   std::vector<Trajectory> trajectories;
   bool has_maps = false;         // every step carries `maps`
   bool has_geometry = false;     // every step carries `geometry` and `colour` (format 3)
   bool has_step_points = false;  // steps are written with their points (format 4, with geometry)
   size_t step_count() const;
+  TrainingFlags flags() const { return {has_maps, has_geometry, has_step_points}; }
 };
 
 class Mapper;
@@ -89,7 +98,32 @@ Trajectory record_shortest_path(const House& house, const Episode& episode, Sens
 Trajectory record_agent_episode(const House& house, const Episode& episode, Sensors& sensors,
                                 const AgentOptions& options, uint64_t seed, bool record_maps);
 
-// Writes DIR/trajectories.bin.gz and DIR/manifest.json (with `manifest` merged in) atomically.
+// Writes a data set a trajectory at a time, so that a collection need not hold it whole:
+// DIR/trajectories.bin.gz under a temporary name until finish(), which renames it and then
+// writes DIR/manifest.json (a directory with a manifest is complete). A writer destroyed
+// before finish() removes its temporary file, and DIR too if it made DIR and DIR is empty;
+// what DIR held before stays. Throws Error naming the file.
+class TrainingDataWriter {
+ public:
+  TrainingDataWriter(const std::filesystem::path& dir, TrainingFlags flags, size_t trajectories);
+  ~TrainingDataWriter();
+  TrainingDataWriter(const TrainingDataWriter&) = delete;
+  TrainingDataWriter& operator=(const TrainingDataWriter&) = delete;
+
+  void add(const Trajectory& trajectory);
+  // Throws when fewer trajectories were added than the constructor was told.
+  void finish(const std::string& manifest_json);
+  size_t steps() const { return steps_; }
+
+ private:
+  std::filesystem::path dir_;
+  bool made_dir_ = false;
+  TrainingFlags flags_;
+  size_t expected_, added_ = 0, steps_ = 0;
+  std::optional<GzipFileWriter> file_;
+};
+
+// Writes DIR/trajectories.bin.gz and DIR/manifest.json atomically (a TrainingDataWriter).
 void write_training_data(const std::filesystem::path& dir, const TrainingData& data,
                          const std::string& manifest_json);
 // Throws Error naming the file for a missing, truncated or malformed data directory.

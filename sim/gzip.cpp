@@ -1,8 +1,11 @@
 #include "sim/gzip.h"
 
+#include <unistd.h>
 #include <zlib.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 
 #include "sim/error.h"
 
@@ -30,14 +33,18 @@ class ZStream {
   bool initialised_ = false;
 };
 
+// 15 window bits + 16: a gzip header; level 6; fixed settings keep output deterministic.
+void init_deflate(ZStream& z) {
+  if (deflateInit2(z.get(), 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK)
+    throw Error("gzip: cannot initialise zlib");
+  z.initialised();
+}
+
 }  // namespace
 
 std::string gzip_compress(const std::string& bytes, size_t chunk) {
   ZStream z(true);
-  // 15 window bits + 16: a gzip header; level 6; fixed settings keep output deterministic.
-  if (deflateInit2(z.get(), 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK)
-    throw Error("gzip: cannot initialise zlib");
-  z.initialised();
+  init_deflate(z);
   // zlib counts in 32 bits: the input goes in pieces of at most `chunk` bytes, so that data
   // of 4 GiB and more is compressed whole rather than cut at its size modulo 2^32.
   chunk = std::clamp<size_t>(chunk, 1, kZlibChunk);
@@ -93,6 +100,59 @@ std::string gzip_decompress(const std::string& bytes, const std::string& source,
   }
   if (status != Z_STREAM_END) throw Error(source + ": truncated gzip data");
   return out;
+}
+
+struct GzipFileWriter::Stream {
+  ZStream z{true};
+};
+
+GzipFileWriter::GzipFileWriter(std::filesystem::path path)
+    : path_(std::move(path)),
+      temporary_(path_.string() + ".tmp." + std::to_string(static_cast<long>(::getpid()))),
+      stream_(std::make_unique<Stream>()) {
+  init_deflate(stream_->z);
+  out_.open(temporary_, std::ios::binary | std::ios::trunc);
+  if (!out_) throw Error(path_.string() + ": cannot write: " + std::strerror(errno));
+}
+
+GzipFileWriter::~GzipFileWriter() {
+  if (committed_) return;
+  out_.close();
+  std::error_code ignored;
+  std::filesystem::remove(temporary_, ignored);
+}
+
+void GzipFileWriter::write(const std::string& bytes) {
+  require(!committed_, "gzip: a write after commit");
+  // In pieces of at most kZlibChunk bytes: zlib counts in 32 bits.
+  for (size_t offset = 0; offset < bytes.size(); offset += kZlibChunk)
+    deflate_into_file(bytes.data() + offset, std::min(kZlibChunk, bytes.size() - offset), false);
+}
+
+void GzipFileWriter::commit() {
+  require(!committed_, "gzip: committed twice");
+  deflate_into_file(nullptr, 0, true);
+  out_.close();
+  if (!out_) throw Error(path_.string() + ": write failed: " + std::strerror(errno));
+  std::error_code ec;
+  std::filesystem::rename(temporary_, path_, ec);
+  if (ec) throw Error(path_.string() + ": cannot write: " + ec.message());
+  committed_ = true;
+}
+
+void GzipFileWriter::deflate_into_file(const char* data, size_t size, bool finish) {
+  z_stream* z = stream_->z.get();
+  z->next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data));
+  z->avail_in = static_cast<uInt>(size);
+  char buffer[1 << 16];
+  do {
+    z->next_out = reinterpret_cast<Bytef*>(buffer);
+    z->avail_out = sizeof buffer;
+    if (deflate(z, finish ? Z_FINISH : Z_NO_FLUSH) == Z_STREAM_ERROR)
+      throw Error(path_.string() + ": compression failed");
+    out_.write(buffer, static_cast<std::streamsize>(sizeof buffer - z->avail_out));
+  } while (z->avail_out == 0);
+  if (!out_) throw Error(path_.string() + ": write failed: " + std::strerror(errno));
 }
 
 }  // namespace unscene

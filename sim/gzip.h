@@ -2,6 +2,9 @@
 #pragma once
 
 #include <cstddef>
+#include <filesystem>
+#include <fstream>
+#include <memory>
 #include <string>
 
 namespace unscene {
@@ -20,5 +23,29 @@ std::string gzip_compress(const std::string& bytes, size_t chunk = kZlibChunk);
 // about 1000:1, Error for data that inflates beyond `max_bytes` before it is allocated.
 std::string gzip_decompress(const std::string& bytes, const std::string& source,
                             size_t max_bytes = kMaxGzipBytes);
+
+// A gzip file written a piece at a time, so that its content is never whole in memory: the
+// same bytes gzip_compress gives for the pieces' concatenation, written to a temporary name
+// beside `path` (as write_file_atomic) and renamed to it by commit(). A writer destroyed
+// before commit() removes its temporary file, and whatever `path` held stays.
+class GzipFileWriter {
+ public:
+  explicit GzipFileWriter(std::filesystem::path path);
+  ~GzipFileWriter();
+  GzipFileWriter(const GzipFileWriter&) = delete;
+  GzipFileWriter& operator=(const GzipFileWriter&) = delete;
+
+  void write(const std::string& bytes);
+  void commit();
+
+ private:
+  struct Stream;
+  void deflate_into_file(const char* data, size_t size, bool finish);
+
+  std::filesystem::path path_, temporary_;
+  std::ofstream out_;
+  std::unique_ptr<Stream> stream_;
+  bool committed_ = false;
+};
 
 }  // namespace unscene

@@ -17,6 +17,7 @@
 #include "sim/episode_frame.h"
 #include "sim/episode_generator.h"
 #include "sim/error.h"
+#include "sim/io.h"
 #include "tests/sim/fixtures.h"
 
 namespace unscene {
@@ -167,6 +168,35 @@ TEST(Dataset, RoundTripsAndRejectsATruncatedFile) {
     EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos) << e.what();
   }
   EXPECT_THROW(read_training_data(testing::scratch_dir("dataset-empty")), Error);
+}
+
+// Data written again a trajectory at a time is, byte for byte, the same file; a writer given fewer
+// trajectories than it was told refuses to finish, and one abandoned leaves the data the
+// directory held, with no temporary file, and a directory it made removed.
+TEST(Dataset, AWriterAbandonedHalfWayLeavesWhatWasThere) {
+  const TrainingData& data = two_house_data();
+  const fs::path dir = testing::scratch_dir("dataset-writer");
+  write_training_data(dir, data, "{\"whole\": true}\n");
+  const std::string before = read_file(dir / "trajectories.bin.gz");
+  {
+    TrainingDataWriter writer(dir, data.flags(), data.trajectories.size());
+    writer.add(data.trajectories[0]);
+    EXPECT_THROW(writer.finish("{}\n"), Error);
+  }
+  EXPECT_EQ(read_file(dir / "trajectories.bin.gz"), before);
+  EXPECT_EQ(read_file(dir / "manifest.json"), "{\"whole\": true}\n");
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir), {}), 2);
+  {
+    TrainingDataWriter writer(dir, data.flags(), data.trajectories.size());
+    for (const Trajectory& t : data.trajectories) writer.add(t);
+    EXPECT_THROW(writer.add(data.trajectories[0]), Error);
+    EXPECT_EQ(writer.steps(), data.step_count());
+    writer.finish("{}\n");
+  }
+  EXPECT_EQ(read_file(dir / "trajectories.bin.gz"), before);
+  const fs::path fresh = dir / "never-finished";
+  { TrainingDataWriter writer(fresh, data.flags(), 1); }
+  EXPECT_FALSE(fs::exists(fresh));
 }
 
 // A mapper that rides along a collection: its maps say, in class 0, which step it is.

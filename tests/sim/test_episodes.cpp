@@ -280,6 +280,29 @@ TEST(Gzip, DataGivenToZlibInPiecesComesBackWholeAndTheSame) {
   EXPECT_EQ(gzip_decompress(gzip_compress(std::string()), "empty.gz"), "");
 }
 
+// A gzip file written a piece at a time holds the bytes gzip_compress gives for the whole,
+// appears under its name only when committed, and a writer abandoned half-way leaves what
+// the name held before and no temporary file.
+TEST(Gzip, AFileWrittenInPiecesIsTheWholeCompressedAndAppearsOnlyWhenCommitted) {
+  const std::filesystem::path dir = testing::scratch_dir("gzip-writer");
+  const std::filesystem::path path = dir / "data.gz";
+  std::string data;
+  for (int i = 0; i < 200000; ++i) data += std::to_string(i * 7919 % 10007) + ",";
+  {
+    GzipFileWriter writer(path);
+    for (size_t at = 0; at < data.size(); at += 4099) writer.write(data.substr(at, 4099));
+    EXPECT_FALSE(std::filesystem::exists(path));
+    writer.commit();
+  }
+  EXPECT_EQ(read_file(path), gzip_compress(data));
+  {
+    GzipFileWriter abandoned(path);
+    abandoned.write("something else");
+  }
+  EXPECT_EQ(gzip_decompress(read_file(path), path.string()), data);
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir), {}), 1);
+}
+
 TEST(EpisodesFile, ANumberBeyondADoubleIsAnErrorNamingTheFile) {
   // The fuzzer's input, tests/fuzz/regressions/episodes_json/number-overflow.json.
   const std::string text = read_file(std::string(UNSCENE_TEST_DATA) +

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <exception>
 #include <mutex>
+#include <numeric>
 #include <optional>
 #include <sstream>
 #include <thread>
@@ -57,6 +58,31 @@ bool agent_drives(uint64_t seed, size_t index, double share) {
   return u < share;
 }
 
+// Hands trajectories to a writer in `order` as soon as those before them are in, so that a
+// collection holds only the ones recorded ahead of their turn, never the whole data set.
+class OrderedSink {
+ public:
+  OrderedSink(TrainingDataWriter& writer, std::vector<size_t> order, size_t episodes)
+      : writer_(writer), order_(std::move(order)), pending_(episodes) {}
+
+  // Thread-safe; writes under the lock, so the other recorders wait while it compresses.
+  void put(size_t index, Trajectory trajectory) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    pending_.at(index) = std::move(trajectory);
+    for (; next_ < order_.size() && pending_[order_[next_]]; ++next_) {
+      writer_.add(*pending_[order_[next_]]);
+      pending_[order_[next_]].reset();
+    }
+  }
+
+ private:
+  std::mutex mutex_;
+  TrainingDataWriter& writer_;
+  std::vector<size_t> order_;
+  std::vector<std::optional<Trajectory>> pending_;  // by episode index
+  size_t next_ = 0;                                 // into order_
+};
+
 void collect(const CollectOptions& o, const std::string& command_line) {
   const auto split = parse_split(o.split);
   if (!split) throw UsageError("--split must be train, val or test, not '" + o.split + "'");
@@ -103,11 +129,19 @@ void collect(const CollectOptions& o, const std::string& command_line) {
                     std::to_string(world.size()));
   };
 
-  TrainingData data;
-  data.has_maps = !o.mapper.empty();
-  data.has_geometry = true;  // both recorders project every view's depth
-  data.has_step_points = !o.agent.empty();
-  data.trajectories.resize(episodes.size());
+  TrainingFlags flags;
+  flags.has_maps = !o.mapper.empty();
+  flags.has_geometry = true;  // both recorders project every view's depth
+  flags.has_step_points = !o.agent.empty();
+  // Rank 0 writes every episode in order; another rank its own share, into its part file.
+  TrainingDataWriter writer(world.root() ? fs::path(o.out) : part_dir(world.rank()), flags,
+                            world.root() ? episodes.size() : mine.size());
+  std::vector<size_t> order = mine;
+  if (world.root()) {
+    order.resize(episodes.size());
+    std::iota(order.begin(), order.end(), size_t{0});
+  }
+  OrderedSink sink(writer, order, episodes.size());
   Progress progress("collect", static_cast<long>(episodes.size()), world.root());
   std::atomic<size_t> next{0};
   std::exception_ptr failure;
@@ -119,12 +153,12 @@ void collect(const CollectOptions& o, const std::string& command_line) {
         const House& house = houses.get(episodes[i].scene_id);
         RendererSensors sensors(make_renderer(o.renderer, house.scene, camera));
         if (driven(i)) {
-          data.trajectories[i] = record_agent_episode(house, episodes[i], sensors, agent,
-                                                      mix64(o.seed + i), data.has_maps);
+          sink.put(i, record_agent_episode(house, episodes[i], sensors, agent, mix64(o.seed + i),
+                                           flags.has_maps));
         } else {
           std::unique_ptr<Mapper> mapper;
           if (!o.mapper.empty()) mapper = make_model_mapper(o.mapper, mix64(o.seed + i));
-          data.trajectories[i] = record_shortest_path(house, episodes[i], sensors, mapper.get());
+          sink.put(i, record_shortest_path(house, episodes[i], sensors, mapper.get()));
         }
         progress.advance(world.size());
       }
@@ -139,12 +173,7 @@ void collect(const CollectOptions& o, const std::string& command_line) {
   for (auto& t : threads) t.join();
   if (!failure && !world.root()) {
     try {
-      TrainingData part;
-      part.has_maps = data.has_maps;
-      part.has_geometry = data.has_geometry;
-      part.has_step_points = data.has_step_points;
-      for (size_t i : mine) part.trajectories.push_back(std::move(data.trajectories[i]));
-      write_training_data(part_dir(world.rank()), part, "{}");
+      writer.finish("{}");
     } catch (...) {
       failure = std::current_exception();
     }
@@ -156,20 +185,21 @@ void collect(const CollectOptions& o, const std::string& command_line) {
   for (int rank = 1; rank < world.size(); ++rank) {
     TrainingData part = read_training_data(part_dir(rank));
     const std::vector<size_t> theirs = share_of(episodes, world.size(), rank);
-    for (size_t k = 0; k < theirs.size(); ++k)
-      data.trajectories[theirs[k]] = std::move(part.trajectories.at(k));
+    require(part.trajectories.size() == theirs.size(),
+            part_dir(rank).string() + ": not the trajectories of rank " + std::to_string(rank));
+    for (size_t k = 0; k < theirs.size(); ++k) sink.put(theirs[k], std::move(part.trajectories[k]));
     fs::remove_all(part_dir(rank));
   }
   progress.finish();
 
   json manifest = {
-      {"format", data.has_step_points ? "unscene-trajectories/4" : "unscene-trajectories/3"},
+      {"format", flags.has_step_points ? "unscene-trajectories/4" : "unscene-trajectories/3"},
       {"command", command_line},
       {"houses", fs::absolute(o.houses).string()},
       {"house_ids", ids},
       {"split", o.split},
       {"episodes", episodes.size()},
-      {"steps", data.step_count()},
+      {"steps", writer.steps()},
       {"seed", o.seed},
       {"renderer", o.renderer},
       {"resolution", o.resolution},
@@ -190,10 +220,9 @@ void collect(const CollectOptions& o, const std::string& command_line) {
     manifest["mapper"] = fs::absolute(o.mapper).string();
     manifest["mapper_sha256"] = sha256_hex(read_file(o.mapper));
   }
-  write_training_data(o.out, data, manifest.dump(2) + "\n");
-  std::printf("wrote %zu trajectories, %zu steps, from %zu %s houses to %s\n",
-              data.trajectories.size(), data.step_count(), ids.size(), o.split.c_str(),
-              o.out.c_str());
+  writer.finish(manifest.dump(2) + "\n");
+  std::printf("wrote %zu trajectories, %zu steps, from %zu %s houses to %s\n", episodes.size(),
+              writer.steps(), ids.size(), o.split.c_str(), o.out.c_str());
 }
 
 json manifest_of(const std::string& dir) {
