@@ -116,9 +116,8 @@ Eigen::Vector2d LearnedPointPredictor::predict(const Observation& o, const Belie
               std::to_string(kCropCells) + " belief maps");
   const torch::Tensor target =
       torch::full({1}, static_cast<int64_t>(index_of(o.target)), torch::kLong);
-  const torch::Tensor maps = net->config.uses_maps()
-                                 ? nets::point_maps(net->config, maps_tensor(*beliefs), target)
-                                 : torch::Tensor();
+  const torch::Tensor maps =
+      net->config.uses_maps() ? nets::target_maps(maps_tensor(*beliefs), target) : torch::Tensor();
   const torch::Tensor out = net->point(net->forward(image_tensor(o), maps, target));
   const Eigen::Vector2d ahead_right(out[0][0].item<float>(), out[0][1].item<float>());
   return from_agent_frame(o.gps, o.compass, ahead_right);

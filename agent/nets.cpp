@@ -158,11 +158,6 @@ torch::Tensor MapperNetImpl::step(torch::Tensor image_features, torch::Tensor pr
   return logits.reshape({x.size(0), kNumTargetTypes, kClasses, 64, 64});
 }
 
-int PointConfig::map_channels() const {
-  if (!uses_maps()) return 0;
-  return all_types ? kClasses * (1 + kNumTargetTypes) : kClasses;
-}
-
 PointNetImpl::PointNetImpl(const PointConfig& c) : config(c) {
   require(c.variant == "maps" || c.variant == "nomaps",
           "point predictor variant must be maps or nomaps, not '" + c.variant + "'");
@@ -171,8 +166,7 @@ PointNetImpl::PointNetImpl(const PointConfig& c) : config(c) {
   require(c.width >= 1 && c.image_features >= 0, "point predictor sizes must be positive");
   if (c.image_features > 0)
     image_encoder = register_module("image_encoder", Encoder(3, 8, c.image_features));
-  require(!c.all_types || c.uses_maps(), "a point predictor without maps has no types' maps");
-  const int inputs = c.map_channels() + 3 + kNumTargetTypes + c.image_features;
+  const int inputs = (c.uses_maps() ? kClasses : 0) + 3 + kNumTargetTypes + c.image_features;
   // The convolutions run at 32 x 32 (0.81 m cells), a quarter of the cost at 64 x 64, which
   // on two cores was 10-20 minutes an epoch. Dilations 1, 2, 4, 8, 1 give a 33-cell
   // receptive field there: every cell sees the whole crop. A 1 x 1 convolution to 4
@@ -250,11 +244,6 @@ torch::Tensor target_maps(torch::Tensor maps, torch::Tensor targets) {
   const int64_t batch = maps.size(0);
   const torch::Tensor per_type = maps.view({batch, kNumTargetTypes, kClasses, 64, 64});
   return per_type.index({torch::arange(batch), targets});
-}
-
-torch::Tensor point_maps(const PointConfig& config, torch::Tensor maps, torch::Tensor targets) {
-  const torch::Tensor target = target_maps(maps, targets);
-  return config.all_types ? torch::cat({target, maps}, 1) : target;
 }
 
 torch::Tensor view_input(torch::Tensor geometry, torch::Tensor colour) {
@@ -372,8 +361,7 @@ void save_point(PointNet& net, const std::string& path) {
         {"variant", c.variant},
         {"width", c.width},
         {"image_features", c.image_features},
-        {"decode", c.decode},
-        {"all_types", c.all_types}},
+        {"decode", c.decode}},
        path);
 }
 
@@ -405,7 +393,6 @@ PointNet load_point(const std::string& path) {
   c.width = field(j, "width", c.width, path);
   c.image_features = field(j, "image_features", c.image_features, path);
   c.decode = field(j, "decode", c.decode, path);
-  c.all_types = field(j, "all_types", c.all_types, path);  // files before it: false
   return built_and_loaded<PointNet>(c, archive, path);
 }
 

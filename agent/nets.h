@@ -64,11 +64,7 @@ struct PointConfig {
   int width = 32;                 // channels of the dilated convolutions
   int image_features = 8;         // image features broadcast to every cell; 0: no image
   std::string decode = "argmax";  // the point of a heatmap: its "argmax" cell or its "mean"
-  // With maps, every type's three classes too, after the target type's: where the other
-  // rooms and the hallway lie says where the target room's doors are.
-  bool all_types = false;
   bool uses_maps() const { return variant == "maps"; }
-  int map_channels() const;
 };
 
 // Five stride-2 convolutions from 64 x 64 to 2 x 2, then a linear layer and ReLU.
@@ -120,7 +116,7 @@ TORCH_MODULE(MapperNet);
 
 struct PointNetImpl : torch::nn::Module {
   explicit PointNetImpl(const PointConfig& config);
-  // RGB [B, 3, 64, 64] in [0, 1], the maps [B, map_channels(), 64, 64] (point_maps();
+  // RGB [B, 3, 64, 64] in [0, 1], the target type's maps [B, 3, 64, 64] (target_maps();
   // undefined for "nomaps"), targets [B] -> logits [B, 64 * 64] over the crop's cells,
   // row-major (row 0 ahead, column 0 left, as the crops).
   torch::Tensor forward(torch::Tensor rgb, torch::Tensor maps, torch::Tensor targets);
@@ -153,9 +149,6 @@ torch::Tensor argmax_points(torch::Tensor logits);
 torch::Tensor mean_points(torch::Tensor logits);
 // The target type's three class channels of belief maps [B, 15, 64, 64] -> [B, 3, 64, 64].
 torch::Tensor target_maps(torch::Tensor maps, torch::Tensor targets);
-// A point predictor's map input from belief maps [B, 15, 64, 64]: the target type's three
-// channels, and with config.all_types the fifteen after them; [B, map_channels(), 64, 64].
-torch::Tensor point_maps(const PointConfig& config, torch::Tensor maps, torch::Tensor targets);
 
 // The aligned mapper's view input: project_view's cell classes [B, 64, 64] (integer) one-hot
 // and its colours [B, 6, 64, 64] (uint8) in [0, 1]: [B, kViewChannels, 64, 64] float.

@@ -430,12 +430,6 @@ torch::Tensor point_input_maps(const PointTrainSettings& s, const Tensors& t) {
 torch::Tensor batch_maps(const PointTrainSettings& s, const Tensors& t, const torch::Tensor& stored,
                          const torch::Tensor& index) {
   if (s.maps == "none") return {};
-  if (s.maps == "gt" && s.all_types) {
-    nets::PointConfig config;
-    config.all_types = true;
-    const torch::Tensor crops = t.crops.index_select(0, index).to(torch::kLong);
-    return nets::point_maps(config, nets::one_hot_maps(crops), t.targets.index_select(0, index));
-  }
   if (s.maps == "gt") return target_crops_one_hot(t, index);
   return stored.index_select(0, index).to(torch::kFloat).div(255);
 }
@@ -496,8 +490,6 @@ EpochReport train_point(const TrainingData& train_data, const TrainingData& val_
   require(s.decode == "auto" || s.decode == "argmax" || s.decode == "mean",
           "--decode must be auto, argmax or mean, not '" + s.decode + "'");
   require(s.width >= 1 && s.width <= 1024, "--width must be in [1, 1024]");
-  require(!s.all_types || s.maps == "gt",
-          "--all-types needs --maps gt: collected maps keep the target type's alone");
   require(s.image_features >= -1 && s.image_features <= 256,
           "--image-features must be in [-1, 256]");
   torch::set_num_threads(s.threads);
@@ -506,7 +498,6 @@ EpochReport train_point(const TrainingData& train_data, const TrainingData& val_
   config.variant = s.maps == "none" ? "nomaps" : "maps";
   config.width = s.width;
   config.image_features = s.resolved_image_features();
-  config.all_types = s.all_types;
   if (s.decode != "auto") config.decode = s.decode;
   nets::PointNet net(config);
   torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(s.learning_rate));

@@ -98,9 +98,6 @@ struct PointTrainSettings : TrainSettings {
   // one with the lower relative error on the validation data at each epoch.
   std::string decode = "auto";
   bool mirror = true;  // flip half of each batch left-right (maps, image and point)
-  // Every type's maps too (nets::PointConfig::all_types); only with "gt", since recorded
-  // data keeps the target type's maps alone.
-  bool all_types = false;
   // A wall-time budget (0: none): no epoch starts that, as long as the last, would end past
   // it. The report's `epoch` says how many ran.
   double max_minutes = 0;

@@ -538,64 +538,6 @@ TEST(Training, TheHeatmapPointNetLearnsFiftyStepsWithGroundTruthMaps) {
   EXPECT_TRUE(losses.empty());
 }
 
-// `--all-types` gives the heatmap every type's ground-truth maps after the target type's: the
-// net reads them (another type's maps change its logits), learns fifty steps as the
-// target-only run does, and its file says so to the agent that loads it. Recorded maps,
-// which keep the target type's alone, are refused.
-TEST(Training, TheHeatmapLearnsFromEveryTypesMaps) {
-  nets::PointConfig c;
-  c.width = 8;
-  c.image_features = 0;
-  c.all_types = true;
-  EXPECT_EQ(c.map_channels(), 18);
-  nets::PointNet net(c);
-  torch::Generator generator = at::detail::createCPUGenerator(5);
-  const torch::Tensor maps = nets::random_maps(2, generator);
-  const torch::Tensor targets = torch::tensor({0, 3}, torch::kLong);
-  const torch::Tensor input = nets::point_maps(c, maps, targets);
-  ASSERT_EQ(input.sizes(), (std::vector<int64_t>{2, 18, 64, 64}));
-  EXPECT_TRUE(input.slice(1, 0, 3).equal(nets::target_maps(maps, targets)));
-  torch::Tensor other = maps.clone();
-  other.slice(1, 6, 9).fill_(0);  // type 2, neither target
-  const torch::Tensor rgb = torch::rand({2, 3, 64, 64});
-  EXPECT_FALSE(net->forward(rgb, input, targets)
-                   .allclose(net->forward(rgb, nets::point_maps(c, other, targets), targets)));
-
-  const TrainingData train = split_steps(two_house_data(), 50).first;
-  PointTrainSettings s = small_point_run("all-types-point", "gt");
-  s.epochs = 24;
-  s.mirror = false;
-  s.all_types = true;
-  const EpochReport last = train_point(train, train, s);
-  EXPECT_LT(last.point.error_m, 0.3);
-  EXPECT_TRUE(nets::load_point(s.out)->config.all_types);
-  // The agent's predictor, given every type's true maps as belief maps, finds the points the
-  // training reported: it feeds the net what training fed it, in the same order.
-  LearnedPointPredictor predictor(s.out);
-  double error = 0;
-  int steps = 0;
-  for (const Trajectory& t : train.trajectories)
-    for (const TrainingStep& step : t.steps) {
-      Observation o;
-      o.rgb = step.rgb;
-      o.width = o.height = kModelImageSize;
-      o.gps = step.gps;
-      o.compass = step.compass;
-      o.target = t.target;
-      BeliefMaps beliefs(kCropCells);
-      for (int type = 0; type < kNumTargetTypes; ++type)
-        for (int cell = 0; cell < kCropCells * kCropCells; ++cell)
-          beliefs.at(type, step.crops[type][cell], cell / kCropCells, cell % kCropCells) = 1;
-      error += (predictor.predict(o, &beliefs) - t.goal_at(step)).norm();
-      ++steps;
-    }
-  EXPECT_NEAR(error / steps, last.point.error_m, 0.05);
-  s.maps = "recorded";
-  const TrainingData recorded = with_true_crops_recorded(train);
-  const std::string e = error_of([&] { train_point(recorded, recorded, s); });
-  EXPECT_NE(e.find("--all-types needs --maps gt"), std::string::npos) << e;
-}
-
 // `--maps recorded` learns from the data's recorded maps: with the true crops recorded, it
 // learns fifty steps as the ground-truth run does, and its rule is the nearest-cell rule.
 TEST(Training, TheHeatmapLearnsFromRecordedMaps) {

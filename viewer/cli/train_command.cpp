@@ -446,7 +446,6 @@ void train_point_command(const TrainCommon& c, PointTrainSettings s, const std::
                     {"width", s.width},
                     {"image_features", s.resolved_image_features()},
                     {"decode", s.decode},
-                    {"all_types", s.all_types},
                     {"mirror", s.mirror},
                     {"epochs", s.epochs},
                     {"max_minutes", s.max_minutes},
@@ -569,8 +568,6 @@ void add_train_command(CLI::App& app, const std::string& command_line) {
       ->capture_default_str();
   point_cmd->add_flag("--no-mirror{false}", ps->mirror,
                       "do not flip half of each batch left-right");
-  point_cmd->add_flag("--all-types", ps->all_types,
-                      "with --maps gt, every type's maps too, not the target type's alone");
   point_cmd
       ->add_option("--max-minutes", ps->max_minutes,
                    "wall-time budget: start no epoch that would end past it (0: none)")
