@@ -55,10 +55,12 @@ struct PresetParts {
 // seen are guesses that walking there corrects (the paper's K = 60 fixes the point while
 // its mapper still knows little of the house).
 const PointSchedule kReplanToTheEnd{6, EnvSettings().max_steps};
-// It also checks its stops against its maps (agent/room_nav_agent.h).
+// It also checks its stops against its maps (agent/room_nav_agent.h), and makes them 0.75 m
+// inside the room its maps draw.
 StopCheck checked_stops() {
   StopCheck check;
   check.enabled = true;
+  check.inside_margin = 0.75;
   return check;
 }
 // Its planner takes a point moved by less than a metre for the same goal (the jitter of
@@ -81,6 +83,11 @@ const std::vector<std::pair<std::string, PresetParts>>& room_nav_presets() {
       {"anticipation+pointpred+pointnav",
        {"mapper-anticipation.pt", "point-anticipation.pt", kReplanToTheEnd, checked_stops(),
         steady_goal()}},
+      // The paper's model and its no-map baseline searching as the anticipation agent does
+      // (beyond the paper); without maps there is no stop to check.
+      {"mapgen+pointpred+pointnav+search",
+       {"mapper-lstm.pt", "point-predmaps.pt", kReplanToTheEnd, checked_stops(), steady_goal()}},
+      {"pointpred+pointnav+search", {"", "point-nomaps.pt", kReplanToTheEnd, {}, steady_goal()}},
   };
   return presets;
 }
@@ -284,6 +291,10 @@ std::string paper_label(const std::string& preset) {
       {"gtpoint+pointnav", "Oracle: GT point selection + PointNav"},
       {"anticipation+pointpred+pointnav",
        "Ours (beyond the paper): Anticipation mapper + Point prediction + PointNav"},
+      {"mapgen+pointpred+pointnav+search",
+       "Ours, searching (beyond the paper): Map generation + Point prediction + PointNav"},
+      {"pointpred+pointnav+search",
+       "Baseline, searching (beyond the paper): Point prediction + PointNav"},
       {"shortest-path", "Oracle: shortest path"}};
   for (const auto& [name, label] : labels)
     if (name == preset) return label;

@@ -12,7 +12,11 @@
 //    with the Table 2 mapper ablations in place of its mapper.
 //  - anticipation+pointpred+pointnav: the project's own anticipation mapper
 //    (agent/anticipation.h) and a point predictor trained on its own maps (recorded along
-//    shortest paths by `train collect --mapper`).
+//    shortest paths by `train collect --mapper`). It searches: its point is predicted again
+//    to the end of the episode, its planner keeps a goal that moved less than 1 m, and its
+//    stops are checked against its maps and made 0.75 m inside the room they draw.
+//  - mapgen+pointpred+pointnav+search, pointpred+pointnav+search: the paper's model and its
+//    no-map baseline searching so (the latter without a stop check: it has no maps).
 //  - exec:COMMAND: an agent in any language, a process speaking docs/agents.md's protocol
 //    (agent/exec_agent.h).
 //  - vanilla-policy, mapgen+policy, gtmaps+policy: the paper's room-navigation policies

@@ -4,6 +4,7 @@
 
 #include "agent/dataset.h"
 #include "sim/episode_frame.h"
+#include "sim/error.h"
 #include "sim/topdown.h"
 
 namespace unscene {
@@ -20,6 +21,40 @@ float target_belief_here(const BeliefMaps& beliefs, RoomType target) {
   for (int row = centre - 1; row <= centre; ++row)
     for (int col = centre - 1; col <= centre; ++col) sum += beliefs.at(type, kRoomClass, row, col);
   return sum / 4;
+}
+
+std::optional<Eigen::Vector2d> deeper_inside(const BeliefMaps& beliefs, RoomType target,
+                                             const Eigen::Vector2d& gps, double compass,
+                                             float threshold, double margin, double reach) {
+  require(margin >= 0.3, "the margin inside a room must be at least 0.3 m");
+  const int type = static_cast<int>(index_of(target));
+  const double cell = EgoCropSettings().size_m / beliefs.size;
+  const double middle = beliefs.size / 2.0 - 0.5;
+  // Whether every cell whose centre lies within `margin` of (row, col) is of the room.
+  const int span = static_cast<int>(std::ceil(margin / cell));
+  const auto deep = [&](double row, double col) {
+    for (int r = static_cast<int>(std::floor(row)) - span; r <= std::ceil(row) + span; ++r)
+      for (int c = static_cast<int>(std::floor(col)) - span; c <= std::ceil(col) + span; ++c) {
+        if ((r - row) * (r - row) + (c - col) * (c - col) > (margin / cell) * (margin / cell))
+          continue;
+        if (r < 0 || c < 0 || r >= beliefs.size || c >= beliefs.size ||
+            beliefs.at(type, kRoomClass, r, c) < threshold)
+          return false;
+      }
+    return true;
+  };
+  if (deep(middle, middle)) return std::nullopt;
+  std::optional<Eigen::Vector2d> best;
+  double best_distance = reach;
+  const int cells = static_cast<int>(std::ceil(reach / cell));
+  for (int r = static_cast<int>(middle) - cells; r <= middle + cells + 1; ++r)
+    for (int c = static_cast<int>(middle) - cells; c <= middle + cells + 1; ++c) {
+      const Eigen::Vector2d ahead_right((middle - r) * cell, (c - middle) * cell);
+      if (ahead_right.norm() > best_distance || !deep(r, c)) continue;
+      best_distance = ahead_right.norm();
+      best = from_agent_frame(gps, compass, ahead_right);
+    }
+  return best;
 }
 
 BeliefMaps exclude_places(const BeliefMaps& beliefs, RoomType target, const Eigen::Vector2d& gps,
@@ -68,6 +103,8 @@ void RoomNavAgent::reset(const Observation&) {
   point_.reset();
   beliefs_.reset();
   refused_.clear();
+  settle_.reset();
+  settle_left_ = 0;
 }
 
 Eigen::Vector2d RoomNavAgent::predict(const Observation& o) const {
@@ -79,20 +116,36 @@ Eigen::Vector2d RoomNavAgent::predict(const Observation& o) const {
 
 Action RoomNavAgent::act(const Observation& o) {
   if (mapper_) beliefs_ = mapper_->update(o);
+  if (settle_) return settle(o);
   if (!point_ || schedule_.due(o.step)) point_ = predict(o);
   const bool checks = check_.enabled && beliefs_;
   if (checks && target_belief_here(*beliefs_, o.target) >= check_.stop_above) return Action::stop;
-  Action action = navigator_->act(o, *point_);
-  if (action != Action::stop || !checks ||
-      target_belief_here(*beliefs_, o.target) >= check_.refuse_below ||
-      static_cast<int>(refused_.size()) >= check_.max_refusals)
-    return action;
+  const Action action = navigator_->act(o, *point_);
+  if (action != Action::stop || !checks) return action;
+  return checked_stop(o);
+}
+
+Action RoomNavAgent::checked_stop(const Observation& o) {
+  if (static_cast<int>(refused_.size()) >= check_.max_refusals) return Action::stop;
+  if (target_belief_here(*beliefs_, o.target) >= check_.refuse_below) {
+    if (check_.inside_margin <= 0) return Action::stop;
+    settle_ = deeper_inside(*beliefs_, o.target, o.gps, o.compass, check_.refuse_below,
+                            check_.inside_margin, check_.settle_reach);
+    if (!settle_) return Action::stop;
+    settle_left_ = check_.settle_steps;
+    return settle(o);
+  }
   // The maps say the agent is not in the target room: remember the place, aim elsewhere.
   refused_.push_back(o.gps);
   point_ = predict(o);
-  action = navigator_->act(o, *point_);
+  const Action action = navigator_->act(o, *point_);
   // Still nothing better in reach: turn, to see more.
   return action == Action::stop ? Action::turn_left : action;
+}
+
+Action RoomNavAgent::settle(const Observation& o) {
+  const Action action = navigator_->act(o, *settle_);
+  return --settle_left_ <= 0 ? Action::stop : action;
 }
 
 AgentDebug RoomNavAgent::debug() const {

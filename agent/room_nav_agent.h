@@ -9,6 +9,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "agent/agent.h"
@@ -36,11 +37,27 @@ struct StopCheck {
   // The agent stops on its way, before its navigator arrives, where the maps give the target
   // type at least this under it (above 1: never).
   float stop_above = 2.0f;
+  // A stop the check lets through is made this deep inside the room as the maps draw it
+  // (every cell within this of the agent at refuse_below or more; 0: off): an agent nearer
+  // the room's edge first walks to the nearest place that deep within `settle_reach`, for at
+  // most `settle_steps` steps. Success needs the agent 0.2 m inside the room, and the maps
+  // draw its edge to a cell (0.41 m).
+  double inside_margin = 0;
+  double settle_reach = 2.0;
+  int settle_steps = 20;
 };
 
 // The mean belief of `target`'s room class over the four cells around the crop's centre,
 // where the agent stands.
 float target_belief_here(const BeliefMaps& beliefs, RoomType target);
+
+// Where an agent about to stop should stand instead, in the episode frame: the nearest crop
+// cell centre within `reach` of it whose cells within `margin` (at least 0.3 m, so that the
+// four under the agent count) all give the target type's room class `threshold` or more.
+// Nothing when the agent stands that deep already, or no such cell lies in reach.
+std::optional<Eigen::Vector2d> deeper_inside(const BeliefMaps& beliefs, RoomType target,
+                                             const Eigen::Vector2d& gps, double compass,
+                                             float threshold, double margin, double reach);
 
 // The maps with the target type's room class moved to class 1 ("house, not the target")
 // in every cell within `radius` of one of `places` (episode frame), seen from the agent.
@@ -87,6 +104,10 @@ class RoomNavAgent : public Agent {
 
  private:
   Eigen::Vector2d predict(const Observation& o) const;
+  // The navigator would stop here: the stop check's say (refuse, settle deeper, or STOP).
+  Action checked_stop(const Observation& o);
+  // A step of the last ones into the room; STOP when the navigator arrives or they run out.
+  Action settle(const Observation& o);
 
   std::unique_ptr<Mapper> mapper_;
   std::unique_ptr<PointPredictor> predictor_;
@@ -95,7 +116,9 @@ class RoomNavAgent : public Agent {
   StopCheck check_;
   std::optional<Eigen::Vector2d> point_;
   std::optional<BeliefMaps> beliefs_;
-  std::vector<Eigen::Vector2d> refused_;  // where STOPs were refused, episode frame
+  std::vector<Eigen::Vector2d> refused_;   // where STOPs were refused, episode frame
+  std::optional<Eigen::Vector2d> settle_;  // where it walks before it stops, episode frame
+  int settle_left_ = 0;
 };
 
 }  // namespace unscene

@@ -5,6 +5,7 @@
 #include "render/renderer.h"
 #include "sim/env.h"
 #include "sim/episode_frame.h"
+#include "sim/error.h"
 #include "tests/sim/fixtures.h"
 
 namespace unscene {
@@ -283,6 +284,91 @@ TEST(StopCheck, StopsOnTheWayOnlyWhereTheMapsSeeTheTargetAtTheThreshold) {
   Observation o;
   walking.reset(o);
   EXPECT_EQ(walking.act(o), Action::move_forward);
+}
+
+// Maps whose target-type room is the block of crop rows [row0, row1) and columns
+// [col0, col1), certain; everything else the house outside it.
+BeliefMaps room_block(RoomType target, int row0, int row1, int col0, int col1) {
+  BeliefMaps b = uniform_maps(0);
+  const int type = static_cast<int>(index_of(target));
+  for (int row = row0; row < row1; ++row)
+    for (int col = col0; col < col1; ++col) {
+      b.at(type, 1, row, col) = 0;
+      b.at(type, 2, row, col) = 1;
+    }
+  return b;
+}
+
+TEST(StopCheck, DeeperInsideIsTheNearestPlaceTheMarginInsideTheRoom) {
+  // The room's edge runs between columns 31 and 32, under the agent: it stands on the
+  // doorstep of a room to its right (columns 32-44, rows 20-44).
+  const BeliefMaps maps = room_block(RoomType::bathroom, 20, 45, 32, 45);
+  const Eigen::Vector2d gps(2, -1);
+  const double compass = 0.7;
+  const std::optional<Eigen::Vector2d> deeper =
+      deeper_inside(maps, RoomType::bathroom, gps, compass, 0.5f, 0.75, 2.0);
+  ASSERT_TRUE(deeper.has_value());
+  // The cell centre one column in from the edge: rows 31 or 32, column 33, so 0.2 m ahead or
+  // behind and 0.61 m to the right.
+  const Eigen::Vector2d local = to_agent_frame(gps, compass, *deeper);
+  EXPECT_NEAR(std::abs(local.x()), 0.203, 1e-3);
+  EXPECT_NEAR(local.y(), 1.5 * 26.0 / 64, 1e-3);
+  // Deep inside already, or with no such place in reach, nothing.
+  EXPECT_FALSE(deeper_inside(room_block(RoomType::bathroom, 20, 45, 20, 45), RoomType::bathroom,
+                             gps, compass, 0.5f, 0.75, 2.0));
+  EXPECT_FALSE(deeper_inside(room_block(RoomType::bathroom, 20, 45, 40, 45), RoomType::bathroom,
+                             gps, compass, 0.5f, 0.75, 2.0));
+  // A room a cell wide has no place 0.75 m inside it.
+  EXPECT_FALSE(deeper_inside(room_block(RoomType::bathroom, 20, 45, 32, 33), RoomType::bathroom,
+                             gps, compass, 0.5f, 0.75, 2.0));
+  EXPECT_THROW(deeper_inside(maps, RoomType::bathroom, gps, compass, 0.5f, 0.1, 2.0), Error);
+}
+
+// Stops at the point it stands on, and walks towards any other; records the goals.
+struct StopsWhereItStandsNavigator : Navigator {
+  std::vector<Eigen::Vector2d> goals;
+  void reset() override {}
+  Action act(const Observation& o, const Eigen::Vector2d& goal) override {
+    goals.push_back(goal);
+    return (goal - o.gps).norm() < 1e-9 ? Action::stop : Action::move_forward;
+  }
+};
+
+TEST(StopCheck, AStopOnTheRoomsEdgeWalksTheMarginInsideFirst) {
+  StopCheck check;
+  check.enabled = true;
+  check.inside_margin = 0.75;
+  check.settle_steps = 3;
+  // The belief under the agent passes the check (two of the four centre cells: 0.5); the
+  // predicted point is where it stands, so its navigator stops at once.
+  const BeliefMaps maps = room_block(RoomType::bathroom, 20, 45, 32, 45);
+  auto navigator = std::make_unique<StopsWhereItStandsNavigator>();
+  StopsWhereItStandsNavigator* nav = navigator.get();
+  RoomNavAgent agent(std::make_unique<FixedMapper>(maps), std::make_unique<RecordingPredictor>(),
+                     std::move(navigator), {}, check);
+  Observation o;
+  o.target = RoomType::bathroom;
+  o.gps = {2, -1};
+  o.compass = 0.7;
+  agent.reset(o);
+  std::vector<Action> actions;
+  for (int t = 1; t <= 3; ++t) {  // the agent is held where it stands
+    o.step = t;
+    actions.push_back(agent.act(o));
+  }
+  // It walks to the place inside for its three settling steps, the last of them a STOP.
+  EXPECT_EQ(actions,
+            (std::vector<Action>{Action::move_forward, Action::move_forward, Action::stop}));
+  ASSERT_EQ(nav->goals.size(), 4u);
+  const Eigen::Vector2d inside = to_agent_frame(o.gps, o.compass, nav->goals[1]);
+  EXPECT_NEAR(inside.y(), 1.5 * 26.0 / 64, 1e-3);
+  EXPECT_EQ(nav->goals[3], nav->goals[1]);
+  // Without the margin, the same stop is honoured where it is.
+  check.inside_margin = 0;
+  RoomNavAgent plain(std::make_unique<FixedMapper>(maps), std::make_unique<RecordingPredictor>(),
+                     std::make_unique<StopsWhereItStandsNavigator>(), {}, check);
+  plain.reset(o);
+  EXPECT_EQ(plain.act(o), Action::stop);
 }
 
 TEST(StopCheck, DisabledTheNavigatorsStopIsTheAgents) {

@@ -41,6 +41,7 @@ std::string mapper_label(const std::string& preset) {
   if (preset == "mapgen-cnn+pointpred+pointnav") return "CNN";
   if (preset == "mapgen-nomaps+pointpred+pointnav") return "LSTM (no maps)";
   if (preset == "mapgen+pointpred+pointnav") return "LSTM (ours)";
+  if (preset == "mapgen+pointpred+pointnav+search") return "LSTM (ours), searching";
   if (preset == "gtmaps+pointpred+pointnav") return "GT maps";
   if (preset == "anticipation+pointpred+pointnav") return "Anticipation (beyond the paper)";
   return preset;
