@@ -31,12 +31,13 @@ std::optional<Eigen::Vector2d> deeper_inside(const BeliefMaps& beliefs, RoomType
   const double cell = EgoCropSettings().size_m / beliefs.size;
   const double middle = beliefs.size / 2.0 - 0.5;
   // Whether every cell whose centre lies within `margin` of (row, col) is of the room.
-  const int span = static_cast<int>(std::ceil(margin / cell));
+  const double radius = margin / cell;
+  const int span = static_cast<int>(std::ceil(radius)) + 1;
   const auto deep = [&](double row, double col) {
-    for (int r = static_cast<int>(std::floor(row)) - span; r <= std::ceil(row) + span; ++r)
-      for (int c = static_cast<int>(std::floor(col)) - span; c <= std::ceil(col) + span; ++c) {
-        if ((r - row) * (r - row) + (c - col) * (c - col) > (margin / cell) * (margin / cell))
-          continue;
+    const int r0 = static_cast<int>(std::floor(row)), c0 = static_cast<int>(std::floor(col));
+    for (int r = r0 - span; r <= r0 + span; ++r)
+      for (int c = c0 - span; c <= c0 + span; ++c) {
+        if ((r - row) * (r - row) + (c - col) * (c - col) > radius * radius) continue;
         if (r < 0 || c < 0 || r >= beliefs.size || c >= beliefs.size ||
             beliefs.at(type, kRoomClass, r, c) < threshold)
           return false;
@@ -44,11 +45,13 @@ std::optional<Eigen::Vector2d> deeper_inside(const BeliefMaps& beliefs, RoomType
     return true;
   };
   if (deep(middle, middle)) return std::nullopt;
+  // The nearest deep cell within `reach` (of cells as near, the last in row-major order).
   std::optional<Eigen::Vector2d> best;
   double best_distance = reach;
-  const int cells = static_cast<int>(std::ceil(reach / cell));
-  for (int r = static_cast<int>(middle) - cells; r <= middle + cells + 1; ++r)
-    for (int c = static_cast<int>(middle) - cells; c <= middle + cells + 1; ++c) {
+  const int first = static_cast<int>(std::floor(middle - reach / cell));
+  const int last = static_cast<int>(std::ceil(middle + reach / cell));
+  for (int r = first; r <= last; ++r)
+    for (int c = first; c <= last; ++c) {
       const Eigen::Vector2d ahead_right((middle - r) * cell, (c - middle) * cell);
       if (ahead_right.norm() > best_distance || !deep(r, c)) continue;
       best_distance = ahead_right.norm();
