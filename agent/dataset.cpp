@@ -291,7 +291,7 @@ void TrainingDataWriter::finish(const std::string& manifest_json) {
 
 void write_training_data(const std::filesystem::path& dir, const TrainingData& data,
                          const std::string& manifest_json) {
-  TrainingDataWriter writer(dir, data.flags(), data.trajectories.size());
+  TrainingDataWriter writer(dir, data, data.trajectories.size());
   for (const Trajectory& t : data.trajectories) writer.add(t);
   writer.finish(manifest_json);
 }

@@ -68,16 +68,12 @@ struct Trajectory {
 struct TrainingFlags {
   bool has_maps = false;         // `maps`
   bool has_geometry = false;     // `geometry` and `colour` (format 3)
-  bool has_step_points = false;  // its own points, written (format 4, with geometry)
+  bool has_step_points = false;  // steps are written with their points (format 4, with geometry)
 };
 
-struct TrainingData {
+struct TrainingData : TrainingFlags {
   std::vector<Trajectory> trajectories;
-  bool has_maps = false;         // every step carries `maps`
-  bool has_geometry = false;     // every step carries `geometry` and `colour` (format 3)
-  bool has_step_points = false;  // steps are written with their points (format 4, with geometry)
   size_t step_count() const;
-  TrainingFlags flags() const { return {has_maps, has_geometry, has_step_points}; }
 };
 
 class Mapper;

@@ -1,6 +1,5 @@
 #include "sim/gzip.h"
 
-#include <unistd.h>
 #include <zlib.h>
 
 #include <algorithm>
@@ -8,6 +7,7 @@
 #include <cstring>
 
 #include "sim/error.h"
+#include "sim/io.h"
 
 namespace unscene {
 namespace {
@@ -40,6 +40,22 @@ void init_deflate(ZStream& z) {
   z.initialised();
 }
 
+// Deflates `size` bytes at `data` with `flush` (Z_FINISH ends the stream), handing each
+// piece of compressed output to `emit`; `source` names the data in the error.
+template <typename Emit>
+void deflate_piece(z_stream* z, const char* data, size_t size, int flush, const Emit& emit,
+                   const std::string& source) {
+  z->next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data));
+  z->avail_in = static_cast<uInt>(size);
+  char buffer[1 << 16];
+  do {
+    z->next_out = reinterpret_cast<Bytef*>(buffer);
+    z->avail_out = sizeof buffer;
+    if (deflate(z, flush) == Z_STREAM_ERROR) throw Error(source + ": compression failed");
+    emit(buffer, sizeof buffer - z->avail_out);
+  } while (z->avail_out == 0);
+}
+
 }  // namespace
 
 std::string gzip_compress(const std::string& bytes, size_t chunk) {
@@ -49,21 +65,15 @@ std::string gzip_compress(const std::string& bytes, size_t chunk) {
   // of 4 GiB and more is compressed whole rather than cut at its size modulo 2^32.
   chunk = std::clamp<size_t>(chunk, 1, kZlibChunk);
   std::string out;
-  char buffer[1 << 16];
+  const auto append = [&](const char* piece, size_t n) { out.append(piece, n); };
   size_t offset = 0;
   int flush = Z_NO_FLUSH;
   while (flush != Z_FINISH) {
     const size_t n = std::min(chunk, bytes.size() - offset);
-    z.get()->next_in = reinterpret_cast<Bytef*>(const_cast<char*>(bytes.data() + offset));
-    z.get()->avail_in = static_cast<uInt>(n);
+    const char* piece = bytes.data() + offset;
     offset += n;
     flush = offset == bytes.size() ? Z_FINISH : Z_NO_FLUSH;
-    do {
-      z.get()->next_out = reinterpret_cast<Bytef*>(buffer);
-      z.get()->avail_out = sizeof buffer;
-      if (deflate(z.get(), flush) == Z_STREAM_ERROR) throw Error("gzip: compression failed");
-      out.append(buffer, sizeof buffer - z.get()->avail_out);
-    } while (z.get()->avail_out == 0);
+    deflate_piece(z.get(), piece, n, flush, append, "gzip");
   }
   return out;
 }
@@ -108,7 +118,7 @@ struct GzipFileWriter::Stream {
 
 GzipFileWriter::GzipFileWriter(std::filesystem::path path)
     : path_(std::move(path)),
-      temporary_(path_.string() + ".tmp." + std::to_string(static_cast<long>(::getpid()))),
+      temporary_(temporary_path(path_)),
       stream_(std::make_unique<Stream>()) {
   init_deflate(stream_->z);
   out_.open(temporary_, std::ios::binary | std::ios::trunc);
@@ -141,17 +151,11 @@ void GzipFileWriter::commit() {
 }
 
 void GzipFileWriter::deflate_into_file(const char* data, size_t size, bool finish) {
-  z_stream* z = stream_->z.get();
-  z->next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data));
-  z->avail_in = static_cast<uInt>(size);
-  char buffer[1 << 16];
-  do {
-    z->next_out = reinterpret_cast<Bytef*>(buffer);
-    z->avail_out = sizeof buffer;
-    if (deflate(z, finish ? Z_FINISH : Z_NO_FLUSH) == Z_STREAM_ERROR)
-      throw Error(path_.string() + ": compression failed");
-    out_.write(buffer, static_cast<std::streamsize>(sizeof buffer - z->avail_out));
-  } while (z->avail_out == 0);
+  const auto write = [&](const char* piece, size_t n) {
+    out_.write(piece, static_cast<std::streamsize>(n));
+  };
+  deflate_piece(stream_->z.get(), data, size, finish ? Z_FINISH : Z_NO_FLUSH, write,
+                path_.string());
   if (!out_) throw Error(path_.string() + ": write failed: " + std::strerror(errno));
 }
 

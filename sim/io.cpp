@@ -21,10 +21,12 @@ std::string read_file(const std::filesystem::path& path) {
   return buffer.str();
 }
 
+std::filesystem::path temporary_path(const std::filesystem::path& path) {
+  return path.string() + ".tmp." + std::to_string(static_cast<long>(::getpid()));
+}
+
 void write_file_atomic(const std::filesystem::path& path, const std::string& bytes) {
-  // The pid keeps concurrent writers of the same file from sharing a temporary.
-  const std::filesystem::path temporary =
-      path.string() + ".tmp." + std::to_string(static_cast<long>(::getpid()));
+  const std::filesystem::path temporary = temporary_path(path);
   {
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
     if (!out) throw Error(path.string() + ": cannot write: " + std::strerror(errno));

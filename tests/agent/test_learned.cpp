@@ -179,7 +179,7 @@ TEST(Dataset, AWriterAbandonedHalfWayLeavesWhatWasThere) {
   write_training_data(dir, data, "{\"whole\": true}\n");
   const std::string before = read_file(dir / "trajectories.bin.gz");
   {
-    TrainingDataWriter writer(dir, data.flags(), data.trajectories.size());
+    TrainingDataWriter writer(dir, data, data.trajectories.size());
     writer.add(data.trajectories[0]);
     EXPECT_THROW(writer.finish("{}\n"), Error);
   }
@@ -187,7 +187,7 @@ TEST(Dataset, AWriterAbandonedHalfWayLeavesWhatWasThere) {
   EXPECT_EQ(read_file(dir / "manifest.json"), "{\"whole\": true}\n");
   EXPECT_EQ(std::distance(fs::directory_iterator(dir), {}), 2);
   {
-    TrainingDataWriter writer(dir, data.flags(), data.trajectories.size());
+    TrainingDataWriter writer(dir, data, data.trajectories.size());
     for (const Trajectory& t : data.trajectories) writer.add(t);
     EXPECT_THROW(writer.add(data.trajectories[0]), Error);
     EXPECT_EQ(writer.steps(), data.step_count());
@@ -195,7 +195,7 @@ TEST(Dataset, AWriterAbandonedHalfWayLeavesWhatWasThere) {
   }
   EXPECT_EQ(read_file(dir / "trajectories.bin.gz"), before);
   const fs::path fresh = dir / "never-finished";
-  { TrainingDataWriter writer(fresh, data.flags(), 1); }
+  { TrainingDataWriter writer(fresh, data, 1); }
   EXPECT_FALSE(fs::exists(fresh));
 }
 
