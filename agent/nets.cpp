@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <sstream>
 
@@ -161,8 +162,9 @@ torch::Tensor MapperNetImpl::step(torch::Tensor image_features, torch::Tensor pr
 PointNetImpl::PointNetImpl(const PointConfig& c) : config(c) {
   require(c.variant == "maps" || c.variant == "nomaps",
           "point predictor variant must be maps or nomaps, not '" + c.variant + "'");
-  require(c.decode == "argmax" || c.decode == "mean",
-          "point predictor decoding must be argmax or mean, not '" + c.decode + "'");
+  require(
+      std::find(kPointDecodings.begin(), kPointDecodings.end(), c.decode) != kPointDecodings.end(),
+      "point predictor decoding must be argmax, mean or median, not '" + c.decode + "'");
   require(c.width >= 1 && c.image_features >= 0, "point predictor sizes must be positive");
   if (c.image_features > 0)
     image_encoder = register_module("image_encoder", Encoder(3, 8, c.image_features));
@@ -210,7 +212,7 @@ torch::Tensor PointNetImpl::forward(torch::Tensor rgb, torch::Tensor maps, torch
 }
 
 torch::Tensor PointNetImpl::point(torch::Tensor logits) const {
-  return config.decode == "mean" ? mean_points(logits) : argmax_points(logits);
+  return decode_points(logits, config.decode);
 }
 
 void use_channels_last(torch::nn::Module& net) {
@@ -238,6 +240,22 @@ torch::Tensor argmax_points(torch::Tensor logits) {
 
 torch::Tensor mean_points(torch::Tensor logits) {
   return torch::softmax(logits, 1).matmul(crop_cell_points());
+}
+
+torch::Tensor median_points(torch::Tensor logits) {
+  const int64_t batch = logits.size(0);
+  const auto [weights, cells] = torch::softmax(logits, 1).topk(kMedianCandidates, 1);
+  const torch::Tensor points =
+      crop_cell_points().index_select(0, cells.reshape({-1})).view({batch, kMedianCandidates, 2});
+  // cost[b][i] = sum_j weights[b][j] * |points[b][i] - points[b][j]|
+  const torch::Tensor cost = torch::cdist(points, points).mul(weights.unsqueeze(1)).sum(2);
+  return points.index({torch::arange(batch), cost.argmin(1)});
+}
+
+torch::Tensor decode_points(torch::Tensor logits, const std::string& decode) {
+  if (decode == "mean") return mean_points(logits);
+  if (decode == "median") return median_points(logits);
+  return argmax_points(logits);
 }
 
 torch::Tensor target_maps(torch::Tensor maps, torch::Tensor targets) {

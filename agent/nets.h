@@ -24,6 +24,7 @@
 #include <torch/torch.h>
 
 #include <string>
+#include <vector>
 
 #include "sim/room_types.h"
 
@@ -59,11 +60,15 @@ struct MapperConfig {
 // heatmap. A file of another version is refused with a message to retrain.
 constexpr int kPointArchitecture = 2;
 
+// How a heatmap becomes a point: its most likely cell ("argmax"), the mean of the cells
+// under it ("mean"), or its likely cell nearest to the others on average ("median").
+inline const std::vector<std::string> kPointDecodings = {"argmax", "mean", "median"};
+
 struct PointConfig {
   std::string variant = "maps";   // or "nomaps"
   int width = 32;                 // channels of the dilated convolutions
   int image_features = 8;         // image features broadcast to every cell; 0: no image
-  std::string decode = "argmax";  // the point of a heatmap: its "argmax" cell or its "mean"
+  std::string decode = "argmax";  // the point of a heatmap: one of kPointDecodings
   bool uses_maps() const { return variant == "maps"; }
 };
 
@@ -143,10 +148,16 @@ torch::Tensor channels_last(const torch::Tensor& x);
 // The crop's cell centres in the agent's frame, (ahead, right) metres: [64 * 64, 2],
 // row-major (sim/topdown.h ego_crop_point).
 torch::Tensor crop_cell_points();
-// The heatmap's two decodings: the most likely cell's centre, and the mean of the cells'
-// centres under the softmax; [B, 64 * 64] -> [B, 2] metres.
+// The heatmap's decodings, [B, 64 * 64] -> [B, 2] metres: the most likely cell's centre;
+// the mean of the cells' centres under the softmax (the point of least expected squared
+// distance); among the kMedianCandidates likeliest cells, the one of least expected distance
+// to them (a discrete geometric median: least expected error, and a cell the heatmap
+// believes in, never the empty middle between two candidate rooms); and by name.
+constexpr int kMedianCandidates = 256;
 torch::Tensor argmax_points(torch::Tensor logits);
 torch::Tensor mean_points(torch::Tensor logits);
+torch::Tensor median_points(torch::Tensor logits);
+torch::Tensor decode_points(torch::Tensor logits, const std::string& decode);
 // The target type's three class channels of belief maps [B, 15, 64, 64] -> [B, 3, 64, 64].
 torch::Tensor target_maps(torch::Tensor maps, torch::Tensor targets);
 

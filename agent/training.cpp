@@ -487,8 +487,10 @@ EpochReport train_point(const TrainingData& train_data, const TrainingData& val_
           "--maps recorded needs data collected with `train collect --mapper`");
   require(s.label == "aim" || s.label == "goal",
           "--label must be aim or goal, not '" + s.label + "'");
-  require(s.decode == "auto" || s.decode == "argmax" || s.decode == "mean",
-          "--decode must be auto, argmax or mean, not '" + s.decode + "'");
+  require(s.decode == "auto" ||
+              std::find(nets::kPointDecodings.begin(), nets::kPointDecodings.end(), s.decode) !=
+                  nets::kPointDecodings.end(),
+          "--decode must be auto, argmax, mean or median, not '" + s.decode + "'");
   require(s.width >= 1 && s.width <= 1024, "--width must be in [1, 1024]");
   require(s.image_features >= -1 && s.image_features <= 256,
           "--image-features must be in [-1, 256]");
@@ -522,7 +524,7 @@ EpochReport train_point(const TrainingData& train_data, const TrainingData& val_
     net->eval();
     const int64_t m = val.rgb.size(0);
     double loss = 0;
-    PointErrors by_argmax, by_mean;
+    std::vector<PointErrors> by_decode(nets::kPointDecodings.size());
     for (int64_t i = 0; i < m; i += 256) {
       const torch::Tensor index = torch::arange(i, std::min(m, i + 256));
       const torch::Tensor logits =
@@ -533,17 +535,23 @@ EpochReport train_point(const TrainingData& train_data, const TrainingData& val_
       const torch::Tensor truth = val.goals.index_select(0, index);
       const torch::Tensor reach = val.reach.index_select(0, index);
       loss += heatmap_loss(logits, label).item<double>() * static_cast<double>(index.size(0));
-      by_argmax.add(nets::argmax_points(logits), truth, reach);
-      by_mean.add(nets::mean_points(logits), truth, reach);
+      for (size_t d = 0; d < by_decode.size(); ++d)
+        by_decode[d].add(nets::decode_points(logits, nets::kPointDecodings[d]), truth, reach);
     }
     report.val_loss = loss / static_cast<double>(m);
-    report.point_argmax = by_argmax.metrics();
-    report.point_mean = by_mean.metrics();
+    report.point_by_decode.clear();
+    for (size_t d = 0; d < by_decode.size(); ++d)
+      report.point_by_decode.emplace_back(nets::kPointDecodings[d], by_decode[d].metrics());
     if (s.decode == "auto")
       net->config.decode =
-          report.point_mean.relative_error < report.point_argmax.relative_error ? "mean" : "argmax";
+          std::min_element(report.point_by_decode.begin(), report.point_by_decode.end(),
+                           [](const auto& a, const auto& b) {
+                             return a.second.relative_error < b.second.relative_error;
+                           })
+              ->first;
     report.point_decode = net->config.decode;
-    report.point = net->config.decode == "mean" ? report.point_mean : report.point_argmax;
+    for (const auto& [decode, metrics] : report.point_by_decode)
+      if (decode == report.point_decode) report.point = metrics;
   };
   const auto run_start = std::chrono::steady_clock::now();
   double last_epoch_seconds = 0;

@@ -40,10 +40,11 @@ struct EpochReport {
   double val_loss = 0;
   double samples_per_second = 0;
   double seconds = 0;
-  MapMetrics map;                         // mapper training
-  PointMetrics point;                     // point training, by the decoding the saved model uses
-  std::string point_decode;               // that decoding: "argmax" or "mean"
-  PointMetrics point_argmax, point_mean;  // both decodings of the heatmap
+  MapMetrics map;            // mapper training
+  PointMetrics point;        // point training, by the decoding the saved model uses
+  std::string point_decode;  // that decoding, one of nets::kPointDecodings
+  // Every decoding of the heatmap, in nets::kPointDecodings' order.
+  std::vector<std::pair<std::string, PointMetrics>> point_by_decode;
   int best_epoch = 0;  // point training: the epoch, so far, whose weights the model file holds
 };
 
@@ -94,8 +95,8 @@ struct PointTrainSettings : TrainSettings {
   int resolved_image_features() const {
     return image_features >= 0 ? image_features : maps == "gt" ? 0 : 8;
   }
-  // How the saved model turns its heatmap into a point: "argmax", "mean", or "auto", the
-  // one with the lower relative error on the validation data at each epoch.
+  // How the saved model turns its heatmap into a point: one of nets::kPointDecodings, or
+  // "auto", the one with the lowest relative error on the validation data at each epoch.
   std::string decode = "auto";
   bool mirror = true;  // flip half of each batch left-right (maps, image and point)
   // A wall-time budget (0: none): no epoch starts that, as long as the last, would end past

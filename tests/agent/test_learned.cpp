@@ -513,6 +513,31 @@ TEST(PointNet, CropCellsAndTheAgentFrameAgree) {
 }
 
 // The heatmap learns its training steps: about 50 steps with ground-truth maps, to well
+// Two candidate rooms: one likeliest cell on the left holding a third of the mass, and a
+// spread of less likely cells on the right holding two thirds. The argmax takes the lone
+// cell, the mean the empty floor between them, the median a cell of the spread (on its side
+// facing the lone cell, which pulls it): nearest most of the mass.
+TEST(PointNet, TheMedianDecodingIsALikelyCellNearestTheMassOnAverage) {
+  torch::Tensor logits = torch::full({1, 64 * 64}, -30.0);
+  auto cell = [](int row, int col) { return row * 64 + col; };
+  logits[0][cell(32, 8)] = 2.0;  // alone, the likeliest
+  for (int row = 30; row <= 34; ++row)
+    for (int col = 54; col <= 56; ++col) logits[0][cell(row, col)] = 0.0;
+  const torch::Tensor cells = nets::crop_cell_points();
+  const torch::Tensor argmax = nets::decode_points(logits, "argmax");
+  const torch::Tensor mean = nets::decode_points(logits, "mean");
+  const torch::Tensor median = nets::decode_points(logits, "median");
+  EXPECT_TRUE(argmax[0].equal(cells[cell(32, 8)]));
+  EXPECT_NEAR(mean[0][1].item<float>(), 3.2, 0.2);  // metres right: 6 m from either room
+  EXPECT_TRUE(median[0].equal(cells[cell(32, 54)])) << median;
+  // With the lone cell far likelier, the median is it.
+  logits[0][cell(32, 8)] = 6.0;
+  EXPECT_TRUE(nets::decode_points(logits, "median")[0].equal(cells[cell(32, 8)]));
+  nets::PointConfig config;
+  config.decode = "mode";
+  EXPECT_THROW(nets::PointNet{config}, Error);
+}
+
 // under a metre (the cells are 0.41 m). Resuming the finished run trains no more epochs.
 TEST(Training, TheHeatmapPointNetLearnsFiftyStepsWithGroundTruthMaps) {
   const TrainingData train = split_steps(two_house_data(), 50).first;
@@ -529,7 +554,11 @@ TEST(Training, TheHeatmapPointNetLearnsFiftyStepsWithGroundTruthMaps) {
   EXPECT_LT(losses.back(), 0.5 * losses.front());
   EXPECT_LT(last.point.error_m, 0.3);
   EXPECT_EQ(last.point.samples, train.step_count());
-  EXPECT_TRUE(last.point_decode == "argmax" || last.point_decode == "mean");
+  ASSERT_EQ(last.point_by_decode.size(), nets::kPointDecodings.size());
+  for (const auto& [decode, m] : last.point_by_decode)
+    if (decode == last.point_decode) EXPECT_DOUBLE_EQ(m.relative_error, last.point.relative_error);
+  for (const auto& [decode, m] : last.point_by_decode)
+    EXPECT_GE(m.relative_error, last.point.relative_error) << decode;
   // The file gives the reported decoding's points.
   EXPECT_EQ(nets::load_point(s.out)->config.decode, last.point_decode);
   s.resume = true;

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <exception>
+#include <map>
 #include <mutex>
 #include <numeric>
 #include <optional>
@@ -366,6 +367,17 @@ double logged_seconds(const std::string& model) {
   return seconds;
 }
 
+// The model card's rows for each decoding of the heatmap.
+std::string decoding_rows(const EpochReport& r) {
+  const std::map<std::string, std::string> names = {
+      {"argmax", "its heatmap's argmax cell"},
+      {"mean", "its heatmap's mean"},
+      {"median", "its heatmap's median (the likely cell nearest the others on average)"}};
+  std::string rows;
+  for (const auto& [decode, m] : r.point_by_decode) rows += point_row(names.at(decode), m);
+  return rows;
+}
+
 void train_point_command(const TrainCommon& c, PointTrainSettings s, const std::string& command) {
   s.out = c.out;
   const json data_manifest = manifest_of(c.data), val_manifest = manifest_of(c.val);
@@ -389,19 +401,23 @@ void train_point_command(const TrainCommon& c, PointTrainSettings s, const std::
   hooks.progress = bar.hook();
   hooks.epoch_done = [&](const EpochReport& r) {
     bar.finish();
+    std::string decodings;
+    for (const auto& [decode, m] : r.point_by_decode) {
+      char part[64];
+      std::snprintf(part, sizeof part, ", %s %.2f m %.1f%%", decode.c_str(), m.error_m,
+                    m.relative_error);
+      decodings += part;
+    }
     std::printf(
-        "epoch %d/%d  loss %.4f  val loss %.4f  val point error %.2f m (%.1f%%, %s; argmax %.2f m "
-        "%.1f%%, mean %.2f m %.1f%%; nearest-cell rule %.2f m %.1f%%; best epoch %d)  %.0f "
-        "samples/s  %.0f s\n",
+        "epoch %d/%d  loss %.4f  val loss %.4f  val point error %.2f m (%.1f%%, %s%s; "
+        "nearest-cell rule %.2f m %.1f%%; best epoch %d)  %.0f samples/s  %.0f s\n",
         r.epoch, r.epochs, r.train_loss, r.val_loss, r.point.error_m, r.point.relative_error,
-        r.point_decode.c_str(), r.point_argmax.error_m, r.point_argmax.relative_error,
-        r.point_mean.error_m, r.point_mean.relative_error, rule.error_m, rule.relative_error,
-        r.best_epoch, r.samples_per_second, r.seconds);
+        r.point_decode.c_str(), decodings.c_str(), rule.error_m, rule.relative_error, r.best_epoch,
+        r.samples_per_second, r.seconds);
     std::fflush(stdout);
     json val_json = point_json(r.point);
     val_json["decode"] = r.point_decode;
-    val_json["argmax"] = point_json(r.point_argmax);
-    val_json["mean"] = point_json(r.point_mean);
+    for (const auto& [decode, m] : r.point_by_decode) val_json[decode] = point_json(m);
     log.add({{"epoch", r.epoch},
              {"train_loss", r.train_loss},
              {"val_loss", r.val_loss},
@@ -419,8 +435,7 @@ void train_point_command(const TrainCommon& c, PointTrainSettings s, const std::
   md << "| | point error (m) | relative error (%) |\n|---|---|---|\n"
      << point_row("this model (maps: " + s.maps + ", decoding: " + last.point_decode + ")",
                   last.point)
-     << point_row("its heatmap's argmax cell", last.point_argmax)
-     << point_row("its heatmap's mean", last.point_mean)
+     << decoding_rows(last)
      << point_row("no learning, the prior: the target type's mean training point", prior)
      << point_row("no learning: the nearest target-type cell of the GT crop", rule)
      << (belief_rule ? point_row("no learning: the nearest cell of the recorded maps with "
@@ -564,7 +579,7 @@ void add_train_command(CLI::App& app, const std::string& command_line) {
       ->capture_default_str();
   point_cmd
       ->add_option("--decode", ps->decode,
-                   "the point of the heatmap: argmax, mean, or auto (the better on --val)")
+                   "the point of the heatmap: argmax, mean, median, or auto (the best on --val)")
       ->capture_default_str();
   point_cmd->add_flag("--no-mirror{false}", ps->mirror,
                       "do not flip half of each batch left-right");
