@@ -53,8 +53,13 @@ struct PresetParts {
 
 // The anticipation agent keeps predicting its point to the end: its maps of rooms it has not
 // seen are guesses that walking there corrects (the paper's K = 60 fixes the point while
-// its mapper still knows little of the house).
-const PointSchedule kReplanToTheEnd{6, EnvSettings().max_steps};
+// its mapper still knows little of the house). An agent stuck on one spot for 24 steps keeps
+// its point for the next 30 (PointSchedule::hold_steps).
+PointSchedule replan_to_the_end() {
+  PointSchedule s{6, EnvSettings().max_steps};
+  s.hold_steps = 30;
+  return s;
+}
 // It also checks its stops against its maps (agent/room_nav_agent.h), and makes them 0.75 m
 // inside the room its maps draw.
 StopCheck checked_stops() {
@@ -81,13 +86,15 @@ const std::vector<std::pair<std::string, PresetParts>>& room_nav_presets() {
       {"mapgen-cnn+pointpred+pointnav", {"mapper-cnn.pt", "point-predmaps.pt"}},
       {"mapgen-nomaps+pointpred+pointnav", {"mapper-lstm-nomaps.pt", "point-predmaps.pt"}},
       {"anticipation+pointpred+pointnav",
-       {"mapper-anticipation.pt", "point-anticipation.pt", kReplanToTheEnd, checked_stops(),
+       {"mapper-anticipation.pt", "point-anticipation.pt", replan_to_the_end(), checked_stops(),
         steady_goal()}},
       // The paper's model and its no-map baseline searching as the anticipation agent does
       // (beyond the paper); without maps there is no stop to check.
       {"mapgen+pointpred+pointnav+search",
-       {"mapper-lstm.pt", "point-predmaps.pt", kReplanToTheEnd, checked_stops(), steady_goal()}},
-      {"pointpred+pointnav+search", {"", "point-nomaps.pt", kReplanToTheEnd, {}, steady_goal()}},
+       {"mapper-lstm.pt", "point-predmaps.pt", replan_to_the_end(), checked_stops(),
+        steady_goal()}},
+      {"pointpred+pointnav+search",
+       {"", "point-nomaps.pt", replan_to_the_end(), {}, steady_goal()}},
   };
   return presets;
 }

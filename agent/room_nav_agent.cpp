@@ -108,6 +108,8 @@ void RoomNavAgent::reset(const Observation&) {
   refused_.clear();
   settle_.reset();
   settle_left_ = 0;
+  recent_.clear();
+  hold_until_ = -1;
 }
 
 Eigen::Vector2d RoomNavAgent::predict(const Observation& o) const {
@@ -120,7 +122,8 @@ Eigen::Vector2d RoomNavAgent::predict(const Observation& o) const {
 Action RoomNavAgent::act(const Observation& o) {
   if (mapper_) beliefs_ = mapper_->update(o);
   if (settle_) return settle(o);
-  if (!point_ || schedule_.due(o.step)) point_ = predict(o);
+  const bool hold = holds_point(o);
+  if (!point_ || (schedule_.due(o.step) && !hold)) point_ = predict(o);
   const bool checks = check_.enabled && beliefs_;
   if (checks && target_belief_here(*beliefs_, o.target) >= check_.stop_above) return Action::stop;
   const Action action = navigator_->act(o, *point_);
@@ -149,6 +152,23 @@ Action RoomNavAgent::checked_stop(const Observation& o) {
 Action RoomNavAgent::settle(const Observation& o) {
   const Action action = navigator_->act(o, *settle_);
   return --settle_left_ <= 0 ? Action::stop : action;
+}
+
+bool RoomNavAgent::holds_point(const Observation& o) {
+  if (schedule_.hold_steps <= 0) return false;
+  // The steps held count towards no window: when the hold ends, the point is predicted again
+  // for at least stuck_steps steps, wherever the agent stands.
+  if (o.step < hold_until_) return true;
+  recent_.push_back(o.gps);
+  if (static_cast<int>(recent_.size()) > schedule_.stuck_steps + 1) recent_.pop_front();
+  const bool stuck = static_cast<int>(recent_.size()) > schedule_.stuck_steps &&
+                     std::all_of(recent_.begin(), recent_.end(), [&](const Eigen::Vector2d& p) {
+                       return (p - o.gps).norm() <= schedule_.stuck_radius;
+                     });
+  if (!stuck) return false;
+  hold_until_ = o.step + schedule_.hold_steps;
+  recent_.clear();
+  return true;
 }
 
 AgentDebug RoomNavAgent::debug() const {

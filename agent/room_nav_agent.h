@@ -8,6 +8,7 @@
 // target type under its own feet, and goes on when its maps say it stands elsewhere.
 #pragma once
 
+#include <deque>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -22,6 +23,14 @@ namespace unscene {
 struct PointSchedule {
   int every = 6;
   int freeze_after = 60;
+  // Beyond the paper: an agent that has stayed within `stuck_radius` of one place for
+  // `stuck_steps` steps keeps its point for the next `hold_steps` steps, predicting none
+  // (0: never). The point is predicted from the egocentric crop and view, which turning on
+  // the spot changes; two candidate rooms can then win in turn, each turning the agent back
+  // towards the other, to the end of the episode.
+  int hold_steps = 0;
+  int stuck_steps = 24;
+  double stuck_radius = 0.5;
   // Whether the point is predicted again at `step`.
   bool due(int step) const { return step % every == 0 && step < freeze_after; }
 };
@@ -108,6 +117,9 @@ class RoomNavAgent : public Agent {
   Action checked_stop(const Observation& o);
   // A step of the last ones into the room; STOP when the navigator arrives or they run out.
   Action settle(const Observation& o);
+  // Whether the point is held at this step (PointSchedule::hold_steps), after noting where
+  // the agent stands.
+  bool holds_point(const Observation& o);
 
   std::unique_ptr<Mapper> mapper_;
   std::unique_ptr<PointPredictor> predictor_;
@@ -119,6 +131,8 @@ class RoomNavAgent : public Agent {
   std::vector<Eigen::Vector2d> refused_;   // where STOPs were refused, episode frame
   std::optional<Eigen::Vector2d> settle_;  // where it walks before it stops, episode frame
   int settle_left_ = 0;
+  std::deque<Eigen::Vector2d> recent_;  // where it stood, the last stuck_steps + 1 steps
+  int hold_until_ = -1;                 // the point is held before this step
 };
 
 }  // namespace unscene

@@ -379,5 +379,52 @@ TEST(StopCheck, DisabledTheNavigatorsStopIsTheAgents) {
   EXPECT_EQ(agent.act(o), Action::stop);
 }
 
+
+// Records the steps at which it is asked for a point.
+struct StepRecordingPredictor : PointPredictor {
+  std::vector<int> steps;
+  Eigen::Vector2d predict(const Observation& o, const BeliefMaps*) override {
+    steps.push_back(o.step);
+    return o.gps + Eigen::Vector2d(steps.size() % 2 ? 5 : -5, 0);  // two rooms in turn
+  }
+};
+struct TurningNavigator : Navigator {
+  void reset() override {}
+  Action act(const Observation&, const Eigen::Vector2d&) override { return Action::turn_left; }
+};
+
+// The steps, of 0-100, at which an agent that moves `per_step` metres a step is asked for a
+// point, on a schedule of every 6 steps that holds the point for 30 steps after 24 on one
+// spot (or never, with `hold_steps` 0).
+std::vector<int> prediction_steps(double per_step, int hold_steps) {
+  PointSchedule schedule{6, 500};
+  schedule.hold_steps = hold_steps;
+  auto predictor = std::make_unique<StepRecordingPredictor>();
+  StepRecordingPredictor* recorder = predictor.get();
+  RoomNavAgent agent(std::make_unique<FixedMapper>(uniform_maps(0)), std::move(predictor),
+                     std::make_unique<TurningNavigator>(), schedule);
+  Observation o;
+  agent.reset(o);
+  for (int t = 0; t <= 100; ++t) {
+    o.step = t;
+    o.gps = {per_step * t, 0};
+    agent.act(o);
+  }
+  return recorder->steps;
+}
+
+TEST(PointSchedule, AnAgentStuckOnOneSpotHoldsItsPointAndThenPredictsAgain) {
+  std::vector<int> every_six;
+  for (int t = 0; t <= 100; t += 6) every_six.push_back(t);
+  // Turning on the spot: four points, a hold over steps 24-53, four more from step 54 (the
+  // steps held count towards no window), a hold from 78.
+  EXPECT_EQ(prediction_steps(0, 30), (std::vector<int>{0, 6, 12, 18, 54, 60, 66, 72}));
+  // Walking, or without holds, every sixth step.
+  EXPECT_EQ(prediction_steps(0.25, 30), every_six);
+  EXPECT_EQ(prediction_steps(0, 0), every_six);
+  // Creeping 2 cm a step stays within the 0.5 m radius over 24 steps, and is held.
+  EXPECT_EQ(prediction_steps(0.02, 30), (std::vector<int>{0, 6, 12, 18, 54, 60, 66, 72}));
+}
+
 }  // namespace
 }  // namespace unscene
