@@ -97,6 +97,10 @@ const std::vector<std::pair<std::string, PresetParts>>& room_nav_presets() {
         steady_goal()}},
       {"pointpred+pointnav+search",
        {"", "point-nomaps.pt", replan_to_the_end(), {}, steady_goal()}},
+      // The same search with ground-truth maps, which make its stop checks exact. Its point
+      // predictor learns P_GT itself, the paper's label: the checked stops walk inside.
+      {"gtmaps+pointpred+pointnav+search",
+       {"gt", "point-gtmaps-goal.pt", replan_to_the_end(), checked_stops(), steady_goal()}},
   };
   return presets;
 }
@@ -304,6 +308,8 @@ std::string paper_label(const std::string& preset) {
        "Ours, searching (beyond the paper): Map generation + Point prediction + PointNav"},
       {"pointpred+pointnav+search",
        "Baseline, searching (beyond the paper): Point prediction + PointNav"},
+      {"gtmaps+pointpred+pointnav+search",
+       "Oracle, searching (beyond the paper): GT maps + Point prediction + PointNav"},
       {"shortest-path", "Oracle: shortest path"}};
   for (const auto& [name, label] : labels)
     if (name == preset) return label;

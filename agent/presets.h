@@ -17,6 +17,8 @@
 //    stops are checked against its maps and made 0.75 m inside the room they draw.
 //  - mapgen+pointpred+pointnav+search, pointpred+pointnav+search: the paper's model and its
 //    no-map baseline searching so (the latter without a stop check: it has no maps).
+//  - gtmaps+pointpred+pointnav+search: the same search with ground-truth maps (an oracle),
+//    whose stop checks are exact; its point predictor learns P_GT, the paper's label.
 //  - exec:COMMAND: an agent in any language, a process speaking docs/agents.md's protocol
 //    (agent/exec_agent.h).
 //  - vanilla-policy, mapgen+policy, gtmaps+policy: the paper's room-navigation policies

@@ -443,17 +443,19 @@ constexpr double kCropLimit = (kCells / 2.0 - 0.5) * kCell;
 // target is then the point of the crop nearest to it, which for a square crop is the point
 // clamped to it per coordinate. Two terms: a cross-entropy against a Gaussian (sigma one
 // cell) around that point, which lets the heatmap keep several candidate rooms apart, and
-// an L1 term on the heatmap's mean, in units of half a crop, which alone says that a
-// prediction 5 m off is worse than one 1 m off.
-torch::Tensor heatmap_loss(const torch::Tensor& logits, const torch::Tensor& points) {
+// an L1 term on the heatmap's mean, which alone says that a prediction 5 m off is worse
+// than one 1 m off: in units of half a crop, or, given `reach` [B], in units of the distance
+// from the agent to P_GT (at least 1 m), as the relative error weighs a step.
+torch::Tensor heatmap_loss(const torch::Tensor& logits, const torch::Tensor& points,
+                           const torch::Tensor& reach = {}) {
   const torch::Tensor clamped = points.clamp(-kCropLimit, kCropLimit);
   const torch::Tensor cells = nets::crop_cell_points();  // [4096, 2]
   const torch::Tensor d2 =
       (cells.unsqueeze(0) - clamped.unsqueeze(1)).pow(2).sum(2) / (kCell * kCell);
   const torch::Tensor target = torch::softmax(-0.5 * d2, 1);
   const torch::Tensor ce = -(target * torch::log_softmax(logits, 1)).sum(1);
-  const torch::Tensor l1 = (nets::mean_points(logits) - clamped).abs().sum(1) / nets::kPointScale;
-  return (ce + l1).mean();
+  const torch::Tensor l1 = (nets::mean_points(logits) - clamped).abs().sum(1);
+  return (ce + (reach.defined() ? l1 / reach.clamp_min(1) : l1 / nets::kPointScale)).mean();
 }
 
 // Accumulates point errors against the unclamped P_GT.
@@ -534,7 +536,9 @@ EpochReport train_point(const TrainingData& train_data, const TrainingData& val_
       const torch::Tensor label = val.points.index_select(0, index) * nets::kPointScale;
       const torch::Tensor truth = val.goals.index_select(0, index);
       const torch::Tensor reach = val.reach.index_select(0, index);
-      loss += heatmap_loss(logits, label).item<double>() * static_cast<double>(index.size(0));
+      loss +=
+          heatmap_loss(logits, label, s.relative_loss ? reach : torch::Tensor()).item<double>() *
+          static_cast<double>(index.size(0));
       for (size_t d = 0; d < by_decode.size(); ++d)
         by_decode[d].add(nets::decode_points(logits, nets::kPointDecodings[d]), truth, reach);
     }
@@ -586,7 +590,8 @@ EpochReport train_point(const TrainingData& train_data, const TrainingData& val_
         points = points * sign;
       }
       const torch::Tensor logits = net->forward(rgb, maps, train.targets.index_select(0, index));
-      const torch::Tensor loss = heatmap_loss(logits, points);
+      const torch::Tensor loss = heatmap_loss(
+          logits, points, s.relative_loss ? train.reach.index_select(0, index) : torch::Tensor());
       optimizer.zero_grad();
       loss.backward();
       optimizer.step();

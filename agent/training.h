@@ -99,6 +99,10 @@ struct PointTrainSettings : TrainSettings {
   // "auto", the one with the lowest relative error on the validation data at each epoch.
   std::string decode = "auto";
   bool mirror = true;  // flip half of each batch left-right (maps, image and point)
+  // The loss's L1 term in units of the distance to P_GT (at least 1 m), as the relative
+  // error weighs each step, instead of half a crop: the steps near P_GT weigh up to 13 times
+  // more.
+  bool relative_loss = false;
   // A wall-time budget (0: none): no epoch starts that, as long as the last, would end past
   // it. The report's `epoch` says how many ran.
   double max_minutes = 0;

@@ -565,6 +565,11 @@ TEST(Training, TheHeatmapPointNetLearnsFiftyStepsWithGroundTruthMaps) {
   losses.clear();
   train_point(train, train, s, hooks);
   EXPECT_TRUE(losses.empty());
+  // Its L1 term weighed as the relative error weighs each step, it learns them as well.
+  s.resume = false;
+  s.relative_loss = true;
+  s.out = scratch_model("overfit-point-relative");
+  EXPECT_LT(train_point(train, train, s).point.error_m, 0.3);
 }
 
 // `--maps recorded` learns from the data's recorded maps: with the true crops recorded, it

@@ -18,7 +18,7 @@ using Outcome = testing::CommandOutcome;
 
 Outcome unscene(const std::string& args) { return testing::run_unscene(args); }
 
-const std::array<const char*, 23> kStages = {"houses-train",
+const std::array<const char*, 26> kStages = {"houses-train",
                                              "houses-val",
                                              "collect-train",
                                              "collect-val",
@@ -36,6 +36,9 @@ const std::array<const char*, 23> kStages = {"houses-train",
                                              "collect-val-anticipation",
                                              "collect-train-gtmaps",
                                              "point-gtmaps",
+                                             "houses-train-large",
+                                             "collect-train-gtmaps-goal",
+                                             "point-gtmaps-goal",
                                              "point-anticipation",
                                              "policy-pointnav",
                                              "policy-vanilla",

@@ -43,6 +43,7 @@ std::string mapper_label(const std::string& preset) {
   if (preset == "mapgen+pointpred+pointnav") return "LSTM (ours)";
   if (preset == "mapgen+pointpred+pointnav+search") return "LSTM (ours), searching";
   if (preset == "gtmaps+pointpred+pointnav") return "GT maps";
+  if (preset == "gtmaps+pointpred+pointnav+search") return "GT maps, searching";
   if (preset == "anticipation+pointpred+pointnav") return "Anticipation (beyond the paper)";
   return preset;
 }

@@ -35,6 +35,9 @@ std::vector<Stage> stages(const std::string& dir) {
   const std::string data_point = dir + "/data-train-point", val_point = dir + "/data-val-point";
   // The GT-maps point predictor reads no image and no mapper: a larger set, at a small view.
   const std::string data_gt = dir + "/data-train-gtmaps";
+  // The paper's GT-maps point predictor (label P_GT): five times the houses.
+  const std::string houses_large = dir + "/houses-train-large",
+                    data_goal = dir + "/data-train-gtmaps-goal";
   auto mapper = [&](const std::string& variant, const std::string& file, const std::string& epochs,
                     std::vector<std::string> extra = {}) {
     Stage s{file,
@@ -138,6 +141,14 @@ std::vector<Stage> stages(const std::string& dir) {
               {"--renderer", "embree", "--resolution", "64"}),
       point("gt", "point-gtmaps", {"--image-features", "0", "--epochs", "3", "--max-minutes", "40"},
             data_gt, val_ant),
+      {"houses-train-large",
+       {"houses", "--split", "train", "--count", "1000", "--seed", "13", "--out", houses_large}},
+      collect("collect-train-gtmaps-goal", houses_large, "train", "2000", "41", data_goal,
+              {"--renderer", "embree", "--resolution", "64"}),
+      point("gt", "point-gtmaps-goal",
+            {"--image-features", "0", "--label", "goal", "--relative-loss", "--epochs", "5",
+             "--max-minutes", "30"},
+            data_goal, val_ant),
       point("recorded", "point-anticipation", {"--epochs", "1"}, data_ant, val_ant),
       point("none", "point-nomaps", {"--epochs", "3", "--max-minutes", "10"}, data_ant, val_ant),
       collect("collect-train-point", houses_train, "train", "400", "31", data_point),

@@ -462,6 +462,7 @@ void train_point_command(const TrainCommon& c, PointTrainSettings s, const std::
                     {"image_features", s.resolved_image_features()},
                     {"decode", s.decode},
                     {"mirror", s.mirror},
+                    {"relative_loss", s.relative_loss},
                     {"epochs", s.epochs},
                     {"max_minutes", s.max_minutes},
                     {"seed", s.seed},
@@ -583,6 +584,9 @@ void add_train_command(CLI::App& app, const std::string& command_line) {
       ->capture_default_str();
   point_cmd->add_flag("--no-mirror{false}", ps->mirror,
                       "do not flip half of each batch left-right");
+  point_cmd->add_flag("--relative-loss", ps->relative_loss,
+                      "weigh each step's L1 term by one over its distance to P_GT, as the "
+                      "relative error does");
   point_cmd
       ->add_option("--max-minutes", ps->max_minutes,
                    "wall-time budget: start no epoch that would end past it (0: none)")
