@@ -54,12 +54,10 @@ struct PresetParts {
 // The anticipation agent keeps predicting its point to the end: its maps of rooms it has not
 // seen are guesses that walking there corrects (the paper's K = 60 fixes the point while
 // its mapper still knows little of the house). An agent stuck on one spot for 48 steps keeps
-// its point for the next 30 (PointSchedule::hold_steps); most look around on the spot for
-// their first 24.
+// its point for the next 30 (PointSchedule::hold_steps).
 PointSchedule replan_to_the_end() {
   PointSchedule s{6, EnvSettings().max_steps};
   s.hold_steps = 30;
-  s.stuck_steps = 48;
   return s;
 }
 // It also checks its stops against its maps (agent/room_nav_agent.h), and makes them 0.75 m

@@ -29,7 +29,7 @@ struct PointSchedule {
   // the spot changes; two candidate rooms can then win in turn, each turning the agent back
   // towards the other, to the end of the episode.
   int hold_steps = 0;
-  int stuck_steps = 24;
+  int stuck_steps = 48;  // most agents look around on the spot for their first 24 steps
   double stuck_radius = 0.5;
   // Whether the point is predicted again at `step`.
   bool due(int step) const { return step % every == 0 && step < freeze_after; }

@@ -379,7 +379,6 @@ TEST(StopCheck, DisabledTheNavigatorsStopIsTheAgents) {
   EXPECT_EQ(agent.act(o), Action::stop);
 }
 
-
 // Records the steps at which it is asked for a point.
 struct StepRecordingPredictor : PointPredictor {
   std::vector<int> steps;
@@ -399,6 +398,7 @@ struct TurningNavigator : Navigator {
 std::vector<int> prediction_steps(double per_step, int hold_steps) {
   PointSchedule schedule{6, 500};
   schedule.hold_steps = hold_steps;
+  schedule.stuck_steps = 24;
   auto predictor = std::make_unique<StepRecordingPredictor>();
   StepRecordingPredictor* recorder = predictor.get();
   RoomNavAgent agent(std::make_unique<FixedMapper>(uniform_maps(0)), std::move(predictor),
