@@ -162,9 +162,8 @@ torch::Tensor MapperNetImpl::step(torch::Tensor image_features, torch::Tensor pr
 PointNetImpl::PointNetImpl(const PointConfig& c) : config(c) {
   require(c.variant == "maps" || c.variant == "nomaps",
           "point predictor variant must be maps or nomaps, not '" + c.variant + "'");
-  require(
-      std::find(kPointDecodings.begin(), kPointDecodings.end(), c.decode) != kPointDecodings.end(),
-      "point predictor decoding must be argmax, mean or median, not '" + c.decode + "'");
+  require(is_point_decoding(c.decode),
+          "point predictor decoding must be argmax, mean or median, not '" + c.decode + "'");
   require(c.width >= 1 && c.image_features >= 0, "point predictor sizes must be positive");
   if (c.image_features > 0)
     image_encoder = register_module("image_encoder", Encoder(3, 8, c.image_features));
@@ -250,6 +249,10 @@ torch::Tensor median_points(torch::Tensor logits) {
   // cost[b][i] = sum_j weights[b][j] * |points[b][i] - points[b][j]|
   const torch::Tensor cost = torch::cdist(points, points).mul(weights.unsqueeze(1)).sum(2);
   return points.index({torch::arange(batch), cost.argmin(1)});
+}
+
+bool is_point_decoding(const std::string& decode) {
+  return std::find(kPointDecodings.begin(), kPointDecodings.end(), decode) != kPointDecodings.end();
 }
 
 torch::Tensor decode_points(torch::Tensor logits, const std::string& decode) {

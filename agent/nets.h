@@ -63,6 +63,7 @@ constexpr int kPointArchitecture = 2;
 // How a heatmap becomes a point: its most likely cell ("argmax"), the mean of the cells
 // under it ("mean"), or its likely cell nearest to the others on average ("median").
 inline const std::vector<std::string> kPointDecodings = {"argmax", "mean", "median"};
+bool is_point_decoding(const std::string& decode);
 
 struct PointConfig {
   std::string variant = "maps";   // or "nomaps"

@@ -489,9 +489,7 @@ EpochReport train_point(const TrainingData& train_data, const TrainingData& val_
           "--maps recorded needs data collected with `train collect --mapper`");
   require(s.label == "aim" || s.label == "goal",
           "--label must be aim or goal, not '" + s.label + "'");
-  require(s.decode == "auto" ||
-              std::find(nets::kPointDecodings.begin(), nets::kPointDecodings.end(), s.decode) !=
-                  nets::kPointDecodings.end(),
+  require(s.decode == "auto" || nets::is_point_decoding(s.decode),
           "--decode must be auto, argmax, mean or median, not '" + s.decode + "'");
   require(s.width >= 1 && s.width <= 1024, "--width must be in [1, 1024]");
   require(s.image_features >= -1 && s.image_features <= 256,
