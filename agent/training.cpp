@@ -261,6 +261,12 @@ MapMetrics map_metrics(const MapConfusion& count) {
   return m;
 }
 
+void RoomHereCounts::into(MapMetrics& m) const {
+  const double said = true_positive + false_positive, truly = true_positive + false_negative;
+  m.here_precision = said > 0 ? 100 * true_positive / said : 0;
+  m.here_recall = truly > 0 ? 100 * true_positive / truly : 0;
+}
+
 EpochReport train_mapper(const TrainingData& train_data, const TrainingData& val_data,
                          const MapperTrainSettings& s, const TrainHooks& hooks) {
   check_settings(s, train_data, val_data);

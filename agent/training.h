@@ -19,6 +19,18 @@ struct MapMetrics {
   std::array<double, 3> class_iou{};  // class 2 ("room of type r") is the paper's class 3
   double mean_accuracy = 0;
   size_t cells = 0;
+  // The stop check's question (agent/room_nav_agent.h), asked of every type at every sample:
+  // do the maps give the room class 0.5 or more on average over the four cells under the
+  // agent, against whether most of those cells truly are the room class. Percent; negative
+  // where not measured (mappers other than the anticipation mapper).
+  double here_precision = -1;
+  double here_recall = -1;
+};
+
+// Counts of that question's answers, and their precision and recall into `m`.
+struct RoomHereCounts {
+  double true_positive = 0, false_positive = 0, false_negative = 0;
+  void into(MapMetrics& m) const;
 };
 
 // The metrics of a confusion matrix of counts [truth][prediction].

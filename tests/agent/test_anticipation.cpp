@@ -238,8 +238,14 @@ TEST(Completion, OverfitsEightSamples) {
   std::printf("overfit: mIoU %.1f, room IoU %.1f\n", r.map.miou, r.map.class_iou[2]);
   EXPECT_GT(r.map.miou, 90);
   EXPECT_GT(r.map.class_iou[2], 80);
-  EXPECT_NEAR(evaluate_completion(s.out, samples).miou, r.map.miou,
-              0.5);  // the file holds the model
+  // It knows the room under the agent, which the stop check asks, as well.
+  std::printf("overfit: room here precision %.1f, recall %.1f\n", r.map.here_precision,
+              r.map.here_recall);
+  EXPECT_GT(r.map.here_precision, 90);
+  EXPECT_GT(r.map.here_recall, 90);
+  const MapMetrics file = evaluate_completion(s.out, samples);
+  EXPECT_NEAR(file.miou, r.map.miou, 0.5);  // the file holds the model
+  EXPECT_NEAR(file.here_recall, r.map.here_recall, 1);
 }
 
 TEST(Completion, ASmallSeededRunBeatsThePriorOnHeldOutHouses) {
@@ -374,8 +380,9 @@ TEST(Segmentation, ModelsWithAndWithoutTheContextLayerLoadIntoMappers) {
   const Episode episode = first_episode(house, "anticipation-mapper-episode", 3);
   for (bool context : {false, true}) {
     SegmentationTrainSettings seg;
-    seg.out = testing::scratch_dir(context ? "anticipation-seg-context" : "anticipation-seg-plain") +
-              "/seg.pt";
+    seg.out =
+        testing::scratch_dir(context ? "anticipation-seg-context" : "anticipation-seg-plain") +
+        "/seg.pt";
     seg.width = 8;
     seg.epochs = 1;
     seg.threads = 1;

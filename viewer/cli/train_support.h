@@ -24,17 +24,23 @@ inline std::string percent(double v) {
 }
 
 inline nlohmann::json map_json(const MapMetrics& m) {
-  return {{"miou", m.miou},
-          {"pixel_accuracy", {m.class_accuracy[0], m.class_accuracy[1], m.class_accuracy[2]}},
-          {"class_iou", {m.class_iou[0], m.class_iou[1], m.class_iou[2]}},
-          {"mean_pixel_accuracy", m.mean_accuracy}};
+  nlohmann::json j = {
+      {"miou", m.miou},
+      {"pixel_accuracy", {m.class_accuracy[0], m.class_accuracy[1], m.class_accuracy[2]}},
+      {"class_iou", {m.class_iou[0], m.class_iou[1], m.class_iou[2]}},
+      {"mean_pixel_accuracy", m.mean_accuracy}};
+  if (m.here_precision >= 0) j["room_here"] = {m.here_precision, m.here_recall};
+  return j;
 }
 
 inline std::string map_line(const MapMetrics& m) {
   return "mIoU " + percent(m.miou) + "  IoU " + percent(m.class_iou[0]) + " / " +
          percent(m.class_iou[1]) + " / " + percent(m.class_iou[2]) + "  pixel accuracy " +
          percent(m.class_accuracy[0]) + " / " + percent(m.class_accuracy[1]) + " / " +
-         percent(m.class_accuracy[2]) + " (avg " + percent(m.mean_accuracy) + ")";
+         percent(m.class_accuracy[2]) + " (avg " + percent(m.mean_accuracy) + ")" +
+         (m.here_precision < 0 ? ""
+                               : "  room here precision " + percent(m.here_precision) + " recall " +
+                                     percent(m.here_recall));
 }
 
 // The per-epoch log beside the model (MODEL.log.jsonl), rewritten atomically each epoch.
