@@ -389,6 +389,30 @@ fs::path draw_crops_figure(const CropsFigure& o) {
   return base;
 }
 
+std::vector<std::string> default_run_labels(const std::vector<std::string>& runs,
+                                            const std::vector<std::string>& preset_labels) {
+  auto run_name = [](const std::string& run) {
+    const fs::path dir = fs::path(run).lexically_normal();
+    const fs::path path = dir.has_filename() ? dir : dir.parent_path();
+    const fs::path parent = path.parent_path();
+    return (parent.filename() == "runs" && parent.has_parent_path() ? parent.parent_path() : path)
+        .filename()
+        .string();
+  };
+  std::vector<std::string> labels = preset_labels;
+  for (size_t i = 0; i < runs.size(); ++i) {
+    // The other runs of this preset, and whether one of them has this run's name.
+    bool shared_preset = false, shared_name = false;
+    for (size_t j = 0; j < runs.size(); ++j) {
+      if (j == i || preset_labels[j] != preset_labels[i]) continue;
+      shared_preset = true;
+      shared_name = shared_name || run_name(runs[j]) == run_name(runs[i]);
+    }
+    if (shared_preset) labels[i] += " (" + (shared_name ? runs[i] : run_name(runs[i])) + ")";
+  }
+  return labels;
+}
+
 fs::path draw_trajectories_figure(const TrajectoriesFigure& o) {
   if (o.runs.empty()) throw UsageError("--runs needs at least one run directory");
   if (static_cast<int>(o.runs.size()) > kMaxRuns)
@@ -397,10 +421,10 @@ fs::path draw_trajectories_figure(const TrajectoriesFigure& o) {
     throw UsageError("--labels needs one label per run (" + std::to_string(o.runs.size()) +
                      " runs, " + std::to_string(o.labels.size()) + " labels)");
   std::vector<EpisodeRecord> records;
-  std::vector<std::string> labels;
+  std::vector<std::string> labels = o.labels;
   for (size_t i = 0; i < o.runs.size(); ++i) {
     records.push_back(load_run_record(o.runs[i], o.episode));
-    labels.push_back(o.labels.empty() ? paper_label(run_preset(o.runs[i])) : o.labels[i]);
+    if (o.labels.empty()) labels.push_back(paper_label(run_preset(o.runs[i])));
     const Episode& a = records.front().episode;
     const Episode& b = records.back().episode;
     if (a.scene_id != b.scene_id || (a.start_position - b.start_position).norm() > 1e-6 ||
@@ -410,6 +434,7 @@ fs::path draw_trajectories_figure(const TrajectoriesFigure& o) {
                   " against house " + a.scene_id + ", target " + std::string(name_of(a.target)) +
                   ")");
   }
+  if (o.labels.empty()) labels = default_run_labels(o.runs, labels);
   const Episode& e = records.front().episode;
   const HouseSet set(o.houses.empty() ? run_houses_dir(o.runs.front()) : o.houses);
   const House& house = set.get(e.scene_id);

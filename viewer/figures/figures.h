@@ -1,5 +1,5 @@
-// The paper's figures, drawn with Cairo (viewer/figures/figure_canvas.h) into OUT/NAME.pdf, .svg and
-// .png. Each takes its inputs as the command line gives them, checks them first and throws
+// The paper's figures, drawn with Cairo (viewer/figures/figure_canvas.h) into OUT/NAME.pdf, .svg
+// and .png. Each takes its inputs as the command line gives them, checks them first and throws
 // Error in one line naming the file, run or episode at fault; each returns the base path
 // it wrote (without the extension).
 #pragma once
@@ -40,6 +40,11 @@ struct TrajectoriesFigure {
   std::string out;
 };
 std::filesystem::path draw_trajectories_figure(const TrajectoriesFigure& figure);
+// Its legend without `labels`: each run's preset in the paper's words (`preset_labels`), and
+// where runs share one, each also with the name that tells them apart: its eval's for an
+// eval's EVAL/runs/PRESET-HASH, else its directory's, else the path as given.
+std::vector<std::string> default_run_labels(const std::vector<std::string>& runs,
+                                            const std::vector<std::string>& preset_labels);
 
 // A still of the composed trajectory-video frame (viewer/video/composer.h) as vector graphics
 // with its rasters at `scale` times the video's resolution.
