@@ -16,7 +16,6 @@
 #include "agent/presets.h"
 #include "sim/env.h"
 #include "sim/episode_frame.h"
-#include "sim/topdown.h"
 
 namespace unscene {
 namespace nets {
@@ -313,36 +312,26 @@ torch::Tensor frequency_prior(const CompletionTensors& train) {
   return torch::stack(counts, 0).argmax(0);  // [5, 64, 64]
 }
 
-// The spread of CompletionTrainSettings::here_weight around the agent, metres.
-constexpr double kHereSigma = 1.0;
-
-// The per-cell loss weight [64, 64]: 1, plus `peak` under the agent.
-torch::Tensor here_cell_weight(double peak) {
-  const double cell = EgoCropSettings().size_m / kCells;
-  const torch::Tensor offset = (torch::arange(kCells, torch::kFloat) - (kCells / 2.0 - 0.5)) * cell;
-  const torch::Tensor d2 = offset.square().unsqueeze(1) + offset.square().unsqueeze(0);
-  return 1 + peak * torch::exp(-d2 / (2 * kHereSigma * kHereSigma));
-}
-
-// The stop check's question for every type of every sample: the mean room-class belief of
-// the four cells under the agent, at 0.5 or more, against most of them truly the room class.
-void add_room_here(RoomHereCounts& counts, const torch::Tensor& logits,
-                   const torch::Tensor& crops) {
+// The stop check's question for every type of every sample: the mean room-class belief
+// `room` [B, 5, 64, 64] of the four cells under the agent, at 0.5 or more, against most of
+// them truly the room class.
+void add_room_here(RoomHereCounts& counts, const torch::Tensor& room, const torch::Tensor& crops) {
   const int c = kCells / 2;
-  const torch::Tensor said = torch::softmax(logits.slice(3, c - 1, c + 1).slice(4, c - 1, c + 1), 2)
-                                 .select(2, 2)
-                                 .mean({2, 3})
-                                 .ge(0.5);
-  const torch::Tensor truly = crops.slice(2, c - 1, c + 1)
-                                  .slice(3, c - 1, c + 1)
-                                  .eq(2)
-                                  .to(torch::kFloat)
-                                  .mean({2, 3})
-                                  .gt(0.5);
+  auto here = [c](const torch::Tensor& t) {
+    return t.slice(2, c - 1, c + 1).slice(3, c - 1, c + 1);
+  };
+  const torch::Tensor said = here(room).mean({2, 3}).ge(0.5);
+  const torch::Tensor truly = here(crops).eq(2).to(torch::kFloat).mean({2, 3}).gt(0.5);
   counts.true_positive += (said & truly).sum().item<double>();
   counts.false_positive += (said & ~truly).sum().item<double>();
   counts.false_negative += (~said & truly).sum().item<double>();
 }
+
+// The room-class belief [B, 5, 64, 64] of completion logits, and of hard class maps.
+torch::Tensor room_belief(const torch::Tensor& logits) {
+  return torch::softmax(logits, 2).select(2, 2);
+}
+torch::Tensor room_cells(const torch::Tensor& classes) { return classes.eq(2).to(torch::kFloat); }
 
 }  // namespace
 
@@ -645,22 +634,13 @@ EpochReport train_completion(const std::vector<CompletionSample>& train_samples,
   int done = 0;
   if (s.resume && std::filesystem::exists(checkpoint))
     done = model_file::load_checkpoint(*net, optimizer, checkpoint);
-  require(s.here_weight >= 0, "--here-weight must be at least 0");
-  const torch::Tensor cell_weight = here_cell_weight(s.here_weight);
-  // Summed or, in training, the mean weighted by class and (here_weight) by cell; validation
-  // sums the class-weighted loss alone, comparable between runs.
   auto loss_of = [&](const torch::Tensor& logits, const torch::Tensor& crops, bool sum) {
     // [B, 5, 3, H, W] -> [B * 5, 3, H, W] against [B * 5, H, W].
-    const torch::Tensor target = crops.reshape({-1, kCells, kCells}).to(torch::kLong);
     auto options = torch::nn::functional::CrossEntropyFuncOptions().weight(class_weight);
-    if (sum || s.here_weight == 0) {
-      if (sum) options = options.reduction(torch::kSum);
-      return torch::nn::functional::cross_entropy(logits.reshape({-1, 3, kCells, kCells}), target,
-                                                  options);
-    }
-    const torch::Tensor per_cell = torch::nn::functional::cross_entropy(
-        logits.reshape({-1, 3, kCells, kCells}), target, options.reduction(torch::kNone));
-    return (per_cell * cell_weight).sum() / (class_weight.index({target}) * cell_weight).sum();
+    if (sum) options = options.reduction(torch::kSum);
+    return torch::nn::functional::cross_entropy(
+        logits.reshape({-1, 3, kCells, kCells}),
+        crops.reshape({-1, kCells, kCells}).to(torch::kLong), options);
   };
   EpochReport report;
   const int64_t n = train.input.size(0);
@@ -703,7 +683,7 @@ EpochReport train_completion(const std::vector<CompletionSample>& train_samples,
             net->forward(as_evidence(val.input.slice(0, i, std::min(m, i + 64))));
         val_loss += loss_of(logits, crops, true).item<double>();
         add_confusion(confusion, logits.argmax(2), crops);
-        add_room_here(here, logits, crops);
+        add_room_here(here, room_belief(logits), crops);
       }
       report.val_loss = val_loss / static_cast<double>(val.crops.numel());
       report.map = map_metrics(confusion);
@@ -740,7 +720,7 @@ MapMetrics evaluate_completion(const std::string& model,
         m.completion->forward(as_evidence(val.input.slice(0, i, std::min(n, i + 64))));
     const torch::Tensor crops = val.crops.slice(0, i, std::min(n, i + 64));
     add_confusion(confusion, logits.argmax(2), crops);
-    add_room_here(here, logits, crops);
+    add_room_here(here, room_belief(logits), crops);
   }
   MapMetrics metrics = map_metrics(confusion);
   here.into(metrics);
@@ -751,9 +731,14 @@ MapMetrics evaluate_completion_prior(const std::vector<CompletionSample>& train,
                                      const std::vector<CompletionSample>& val_samples) {
   const torch::Tensor prior = frequency_prior(completion_tensors(train));
   const CompletionTensors val = completion_tensors(val_samples);
+  const torch::Tensor predicted = prior.unsqueeze(0).expand(val.crops.sizes());
   MapConfusion confusion{};
-  add_confusion(confusion, prior.unsqueeze(0).expand(val.crops.sizes()), val.crops);
-  return map_metrics(confusion);
+  add_confusion(confusion, predicted, val.crops);
+  RoomHereCounts here;
+  add_room_here(here, room_cells(predicted), val.crops);
+  MapMetrics metrics = map_metrics(confusion);
+  here.into(metrics);
+  return metrics;
 }
 
 MapMetrics evaluate_observed_ceiling(const std::vector<CompletionSample>& train,
@@ -766,7 +751,11 @@ MapMetrics evaluate_observed_ceiling(const std::vector<CompletionSample>& train,
       torch::where(seen, val.crops, prior.unsqueeze(0).expand(val.crops.sizes()).to(torch::kUInt8));
   MapConfusion confusion{};
   add_confusion(confusion, predicted, val.crops);
-  return map_metrics(confusion);
+  RoomHereCounts here;
+  add_room_here(here, room_cells(predicted), val.crops);
+  MapMetrics metrics = map_metrics(confusion);
+  here.into(metrics);
+  return metrics;
 }
 
 }  // namespace unscene

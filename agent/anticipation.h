@@ -90,10 +90,6 @@ struct CompletionTrainSettings : TrainSettings {
   int width = 16;
   std::string segmenter;   // a segmentation model file, bundled into the output
   double room_weight = 2;  // the loss weight of class 2 (the rare "room of type r")
-  // Extra loss weight, at its peak, of the cells under the agent, falling off as a Gaussian
-  // of kHereSigma metres from the crop's centre: the cells the stop check reads
-  // (agent/room_nav_agent.h), 4 of the crop's 4,096. 0: every cell alike.
-  double here_weight = 0;
   // Fine-tuning: an anticipation model whose completion net (and segmenter, unless
   // `segmenter` is given) the training starts from; its width is kept.
   std::string init;

@@ -261,8 +261,12 @@ TEST(Completion, ASmallSeededRunBeatsThePriorOnHeldOutHouses) {
               prior.miou, r.map.class_iou[2], prior.class_iou[2]);
   EXPECT_GT(r.map.miou, prior.miou + 5) << "prior " << prior.miou;
   EXPECT_GT(r.map.class_iou[2], prior.class_iou[2] + 5) << "prior " << prior.class_iou[2];
-  // The observed-region reference is at least the prior: it is the truth where seen.
-  EXPECT_GE(evaluate_observed_ceiling(train, val).miou, prior.miou);
+  // The observed-region reference is at least the prior: it is the truth where seen, and
+  // the agent has seen the room it stands in more often than the prior guesses it.
+  const MapMetrics observed = evaluate_observed_ceiling(train, val);
+  EXPECT_GE(observed.miou, prior.miou);
+  EXPECT_GT(observed.here_recall, prior.here_recall);
+  EXPECT_GT(r.map.here_recall, prior.here_recall);
 }
 
 TEST(AnticipationMapper, RunsAnEpisodeWithNormalisedBeliefsThatFillInAsItSees) {

@@ -403,7 +403,6 @@ void train_finetune_command(const FinetuneOptions& o, CompletionTrainSettings s,
       {{"init", init},
        {"segmenter", s.segmenter},
        {"room_weight", s.room_weight},
-       {"here_weight", s.here_weight},
        {"episodes", o.episodes},
        {"every", o.every},
        {"epochs", s.epochs},
@@ -484,10 +483,6 @@ void add_anticipation_train_commands(CLI::App* train, const std::string& command
   ft->add_option("--collect-threads", fo->collect_threads, "episodes rendered in parallel")
       ->capture_default_str();
   ft->add_option("--room-weight", fs_->room_weight, "loss weight of the room-of-type-r class")
-      ->capture_default_str();
-  ft->add_option("--here-weight", fs_->here_weight,
-                 "extra loss weight of the cells under the agent, which its stop check reads "
-                 "(a Gaussian of 1 m; 0: every cell alike)")
       ->capture_default_str();
   ft->add_option("--segmenter", fs_->segmenter,
                  "a segmentation model to use instead of the init's (default: keep the init's)");
