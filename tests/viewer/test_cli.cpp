@@ -124,6 +124,32 @@ TEST(Cli, CollectWithAnAgentRecordsItsEpisodesAndRefusesBadOptions) {
   EXPECT_EQ(manifest["agent_episodes"], 3);
 }
 
+TEST(Cli, CompletionCardsScoreTheRoomUnderTheAgentForTheModelAndTheReferences) {
+  const fs::path dir = scratch("completion-card");
+  const fs::path model = dir / "mapper.pt";
+  const Outcome o =
+      run("train completion --train-houses 3 --val-houses 2 --trajectories 1 "
+          "--samples 3 --width 4 --epochs 1 --collect-threads 1 --segmenter " +
+          default_models_dir() + "/seg-ctx.pt --out " + model.string());
+  ASSERT_EQ(o.status, 0) << o.output;
+  // The line of each row, the card's column and the log's field.
+  for (const char* row : {"prior:", "observed_region:", "epoch 1/1"}) {
+    const size_t at = o.output.find(row);
+    ASSERT_NE(at, std::string::npos) << row;
+    EXPECT_NE(o.output.substr(at, o.output.find('\n', at) - at).find("room here precision"),
+              std::string::npos)
+        << row;
+  }
+  const std::string card = read_file(dir / "mapper.md");
+  EXPECT_NE(card.find("| room here (precision / recall) |"), std::string::npos) << card;
+  const auto log = nlohmann::json::parse(read_file(dir / "mapper.pt.log.jsonl"));
+  ASSERT_TRUE(log["val"].contains("room_here")) << log.dump();
+  for (const char* row : {"val", "prior", "observed_region"}) {
+    ASSERT_EQ(log[row]["room_here"].size(), 2u) << row;
+    for (const auto& v : log[row]["room_here"]) EXPECT_TRUE(v >= 0 && v <= 100) << log.dump();
+  }
+}
+
 TEST(Cli, EvalWritesTablesAndARerunReusesItsRuns) {
   const fs::path dir = scratch("eval");
   const fs::path houses = dir / "houses";

@@ -213,7 +213,8 @@ std::string table2_row(const std::string& name, const MapMetrics& m) {
   return "| " + name + " | " + percent(m.miou) + " | " + percent(m.class_iou[0]) + " | " +
          percent(m.class_iou[1]) + " | " + percent(m.class_iou[2]) + " | " +
          percent(m.class_accuracy[0]) + " / " + percent(m.class_accuracy[1]) + " / " +
-         percent(m.class_accuracy[2]) + " |\n";
+         percent(m.class_accuracy[2]) + " | " + percent(m.here_precision) + " / " +
+         percent(m.here_recall) + " |\n";
 }
 
 // A row the completion net is compared with on the same validation samples.
@@ -266,8 +267,8 @@ CompletionResult train_completion_reported(const std::vector<CompletionSample>& 
     result.last.val_loss = last.value("val_loss", 0.0);
   }
   std::ostringstream md;
-  md << "| | mIoU | IoU 1 | IoU 2 | IoU 3 (room) | pixel accuracy "
-        "|\n|---|---:|---:|---:|---:|---|\n"
+  md << "| | mIoU | IoU 1 | IoU 2 | IoU 3 (room) | pixel accuracy | room here (precision / "
+        "recall) |\n|---|---:|---:|---:|---:|---|---|\n"
      << table2_row("this model", result.last.map);
   for (const Reference& r : references) md << table2_row(r.label, r.metrics);
   md << "\nFinal training loss " << result.last.train_loss << ", validation loss "
@@ -302,7 +303,8 @@ void train_completion_command(const CompletionOptions& o, CompletionTrainSetting
        {"observed_region", kObservedLabel, evaluate_observed_ceiling(train, val)}});
   std::ostringstream md;
   md << "On synthetic partial maps of the held-out val houses (percent; IoU per class: outside, "
-        "house but not type r, type r):\n\n"
+        "house but not type r, type r; room here: whether the maps give the target type 0.5 "
+        "under the agent, as the stop check asks, docs/cli.md):\n\n"
      << r.table_md << " The perception net bundled with it: `" << s.segmenter
      << "`. Its metrics in rendered episodes are in docs/results.md (Table 2).\n";
   std::ostringstream data;
@@ -383,7 +385,8 @@ void train_finetune_command(const FinetuneOptions& o, CompletionTrainSettings s,
   std::ostringstream md;
   md << "On rendered shortest-path episodes of the held-out val houses, as the mapper sees them "
         "(its own segmenter's labels projected with depth; percent; IoU per class: outside, house "
-        "but not type r, type r):\n\n"
+        "but not type r, type r; room here: whether the maps give the target type 0.5 under the "
+        "agent, as the stop check asks, docs/cli.md):\n\n"
      << r.table_md << " It starts from `" << init
      << "` (trained on synthetic partial maps; its card is beside it) and "
      << (s.segmenter.empty()
