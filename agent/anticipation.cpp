@@ -327,11 +327,21 @@ void add_room_here(RoomHereCounts& counts, const torch::Tensor& room, const torc
   counts.false_negative += (~said & truly).sum().item<double>();
 }
 
-// The room-class belief [B, 5, 64, 64] of completion logits, and of hard class maps.
+// The room-class belief [B, 5, 64, 64] of completion logits.
 torch::Tensor room_belief(const torch::Tensor& logits) {
   return torch::softmax(logits, 2).select(2, 2);
 }
-torch::Tensor room_cells(const torch::Tensor& classes) { return classes.eq(2).to(torch::kFloat); }
+
+// The metrics, room here included, of class maps [B, 5, 64, 64] that need no learning.
+MapMetrics class_map_metrics(const torch::Tensor& predicted, const torch::Tensor& crops) {
+  MapConfusion confusion{};
+  add_confusion(confusion, predicted, crops);
+  RoomHereCounts here;
+  add_room_here(here, predicted.eq(2).to(torch::kFloat), crops);
+  MapMetrics metrics = map_metrics(confusion);
+  here.into(metrics);
+  return metrics;
+}
 
 }  // namespace
 
@@ -731,14 +741,7 @@ MapMetrics evaluate_completion_prior(const std::vector<CompletionSample>& train,
                                      const std::vector<CompletionSample>& val_samples) {
   const torch::Tensor prior = frequency_prior(completion_tensors(train));
   const CompletionTensors val = completion_tensors(val_samples);
-  const torch::Tensor predicted = prior.unsqueeze(0).expand(val.crops.sizes());
-  MapConfusion confusion{};
-  add_confusion(confusion, predicted, val.crops);
-  RoomHereCounts here;
-  add_room_here(here, room_cells(predicted), val.crops);
-  MapMetrics metrics = map_metrics(confusion);
-  here.into(metrics);
-  return metrics;
+  return class_map_metrics(prior.unsqueeze(0).expand(val.crops.sizes()), val.crops);
 }
 
 MapMetrics evaluate_observed_ceiling(const std::vector<CompletionSample>& train,
@@ -749,13 +752,7 @@ MapMetrics evaluate_observed_ceiling(const std::vector<CompletionSample>& train,
   const torch::Tensor seen = (val.input.select(1, 0) > 0).unsqueeze(1).expand(val.crops.sizes());
   const torch::Tensor predicted =
       torch::where(seen, val.crops, prior.unsqueeze(0).expand(val.crops.sizes()).to(torch::kUInt8));
-  MapConfusion confusion{};
-  add_confusion(confusion, predicted, val.crops);
-  RoomHereCounts here;
-  add_room_here(here, room_cells(predicted), val.crops);
-  MapMetrics metrics = map_metrics(confusion);
-  here.into(metrics);
-  return metrics;
+  return class_map_metrics(predicted, val.crops);
 }
 
 }  // namespace unscene
