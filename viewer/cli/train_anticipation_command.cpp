@@ -278,6 +278,10 @@ CompletionResult train_completion_reported(const std::vector<CompletionSample>& 
   return result;
 }
 
+// What the columns of the completion cards' table say.
+const char kCardColumns[] =
+    "percent; IoU per class: outside, house but not type r, type r; room here: whether the maps "
+    "give the target type 0.5 under the agent, as the stop check asks, docs/cli.md";
 const char kPriorLabel[] = "no learning: per-cell frequency prior";
 const char kObservedLabel[] = "no learning: the truth where observed, the prior elsewhere";
 
@@ -302,9 +306,7 @@ void train_completion_command(const CompletionOptions& o, CompletionTrainSetting
       {{"prior", kPriorLabel, evaluate_completion_prior(train, val)},
        {"observed_region", kObservedLabel, evaluate_observed_ceiling(train, val)}});
   std::ostringstream md;
-  md << "On synthetic partial maps of the held-out val houses (percent; IoU per class: outside, "
-        "house but not type r, type r; room here: whether the maps give the target type 0.5 "
-        "under the agent, as the stop check asks, docs/cli.md):\n\n"
+  md << "On synthetic partial maps of the held-out val houses (" << kCardColumns << "):\n\n"
      << r.table_md << " The perception net bundled with it: `" << s.segmenter
      << "`. Its metrics in rendered episodes are in docs/results.md (Table 2).\n";
   std::ostringstream data;
@@ -384,9 +386,8 @@ void train_finetune_command(const FinetuneOptions& o, CompletionTrainSettings s,
        {"observed_region", kObservedLabel, evaluate_observed_ceiling(train, val)}});
   std::ostringstream md;
   md << "On rendered shortest-path episodes of the held-out val houses, as the mapper sees them "
-        "(its own segmenter's labels projected with depth; percent; IoU per class: outside, house "
-        "but not type r, type r; room here: whether the maps give the target type 0.5 under the "
-        "agent, as the stop check asks, docs/cli.md):\n\n"
+        "(its own segmenter's labels projected with depth; "
+     << kCardColumns << "):\n\n"
      << r.table_md << " It starts from `" << init
      << "` (trained on synthetic partial maps; its card is beside it) and "
      << (s.segmenter.empty()

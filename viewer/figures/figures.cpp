@@ -391,14 +391,14 @@ fs::path draw_crops_figure(const CropsFigure& o) {
 
 std::vector<std::string> default_run_labels(const std::vector<std::string>& runs,
                                             const std::vector<std::string>& preset_labels) {
-  auto run_name = [](const std::string& run) {
+  std::vector<std::string> names;  // EVAL of EVAL/runs/PRESET-HASH, else the directory
+  for (const std::string& run : runs) {
     const fs::path dir = fs::path(run).lexically_normal();
     const fs::path path = dir.has_filename() ? dir : dir.parent_path();
     const fs::path parent = path.parent_path();
-    return (parent.filename() == "runs" && parent.has_parent_path() ? parent.parent_path() : path)
-        .filename()
-        .string();
-  };
+    const bool in_eval = parent.filename() == "runs" && parent.has_parent_path();
+    names.push_back((in_eval ? parent.parent_path() : path).filename().string());
+  }
   std::vector<std::string> labels = preset_labels;
   for (size_t i = 0; i < runs.size(); ++i) {
     // The other runs of this preset, and whether one of them has this run's name.
@@ -406,9 +406,9 @@ std::vector<std::string> default_run_labels(const std::vector<std::string>& runs
     for (size_t j = 0; j < runs.size(); ++j) {
       if (j == i || preset_labels[j] != preset_labels[i]) continue;
       shared_preset = true;
-      shared_name = shared_name || run_name(runs[j]) == run_name(runs[i]);
+      shared_name = shared_name || names[j] == names[i];
     }
-    if (shared_preset) labels[i] += " (" + (shared_name ? runs[i] : run_name(runs[i])) + ")";
+    if (shared_preset) labels[i] += " (" + (shared_name ? runs[i] : names[i]) + ")";
   }
   return labels;
 }
