@@ -61,16 +61,18 @@ torch::Tensor upsampled(const torch::Tensor& x) {
 
 }  // namespace
 
-// RGB [B, 3, 64, 64] in [0, 1] -> evidence class logits [B, 7, 64, 64]: a full-resolution
+// RGB [B, 3, 64, 64] in [0, 1] (with `depth`, RGB-D [B, 4, 64, 64]: depth tells a corridor
+// from a room by the walls' distance) -> evidence class logits [B, 7, 64, 64]: a full-resolution
 // layer, then dilated layers at half resolution (a receptive field of most of the image,
 // for furniture and floor context), upsampled and joined with the first layer. With
 // `context`, the mean of the dilated features over the whole image, through a linear layer,
 // is added back at every pixel: what the view shows anywhere (a bed, a stove) informs each
 // pixel's room type, as a whole room is one type.
 struct SegNetImpl : torch::nn::Module {
-  SegNetImpl(int width, bool context) : width(width), has_context(context) {
+  SegNetImpl(int width, bool context, bool depth)
+      : width(width), has_context(context), has_depth(depth) {
     const int w = width;
-    full = register_module("full", convs({{5, w, 1, 1}}));
+    full = register_module("full", convs({{(depth ? 4 : 3) + 2, w, 1, 1}}));
     this->context = register_module(
         "context",
         convs(
@@ -81,15 +83,17 @@ struct SegNetImpl : torch::nn::Module {
         register_module("head", FastConv2d(torch::nn::Conv2dOptions(width, kEvidenceClasses, 1)));
     use_channels_last(*this);
   }
-  torch::Tensor forward(const torch::Tensor& rgb) {
-    const torch::Tensor f = full->forward(channels_last(with_coordinates(rgb)));
+  // `image`: RGB-D [B, 4, 64, 64]; a net without depth reads its first three channels.
+  torch::Tensor forward(const torch::Tensor& image) {
+    const torch::Tensor x = has_depth ? image : image.slice(1, 0, 3);
+    const torch::Tensor f = full->forward(channels_last(with_coordinates(x)));
     torch::Tensor c = context->forward(f);
     if (has_context)
       c = c + torch::relu(global->forward(c.mean({2, 3}))).view({c.size(0), c.size(1), 1, 1});
     return head->forward(join->forward(torch::cat({f, upsampled(c)}, 1)));
   }
   int width;
-  bool has_context;
+  bool has_context, has_depth;
   torch::nn::Sequential full{nullptr}, context{nullptr}, join{nullptr};
   torch::nn::Linear global{nullptr};
   FastConv2d head{nullptr};
@@ -149,7 +153,8 @@ SegNet load_segmenter(const std::string& path) {
   torch::serialize::InputArchive archive;
   const nlohmann::json config = model_file::open(path, kSegmentationKind, archive);
   SegNet net(model_file::field<int>(config, "width", 24, path),
-             model_file::field<bool>(config, "context", false, path));
+             model_file::field<bool>(config, "context", false, path),
+             model_file::field<bool>(config, "depth", false, path));
   model_file::load_into(*net, archive, path);
   net->eval();
   return net;
@@ -160,7 +165,8 @@ AnticipationModel load_anticipation(const std::string& path) {
   const nlohmann::json config = model_file::open(path, kAnticipationKind, archive);
   AnticipationModel m;
   m.segmenter = SegNet(model_file::field<int>(config, "segmenter_width", 24, path),
-                       model_file::field<bool>(config, "segmenter_context", false, path));
+                       model_file::field<bool>(config, "segmenter_context", false, path),
+                       model_file::field<bool>(config, "segmenter_depth", false, path));
   m.completion = CompletionNet(model_file::field<int>(config, "width", 16, path));
   model_file::load_into(*m.segmenter, archive, path, "segmenter/");
   model_file::load_into(*m.completion, archive, path, "completion/");
@@ -176,7 +182,8 @@ void save_anticipation(const SegNet& segmenter, const CompletionNet& completion,
                    kAnticipationKind,
                    {{"width", completion->width},
                     {"segmenter_width", segmenter->width},
-                    {"segmenter_context", segmenter->has_context}},
+                    {"segmenter_context", segmenter->has_context},
+                    {"segmenter_depth", segmenter->has_depth}},
                    path);
 }
 
@@ -193,11 +200,10 @@ AnticipationModel& cached_model(const std::string& path) {
   return it->second;
 }
 
-torch::Tensor rgb_tensor(const uint8_t* rgb, int64_t count) {
-  return torch::from_blob(const_cast<uint8_t*>(rgb), {count, kImage, kImage, 3}, torch::kUInt8)
-      .permute({0, 3, 1, 2})
-      .to(torch::kFloat)
-      .div(255);
+// Views stored as [N, 64, 64, 4] bytes (RGB, depth) as the segmenter reads them:
+// [N, 4, 64, 64] in [0, 1].
+torch::Tensor segmenter_input(const torch::Tensor& bytes) {
+  return bytes.permute({0, 3, 1, 2}).to(torch::kFloat).div(255);
 }
 
 double seconds_since(std::chrono::steady_clock::time_point start) {
@@ -233,21 +239,31 @@ void add_confusion(MapConfusion& count, const torch::Tensor& predicted,
 // --- Segmentation data as tensors -----------------------------------------------------
 
 struct SegTensors {
-  torch::Tensor rgb;     // [N, 64, 64, 3] uint8
+  torch::Tensor image;   // [N, 64, 64, 4] uint8: RGB, depth
   torch::Tensor labels;  // [N, 64, 64] long
 };
 
+// 64 x 64 x 3 RGB and 64 x 64 depth bytes into 64 x 64 x 4 RGB-D bytes at `out`.
+void interleave_rgbd(const std::vector<uint8_t>& rgb, const std::vector<uint8_t>& depth,
+                     uint8_t* out) {
+  for (size_t p = 0; p < depth.size(); ++p) {
+    std::memcpy(out + 4 * p, rgb.data() + 3 * p, 3);
+    out[4 * p + 3] = depth[p];
+  }
+}
+
 SegTensors seg_tensors(const std::vector<SegmentationSample>& samples) {
   const int64_t n = static_cast<int64_t>(samples.size());
-  SegTensors t{torch::empty({n, kImage, kImage, 3}, torch::kUInt8),
+  constexpr size_t kPixels = static_cast<size_t>(kImage) * kImage;
+  SegTensors t{torch::empty({n, kImage, kImage, 4}, torch::kUInt8),
                torch::empty({n, kImage, kImage}, torch::kUInt8)};
   for (int64_t i = 0; i < n; ++i) {
-    require(samples[i].rgb.size() == static_cast<size_t>(kImage * kImage * 3) &&
-                samples[i].labels.size() == static_cast<size_t>(kImage * kImage),
+    const SegmentationSample& sample = samples[i];
+    require(sample.rgb.size() == 3 * kPixels && sample.depth.size() == kPixels &&
+                sample.labels.size() == kPixels,
             "a segmentation sample of the wrong size");
-    std::memcpy(t.rgb[i].data_ptr<uint8_t>(), samples[i].rgb.data(), samples[i].rgb.size());
-    std::memcpy(t.labels[i].data_ptr<uint8_t>(), samples[i].labels.data(),
-                samples[i].labels.size());
+    interleave_rgbd(sample.rgb, sample.depth, t.image[i].data_ptr<uint8_t>());
+    std::memcpy(t.labels[i].data_ptr<uint8_t>(), sample.labels.data(), kPixels);
   }
   t.labels = t.labels.to(torch::kLong);
   return t;
@@ -367,11 +383,10 @@ BeliefMaps AnticipationMapper::update(const Observation& o) {
   c10::InferenceMode inference;
   Impl& m = *impl_;
   require(!o.depth.empty(), "the anticipation mapper needs a depth view");
-  std::vector<uint8_t> rgb = model_image(o);
-  const torch::Tensor labels = m.model->segmenter->forward(rgb_tensor(rgb.data(), 1))
-                                   .argmax(1)
-                                   .to(torch::kUInt8)
-                                   .contiguous();
+  const torch::Tensor view = torch::empty({1, kImage, kImage, 4}, torch::kUInt8);
+  interleave_rgbd(model_image(o), model_depth(o), view.data_ptr<uint8_t>());
+  const torch::Tensor labels =
+      m.model->segmenter->forward(segmenter_input(view)).argmax(1).to(torch::kUInt8).contiguous();
   const std::vector<uint8_t> label_bytes(labels.data_ptr<uint8_t>(),
                                          labels.data_ptr<uint8_t>() + kImage * kImage);
   m.evidence.add_view(o.depth, o.width, o.height, label_bytes, kImage, o.gps, o.compass);
@@ -454,6 +469,27 @@ std::vector<uint8_t> true_evidence_labels(const House& house, const Pose& pose,
   return labels;
 }
 
+std::vector<uint8_t> model_depth(const Observation& o) {
+  const int n = kImage;
+  require(
+      o.width >= n && o.height >= n && o.depth.size() == static_cast<size_t>(o.width) * o.height,
+      "the segmenter needs a depth view of at least 64 x 64 pixels");
+  std::vector<uint8_t> out(static_cast<size_t>(n) * n);
+  for (int y = 0; y < n; ++y) {
+    const int y0 = y * o.height / n, y1 = (y + 1) * o.height / n;
+    for (int x = 0; x < n; ++x) {
+      const int x0 = x * o.width / n, x1 = (x + 1) * o.width / n;
+      double sum = 0;
+      for (int yy = y0; yy < y1; ++yy)
+        for (int xx = x0; xx < x1; ++xx)
+          sum += std::clamp(o.depth[static_cast<size_t>(yy) * o.width + xx], 0.f, 1.f);
+      out[static_cast<size_t>(y) * n + x] =
+          static_cast<uint8_t>(std::lround(255 * sum / ((y1 - y0) * (x1 - x0))));
+    }
+  }
+  return out;
+}
+
 std::vector<SegmentationSample> record_segmentation(const House& house, const Episode& e,
                                                     Sensors& sensors, int every) {
   Env env(house, &sensors);
@@ -463,7 +499,7 @@ std::vector<SegmentationSample> record_segmentation(const House& house, const Ep
   std::vector<SegmentationSample> out;
   for (int step = 0; !env.done(); ++step) {
     if (step % every == 0)
-      out.push_back({model_image(o), true_evidence_labels(house, env.pose(), o)});
+      out.push_back({model_image(o), model_depth(o), true_evidence_labels(house, env.pose(), o)});
     o = env.step(agent->act(o));
   }
   return out;
@@ -511,7 +547,7 @@ SegmentationMetrics train_segmentation(const std::vector<SegmentationSample>& tr
   require(s.width >= 4 && s.width <= 128, "--width must be in [4, 128]");
   torch::set_num_threads(s.threads);
   torch::manual_seed(s.seed);
-  SegNet net(s.width, s.context);
+  SegNet net(s.width, s.context, s.depth);
   const SegTensors train = seg_tensors(train_samples), val = seg_tensors(val_samples);
   // Inverse square-root frequency weights: "no room" and the large rooms dominate the pixels.
   const torch::Tensor frequency =
@@ -523,7 +559,7 @@ SegmentationMetrics train_segmentation(const std::vector<SegmentationSample>& tr
   if (s.resume && std::filesystem::exists(checkpoint))
     done = model_file::load_checkpoint(*net, optimizer, checkpoint);
   SegmentationMetrics metrics;
-  const int64_t n = train.rgb.size(0);
+  const int64_t n = train.image.size(0);
   for (int epoch = done + 1; epoch <= s.epochs; ++epoch) {
     const auto start = std::chrono::steady_clock::now();
     Rng rng(mix64(s.seed * 1000003 + static_cast<uint64_t>(epoch)));
@@ -534,8 +570,7 @@ SegmentationMetrics train_segmentation(const std::vector<SegmentationSample>& tr
     for (int64_t i = 0; i < n; i += s.batch) {
       const torch::Tensor index = torch::tensor(
           std::vector<int64_t>(order.begin() + i, order.begin() + std::min(n, i + s.batch)));
-      torch::Tensor rgb =
-          train.rgb.index_select(0, index).permute({0, 3, 1, 2}).to(torch::kFloat).div(255);
+      torch::Tensor image = segmenter_input(train.image.index_select(0, index));
       torch::Tensor labels = train.labels.index_select(0, index);
       if (s.mirror) {
         // Half the views mirrored left to right, labels with them: a room is no other type
@@ -545,12 +580,12 @@ SegmentationMetrics train_segmentation(const std::vector<SegmentationSample>& tr
           if (rng.uniform() < 0.5) flipped.push_back(k);
         if (!flipped.empty()) {
           const torch::Tensor f = torch::tensor(flipped);
-          rgb.index_copy_(0, f, rgb.index_select(0, f).flip({3}));
+          image.index_copy_(0, f, image.index_select(0, f).flip({3}));
           labels.index_copy_(0, f, labels.index_select(0, f).flip({2}));
         }
       }
       const torch::Tensor loss = torch::nn::functional::cross_entropy(
-          net->forward(rgb), labels,
+          net->forward(image), labels,
           torch::nn::functional::CrossEntropyFuncOptions().weight(weight));
       optimizer.zero_grad();
       loss.backward();
@@ -570,14 +605,11 @@ SegmentationMetrics train_segmentation(const std::vector<SegmentationSample>& tr
       net->eval();
       torch::Tensor confusion = torch::zeros({kEvidenceClasses, kEvidenceClasses}, torch::kLong);
       double val_loss = 0;
-      const int64_t m = val.rgb.size(0);
+      const int64_t m = val.image.size(0);
       for (int64_t i = 0; i < m; i += 64) {
-        const torch::Tensor rgb = val.rgb.slice(0, i, std::min(m, i + 64))
-                                      .permute({0, 3, 1, 2})
-                                      .to(torch::kFloat)
-                                      .div(255);
         const torch::Tensor truth = val.labels.slice(0, i, std::min(m, i + 64));
-        const torch::Tensor logits = net->forward(rgb);
+        const torch::Tensor logits =
+            net->forward(segmenter_input(val.image.slice(0, i, std::min(m, i + 64))));
         val_loss += torch::nn::functional::cross_entropy(
                         logits, truth,
                         torch::nn::functional::CrossEntropyFuncOptions().reduction(torch::kSum))
@@ -590,9 +622,12 @@ SegmentationMetrics train_segmentation(const std::vector<SegmentationSample>& tr
       report.map.mean_accuracy = metrics.pixel_accuracy;
     }
     report.seconds = seconds_since(start);
-    model_file::save(
-        *net, kSegmentationKind,
-        {{"width", s.width}, {"context", s.context}, {"val_confusion", metrics.confusion}}, s.out);
+    model_file::save(*net, kSegmentationKind,
+                     {{"width", s.width},
+                      {"context", s.context},
+                      {"depth", s.depth},
+                      {"val_confusion", metrics.confusion}},
+                     s.out);
     model_file::save_checkpoint(*net, optimizer, epoch, checkpoint);
     if (hooks.epoch_done) hooks.epoch_done(report);
   }
@@ -600,11 +635,14 @@ SegmentationMetrics train_segmentation(const std::vector<SegmentationSample>& tr
     // Nothing left to train: score the finished model.
     SegNet finished = load_segmenter(s.out);
     torch::NoGradGuard no_grad;
-    const torch::Tensor rgb = val.rgb.permute({0, 3, 1, 2}).to(torch::kFloat).div(255);
-    metrics = seg_metrics(seg_confusion(finished->forward(rgb).argmax(1), val.labels));
-    model_file::save(
-        *finished, kSegmentationKind,
-        {{"width", s.width}, {"context", s.context}, {"val_confusion", metrics.confusion}}, s.out);
+    metrics = seg_metrics(
+        seg_confusion(finished->forward(segmenter_input(val.image)).argmax(1), val.labels));
+    model_file::save(*finished, kSegmentationKind,
+                     {{"width", s.width},
+                      {"context", s.context},
+                      {"depth", s.depth},
+                      {"val_confusion", metrics.confusion}},
+                     s.out);
   }
   return metrics;
 }

@@ -42,12 +42,17 @@ bool is_anticipation_model(const std::string& path);
 
 // --- Perception: per-pixel room-type evidence -----------------------------------------
 
-// One rendered view as the segmentation net sees it: the models' 64 x 64 RGB input and
-// the evidence class of every pixel.
+// One rendered view as the segmentation net sees it: the models' 64 x 64 RGB input, the
+// depth at the same size, and the evidence class of every pixel.
 struct SegmentationSample {
   std::vector<uint8_t> rgb;     // 64 x 64 x 3
+  std::vector<uint8_t> depth;   // 64 x 64, normalised depth x 255 (model_depth)
   std::vector<uint8_t> labels;  // 64 x 64, kEvidenceClasses classes
 };
+
+// The depth view at the models' 64 x 64 (the mean of each block), as 0..255 of the
+// normalised depth: the segmenter's fourth input channel.
+std::vector<uint8_t> model_depth(const Observation& observation);
 
 // The true evidence class of each of the labels_size^2 pixels of an observation: the room
 // under the depth point at the pixel's centre (moved 0.1 m back towards the camera, so that
@@ -73,6 +78,7 @@ struct SegmentationTrainSettings : TrainSettings {
   int width = 24;
   bool context = true;  // the image-wide context layer (SegNet); files without it load too
   bool mirror = true;   // mirror half the training views (labels with them)
+  bool depth = true;    // depth as a fourth input channel; files without it read RGB only
 };
 
 // Returns the final val metrics; `report.map.miou` holds the segmentation mean IoU too.

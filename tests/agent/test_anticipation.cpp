@@ -373,26 +373,46 @@ std::vector<float> evidence_of(const std::string& model, const House& house,
   return mapper.last_input();
 }
 
-// The first shipped segmenter had no image-wide context layer; its files must still load as
-// the net they were trained as, and a mapper must see with either.
-TEST(Segmentation, ModelsWithAndWithoutTheContextLayerLoadIntoMappers) {
+TEST(Segmentation, TheDepthInputIsTheMeanOfEachBlockInBytes) {
+  Observation o;
+  o.width = o.height = 128;
+  o.rgb.assign(128 * 128 * 3, 0);
+  o.depth.resize(128 * 128);
+  // Left half 0.2, right half 0.6, one corner beyond the range (clipped to 1).
+  for (int y = 0; y < 128; ++y)
+    for (int x = 0; x < 128; ++x) o.depth[y * 128 + x] = x < 64 ? 0.2f : 0.6f;
+  o.depth[0] = 3.f;
+  const std::vector<uint8_t> depth = model_depth(o);
+  ASSERT_EQ(depth.size(), 64u * 64u);
+  EXPECT_EQ(depth[1], 51);              // 0.2 x 255
+  EXPECT_EQ(depth[63 * 64 + 40], 153);  // 0.6 x 255
+  EXPECT_EQ(depth[0], 102);             // (1 + 3 x 0.2) / 4 x 255
+  o.depth.clear();
+  EXPECT_THROW(model_depth(o), Error);
+}
+
+// The first shipped segmenters read RGB alone, the very first without the image-wide
+// context layer; their files must still load as the nets they were trained as, and a
+// mapper must see with each.
+TEST(Segmentation, ModelsWithAndWithoutContextOrDepthLoadIntoMappers) {
   std::vector<SegmentationSample> views =
       rendered_views(generated_house(Split::train, 3), "anticipation-seg-views", 3);
   views.resize(std::min<size_t>(views.size(), 4));
   const std::vector<CompletionSample> samples = synthetic(Split::train, 0, 1, 1, 2);
   const House& house = generated_house(Split::val, 1);
   const Episode episode = first_episode(house, "anticipation-mapper-episode", 3);
-  for (bool context : {false, true}) {
+  for (const auto& [context, depth] :
+       {std::pair{false, false}, std::pair{true, false}, std::pair{true, true}}) {
+    const std::string name = std::string(context ? "context" : "plain") + (depth ? "-depth" : "");
     SegmentationTrainSettings seg;
-    seg.out =
-        testing::scratch_dir(context ? "anticipation-seg-context" : "anticipation-seg-plain") +
-        "/seg.pt";
+    seg.out = testing::scratch_dir("anticipation-seg-" + name) + "/seg.pt";
     seg.width = 8;
     seg.epochs = 1;
     seg.threads = 1;
     seg.context = context;
+    seg.depth = depth;
     train_segmentation(views, views, seg);
-    CompletionTrainSettings s = tiny_completion(context ? "context-mapper" : "plain-mapper");
+    CompletionTrainSettings s = tiny_completion(name + "-mapper");
     s.segmenter = seg.out;
     s.epochs = 1;
     train_completion(samples, samples, s);
@@ -410,7 +430,7 @@ TEST(Segmentation, ModelsWithAndWithoutTheContextLayerLoadIntoMappers) {
     }();
     for (int t = 0; t < kNumTargetTypes; ++t)
       EXPECT_NEAR(maps.at(t, 0, 32, 32) + maps.at(t, 1, 32, 32) + maps.at(t, 2, 32, 32), 1, 1e-4)
-          << (context ? "with" : "without") << " the context layer";
+          << name;
   }
 }
 

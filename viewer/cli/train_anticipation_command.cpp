@@ -18,6 +18,7 @@
 #include "viewer/cli/train_support.h"
 
 namespace unscene {
+
 namespace {
 
 using json = nlohmann::json;
@@ -176,6 +177,7 @@ void train_segmentation_command(const SegmentationOptions& o, SegmentationTrainS
              {{"width", s.width},
               {"context", s.context},
               {"mirror", s.mirror},
+              {"depth", s.depth},
               {"epochs", s.epochs},
               {"seed", s.seed},
               {"lr", s.learning_rate},
@@ -458,6 +460,9 @@ void add_anticipation_train_commands(CLI::App* train, const std::string& command
                   "1: the image-wide context layer; 0: the net of the first shipped segmenter")
       ->capture_default_str();
   seg->add_option("--mirror", ss->mirror, "1: mirror half the training views")
+      ->capture_default_str();
+  seg->add_option("--depth", ss->depth,
+                  "1: depth as a fourth input channel; 0: RGB only, as the first shipped ones")
       ->capture_default_str();
   add_settings(seg, *sout, *ss);
   seg->callback(
