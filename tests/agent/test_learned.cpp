@@ -556,7 +556,9 @@ TEST(Training, TheHeatmapPointNetLearnsFiftyStepsWithGroundTruthMaps) {
   EXPECT_EQ(last.point.samples, train.step_count());
   ASSERT_EQ(last.point_by_decode.size(), nets::kPointDecodings.size());
   for (const auto& [decode, m] : last.point_by_decode)
-    if (decode == last.point_decode) EXPECT_DOUBLE_EQ(m.relative_error, last.point.relative_error);
+    if (decode == last.point_decode) {
+      EXPECT_DOUBLE_EQ(m.relative_error, last.point.relative_error);
+    }
   for (const auto& [decode, m] : last.point_by_decode)
     EXPECT_GE(m.relative_error, last.point.relative_error) << decode;
   // The file gives the reported decoding's points.
@@ -812,7 +814,9 @@ TEST(ShippedWeights, EveryPresetLoadsThemAndTheyStayUnderTwentyMegabytes) {
   for (const std::string& preset : preset_names()) {
     SCOPED_TRACE(preset);
     EXPECT_NO_THROW(check_agent_options({preset, "planner"}));
-    if (preset_uses_navigator(preset)) EXPECT_NO_THROW(check_agent_options({preset, "policy"}));
+    if (preset_uses_navigator(preset)) {
+      EXPECT_NO_THROW(check_agent_options({preset, "policy"}));
+    }
   }
   uintmax_t bytes = 0;
   for (const auto& entry : fs::directory_iterator(default_models_dir())) {

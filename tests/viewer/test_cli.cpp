@@ -130,7 +130,7 @@ TEST(Cli, CompletionCardsScoreTheRoomUnderTheAgentForTheModelAndTheReferences) {
   const Outcome o =
       run("train completion --train-houses 3 --val-houses 2 --trajectories 1 "
           "--samples 3 --width 4 --epochs 1 --collect-threads 1 --segmenter " +
-          default_models_dir() + "/seg-ctx.pt --out " + model.string());
+          default_models_dir() + "/seg-rgbd.pt --out " + model.string());
   ASSERT_EQ(o.status, 0) << o.output;
   // The line of each row, the card's column and the log's field.
   for (const char* row : {"prior:", "observed_region:", "epoch 1/1"}) {
