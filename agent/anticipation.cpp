@@ -539,6 +539,21 @@ SegmentationMetrics evaluate_segmentation_prior(const std::vector<SegmentationSa
   return seg_metrics(seg_confusion(torch::full_like(v.labels, majority), v.labels));
 }
 
+namespace {
+
+// A segmentation model file: the net, what rebuilds it (load_segmenter) and its validation
+// confusion (segmentation_confusion), as the net itself is built, whatever was asked.
+void save_segmenter(SegNet net, const SegmentationMetrics& metrics, const std::string& path) {
+  model_file::save(*net, kSegmentationKind,
+                   {{"width", net->width},
+                    {"context", net->has_context},
+                    {"depth", net->has_depth},
+                    {"val_confusion", metrics.confusion}},
+                   path);
+}
+
+}  // namespace
+
 SegmentationMetrics train_segmentation(const std::vector<SegmentationSample>& train_samples,
                                        const std::vector<SegmentationSample>& val_samples,
                                        const SegmentationTrainSettings& s,
@@ -622,12 +637,7 @@ SegmentationMetrics train_segmentation(const std::vector<SegmentationSample>& tr
       report.map.mean_accuracy = metrics.pixel_accuracy;
     }
     report.seconds = seconds_since(start);
-    model_file::save(*net, kSegmentationKind,
-                     {{"width", s.width},
-                      {"context", s.context},
-                      {"depth", s.depth},
-                      {"val_confusion", metrics.confusion}},
-                     s.out);
+    save_segmenter(net, metrics, s.out);
     model_file::save_checkpoint(*net, optimizer, epoch, checkpoint);
     if (hooks.epoch_done) hooks.epoch_done(report);
   }
@@ -637,12 +647,7 @@ SegmentationMetrics train_segmentation(const std::vector<SegmentationSample>& tr
     torch::NoGradGuard no_grad;
     metrics = seg_metrics(
         seg_confusion(finished->forward(segmenter_input(val.image)).argmax(1), val.labels));
-    model_file::save(*finished, kSegmentationKind,
-                     {{"width", s.width},
-                      {"context", s.context},
-                      {"depth", s.depth},
-                      {"val_confusion", metrics.confusion}},
-                     s.out);
+    save_segmenter(finished, metrics, s.out);
   }
   return metrics;
 }

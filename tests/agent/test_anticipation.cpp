@@ -16,6 +16,7 @@
 #include "sim/episode_generator.h"
 #include "sim/error.h"
 #include "sim/house_generator.h"
+#include "sim/io.h"
 #include "tests/sim/fixtures.h"
 
 namespace unscene {
@@ -432,6 +433,38 @@ TEST(Segmentation, ModelsWithAndWithoutContextOrDepthLoadIntoMappers) {
       EXPECT_NEAR(maps.at(t, 0, 32, 32) + maps.at(t, 1, 32, 32) + maps.at(t, 2, 32, 32), 1, 1e-4)
           << name;
   }
+}
+
+// Resuming a run with flags that build another net (RGB instead of RGB-D, another width)
+// stops with an error naming the checkpoint, and the model file is left as it was.
+TEST(Segmentation, ResumingWithFlagsOfAnotherNetFailsAndKeepsTheModel) {
+  std::vector<SegmentationSample> views =
+      rendered_views(generated_house(Split::train, 3), "anticipation-seg-views", 3);
+  views.resize(std::min<size_t>(views.size(), 4));
+  SegmentationTrainSettings seg;
+  seg.out = testing::scratch_dir("anticipation-seg-resumed") + "/seg.pt";
+  seg.width = 8;
+  seg.epochs = 1;
+  seg.threads = 1;
+  train_segmentation(views, views, seg);
+  const std::string before = read_file(seg.out);
+  SegmentationTrainSettings other = seg;
+  other.resume = true;
+  other.depth = false;
+  other.epochs = 2;
+  try {
+    train_segmentation(views, views, other);
+    ADD_FAILURE() << "resumed an RGB-D checkpoint into an RGB net";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(seg.out + ".ckpt"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(read_file(seg.out), before);
+  // It still loads as the RGB-D net it is.
+  CompletionTrainSettings s = tiny_completion("resumed-seg-mapper");
+  s.segmenter = seg.out;
+  s.epochs = 1;
+  const std::vector<CompletionSample> samples = synthetic(Split::train, 0, 1, 1, 2);
+  EXPECT_NO_THROW(train_completion(samples, samples, s));
 }
 
 TEST(Completion, ReplacingTheSegmenterKeepsTheCompletionNetAndSeesWithTheNewOne) {
