@@ -201,18 +201,29 @@ std::vector<CompletionSample> synthetic(Split split, int first, int houses, int 
   return out;
 }
 
-// A segmentation model file for the completion tests, which only bundle it: one epoch on
-// a few views.
+// Four rendered views of one house, every `every`-th step, and the settings of a small
+// segmenter trained on them for one epoch: model files that only have to load.
+std::vector<SegmentationSample> four_views(const std::string& dir, int every) {
+  std::vector<SegmentationSample> views =
+      rendered_views(generated_house(Split::train, 3), dir, every);
+  views.resize(std::min<size_t>(views.size(), 4));
+  return views;
+}
+
+SegmentationTrainSettings one_epoch_segmenter(const std::string& name) {
+  SegmentationTrainSettings s;
+  s.out = testing::scratch_dir("anticipation-" + name) + "/seg.pt";
+  s.width = 8;
+  s.epochs = 1;
+  s.threads = 1;
+  return s;
+}
+
+// A segmentation model file for the completion tests, which only bundle it.
 const std::string& any_segmenter() {
   static const std::string path = [] {
-    std::vector<SegmentationSample> views =
-        rendered_views(generated_house(Split::train, 3), "anticipation-any-seg-views", 8);
-    views.resize(std::min<size_t>(views.size(), 4));
-    SegmentationTrainSettings s;
-    s.out = testing::scratch_dir("anticipation-any-seg") + "/seg.pt";
-    s.width = 8;
-    s.epochs = 1;
-    s.threads = 1;
+    const std::vector<SegmentationSample> views = four_views("anticipation-any-seg-views", 8);
+    const SegmentationTrainSettings s = one_epoch_segmenter("any-seg");
     train_segmentation(views, views, s);
     return s.out;
   }();
@@ -396,20 +407,14 @@ TEST(Segmentation, TheDepthInputIsTheMeanOfEachBlockInBytes) {
 // context layer; their files must still load as the nets they were trained as, and a
 // mapper must see with each.
 TEST(Segmentation, ModelsWithAndWithoutContextOrDepthLoadIntoMappers) {
-  std::vector<SegmentationSample> views =
-      rendered_views(generated_house(Split::train, 3), "anticipation-seg-views", 3);
-  views.resize(std::min<size_t>(views.size(), 4));
+  const std::vector<SegmentationSample> views = four_views("anticipation-seg-views", 3);
   const std::vector<CompletionSample> samples = synthetic(Split::train, 0, 1, 1, 2);
   const House& house = generated_house(Split::val, 1);
   const Episode episode = first_episode(house, "anticipation-mapper-episode", 3);
   for (const auto& [context, depth] :
        {std::pair{false, false}, std::pair{true, false}, std::pair{true, true}}) {
     const std::string name = std::string(context ? "context" : "plain") + (depth ? "-depth" : "");
-    SegmentationTrainSettings seg;
-    seg.out = testing::scratch_dir("anticipation-seg-" + name) + "/seg.pt";
-    seg.width = 8;
-    seg.epochs = 1;
-    seg.threads = 1;
+    SegmentationTrainSettings seg = one_epoch_segmenter("seg-" + name);
     seg.context = context;
     seg.depth = depth;
     train_segmentation(views, views, seg);
@@ -438,14 +443,8 @@ TEST(Segmentation, ModelsWithAndWithoutContextOrDepthLoadIntoMappers) {
 // Resuming a run with flags that build another net (RGB instead of RGB-D, another width)
 // stops with an error naming the checkpoint, and the model file is left as it was.
 TEST(Segmentation, ResumingWithFlagsOfAnotherNetFailsAndKeepsTheModel) {
-  std::vector<SegmentationSample> views =
-      rendered_views(generated_house(Split::train, 3), "anticipation-seg-views", 3);
-  views.resize(std::min<size_t>(views.size(), 4));
-  SegmentationTrainSettings seg;
-  seg.out = testing::scratch_dir("anticipation-seg-resumed") + "/seg.pt";
-  seg.width = 8;
-  seg.epochs = 1;
-  seg.threads = 1;
+  const std::vector<SegmentationSample> views = four_views("anticipation-seg-views", 3);
+  const SegmentationTrainSettings seg = one_epoch_segmenter("seg-resumed");
   train_segmentation(views, views, seg);
   const std::string before = read_file(seg.out);
   SegmentationTrainSettings other = seg;
