@@ -469,27 +469,6 @@ std::vector<uint8_t> true_evidence_labels(const House& house, const Pose& pose,
   return labels;
 }
 
-std::vector<uint8_t> model_depth(const Observation& o) {
-  const int n = kImage;
-  require(
-      o.width >= n && o.height >= n && o.depth.size() == static_cast<size_t>(o.width) * o.height,
-      "the segmenter needs a depth view of at least 64 x 64 pixels");
-  std::vector<uint8_t> out(static_cast<size_t>(n) * n);
-  for (int y = 0; y < n; ++y) {
-    const int y0 = y * o.height / n, y1 = (y + 1) * o.height / n;
-    for (int x = 0; x < n; ++x) {
-      const int x0 = x * o.width / n, x1 = (x + 1) * o.width / n;
-      double sum = 0;
-      for (int yy = y0; yy < y1; ++yy)
-        for (int xx = x0; xx < x1; ++xx)
-          sum += std::clamp(o.depth[static_cast<size_t>(yy) * o.width + xx], 0.f, 1.f);
-      out[static_cast<size_t>(y) * n + x] =
-          static_cast<uint8_t>(std::lround(255 * sum / ((y1 - y0) * (x1 - x0))));
-    }
-  }
-  return out;
-}
-
 std::vector<SegmentationSample> record_segmentation(const House& house, const Episode& e,
                                                     Sensors& sensors, int every) {
   Env env(house, &sensors);

@@ -50,10 +50,6 @@ struct SegmentationSample {
   std::vector<uint8_t> labels;  // 64 x 64, kEvidenceClasses classes
 };
 
-// The depth view at the models' 64 x 64 (the mean of each block), as 0..255 of the
-// normalised depth: the segmenter's fourth input channel.
-std::vector<uint8_t> model_depth(const Observation& observation);
-
 // The true evidence class of each of the labels_size^2 pixels of an observation: the room
 // under the depth point at the pixel's centre (moved 0.1 m back towards the camera, so that
 // a wall counts for the room it faces), no room where the ray hits nothing.

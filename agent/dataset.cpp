@@ -98,27 +98,50 @@ size_t TrainingData::step_count() const {
   return n;
 }
 
-std::vector<uint8_t> model_image(const Observation& o) {
+namespace {
+
+// The box filter of the models' inputs: `channels` values a pixel, each the mean of
+// value(pixel index, channel) over its block of the observation's image, times `scale`,
+// rounded.
+template <typename Value>
+std::vector<uint8_t> block_means(const Observation& o, int channels, double scale, Value value) {
   const int n = kModelImageSize;
-  require(o.width >= n && o.height >= n && !o.rgb.empty(),
-          "the models need an RGB view of at least 64 x 64 pixels");
-  std::vector<uint8_t> out(static_cast<size_t>(n) * n * 3);
+  std::vector<uint8_t> out(static_cast<size_t>(n) * n * channels);
+  std::vector<double> sum(channels);
   for (int y = 0; y < n; ++y) {
     const int y0 = y * o.height / n, y1 = (y + 1) * o.height / n;
     for (int x = 0; x < n; ++x) {
       const int x0 = x * o.width / n, x1 = (x + 1) * o.width / n;
-      int sum[3] = {0, 0, 0};
+      std::fill(sum.begin(), sum.end(), 0.0);
       for (int yy = y0; yy < y1; ++yy)
         for (int xx = x0; xx < x1; ++xx)
-          for (int c = 0; c < 3; ++c)
-            sum[c] += o.rgb[(static_cast<size_t>(yy) * o.width + xx) * 3 + c];
-      const int area = (y1 - y0) * (x1 - x0);
-      for (int c = 0; c < 3; ++c)
-        out[(static_cast<size_t>(y) * n + x) * 3 + c] =
-            static_cast<uint8_t>((sum[c] + area / 2) / area);
+          for (int c = 0; c < channels; ++c)
+            sum[c] += value(static_cast<size_t>(yy) * o.width + xx, c);
+      const double area = (y1 - y0) * (x1 - x0);
+      for (int c = 0; c < channels; ++c)
+        out[(static_cast<size_t>(y) * n + x) * channels + c] =
+            static_cast<uint8_t>(std::lround(scale * sum[c] / area));
     }
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<uint8_t> model_image(const Observation& o) {
+  const int n = kModelImageSize;
+  require(o.width >= n && o.height >= n && !o.rgb.empty(),
+          "the models need an RGB view of at least 64 x 64 pixels");
+  return block_means(o, 3, 1, [&](size_t pixel, int c) { return o.rgb[pixel * 3 + c]; });
+}
+
+std::vector<uint8_t> model_depth(const Observation& o) {
+  const int n = kModelImageSize;
+  require(
+      o.width >= n && o.height >= n && o.depth.size() == static_cast<size_t>(o.width) * o.height,
+      "the segmenter needs a depth view of at least 64 x 64 pixels");
+  return block_means(o, 1, 255,
+                     [&](size_t pixel, int) { return std::clamp(o.depth[pixel], 0.f, 1.f); });
 }
 
 namespace {

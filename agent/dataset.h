@@ -81,6 +81,9 @@ struct AgentOptions;
 
 // The models' RGB input: a box-filtered downsample of an observation's image.
 std::vector<uint8_t> model_image(const Observation& observation);
+// The depth view at the same size (the mean of each block), as 0..255 of the normalised
+// depth: the anticipation segmenter's fourth input channel.
+std::vector<uint8_t> model_depth(const Observation& observation);
 
 // One episode walked by the shortest-path oracle, recorded as the models see it; with a
 // `mapper`, also the target type's belief maps it gives at every step.

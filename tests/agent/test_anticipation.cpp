@@ -9,6 +9,7 @@
 
 #include "agent/anticipation.h"
 #include "agent/completion_data.h"
+#include "agent/dataset.h"
 #include "agent/evidence_map.h"
 #include "agent/presets.h"
 #include "render/renderer.h"

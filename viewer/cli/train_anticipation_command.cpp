@@ -18,7 +18,6 @@
 #include "viewer/cli/train_support.h"
 
 namespace unscene {
-
 namespace {
 
 using json = nlohmann::json;
